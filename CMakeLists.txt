@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.20)
+project(clrender VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CLRENDER_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(CLRENDER_BUILD_BENCH "Build the Google Benchmark kernel benchmarks" ON)
+option(CLRENDER_SANITIZE "Build host code with AddressSanitizer and UBSan" OFF)
+
+# Everything comes from the system (Debian packages); nothing is downloaded.
+find_package(OpenCL 1.2 REQUIRED)
+find_package(glm REQUIRED)
+# OpenImageIO's CMake package on Debian 12 names OpenCV include folders that
+# exist only with libopencv-dev installed; its pkg-config file does not.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIBRARY teem REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+if(CLRENDER_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(kernels)
+add_subdirectory(host)
+add_subdirectory(tools)
+
+if(CLRENDER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

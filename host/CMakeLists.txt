@@ -1,0 +1,16 @@
+file(GLOB CLRENDER_HOST_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/cl/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+set_source_files_properties(${CLRENDER_EMBEDDED_KERNELS} PROPERTIES GENERATED TRUE)
+add_library(clrender STATIC ${CLRENDER_HOST_SOURCES} ${CLRENDER_EMBEDDED_KERNELS})
+add_library(clrender::clrender ALIAS clrender)
+add_dependencies(clrender clrender_kernels)
+target_include_directories(clrender
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/kernels ${TEEM_INCLUDE_DIR})
+target_compile_definitions(clrender PRIVATE
+  CLRENDER_SOURCE_KERNEL_DIR="${PROJECT_SOURCE_DIR}/kernels")
+target_link_libraries(clrender
+  PUBLIC glm::glm
+  PRIVATE OpenCL::OpenCL PkgConfig::OIIO nlohmann_json::nlohmann_json
+          ${TEEM_LIBRARY} ZLIB::ZLIB)

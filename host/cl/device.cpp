@@ -1,0 +1,130 @@
+#include <clrender/device.hpp>
+#include <clrender/error.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <sstream>
+
+#include "cl/device_impl.hpp"
+
+namespace clrender {
+namespace {
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+std::string type_name(cl_device_type t) {
+  if (t & CL_DEVICE_TYPE_GPU) return "gpu";
+  if (t & CL_DEVICE_TYPE_CPU) return "cpu";
+  if (t & CL_DEVICE_TYPE_ACCELERATOR) return "accelerator";
+  return "other";
+}
+
+struct Found {
+  DeviceInfo info;
+  cl::Device device;
+};
+
+std::vector<Found> enumerate() {
+  std::vector<Found> out;
+  std::vector<cl::Platform> platforms;
+  // The ICD loader reports "no platform" as an error; that is an empty list.
+  cl_uint count = 0;
+  if (clGetPlatformIDs(0, nullptr, &count) != CL_SUCCESS || count == 0) return out;
+  detail::cl_call("clGetPlatformIDs", [&] { return cl::Platform::get(&platforms); });
+  for (std::size_t p = 0; p < platforms.size(); ++p) {
+    std::vector<cl::Device> devices;
+    try {
+      platforms[p].getDevices(CL_DEVICE_TYPE_ALL, &devices);
+    } catch (const cl::Error&) {
+      continue;  // a platform without devices
+    }
+    for (std::size_t d = 0; d < devices.size(); ++d) {
+      const cl::Device& dev = devices[d];
+      DeviceInfo i;
+      i.platform_index = int(p);
+      i.device_index = int(d);
+      i.platform_name = platforms[p].getInfo<CL_PLATFORM_NAME>();
+      i.device_name = dev.getInfo<CL_DEVICE_NAME>();
+      i.type = type_name(dev.getInfo<CL_DEVICE_TYPE>());
+      i.version = dev.getInfo<CL_DEVICE_VERSION>();
+      i.global_mem_bytes = dev.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+      i.max_alloc_bytes = dev.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
+      i.compute_units = dev.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
+      out.push_back({i, dev});
+    }
+  }
+  return out;
+}
+
+std::string env_or(const std::string& value, const char* var) {
+  if (!value.empty()) return value;
+  const char* e = std::getenv(var);
+  return e ? std::string(e) : std::string();
+}
+
+std::string describe(const DeviceInfo& i) { return i.platform_name + " / " + i.device_name; }
+
+}  // namespace
+
+std::vector<DeviceInfo> list_devices() {
+  std::vector<DeviceInfo> out;
+  for (const Found& f : enumerate()) out.push_back(f.info);
+  return out;
+}
+
+namespace detail {
+DeviceImpl::DeviceImpl(const DeviceInfo& i, cl::Device d)
+    : info(i),
+      device(d),
+      context(cl_call("clCreateContext", [&] { return cl::Context(d); })),
+      queue(cl_call("clCreateCommandQueue",
+                    [&] { return cl::CommandQueue(context, d, CL_QUEUE_PROFILING_ENABLE); })),
+      programs(context, device) {}
+}  // namespace detail
+
+Device::Device(const DeviceSelector& selector) {
+  const std::string name = lower(env_or(selector.name, "CLRENDER_DEVICE"));
+  const std::string type = lower(env_or(selector.type, "CLRENDER_DEVICE_TYPE"));
+  if (!type.empty() && type != "cpu" && type != "gpu" && type != "accelerator") {
+    throw InputError("device type '" + type + "' is not one of cpu, gpu, accelerator");
+  }
+  const std::vector<Found> all = enumerate();
+  if (all.empty()) {
+    throw DeviceError(
+        "no OpenCL platform found. Hint: install an OpenCL driver (e.g. apt-get install "
+        "pocl-opencl-icd) and check with `clrender --list-devices`",
+        -1001);
+  }
+  const Found* chosen = nullptr;
+  for (const Found& f : all) {
+    if (!type.empty() && f.info.type != type) continue;
+    if (!name.empty() && lower(describe(f.info)).find(name) == std::string::npos) continue;
+    if (!chosen || (name.empty() && type.empty() && f.info.type == "gpu" &&
+                    chosen->info.type != "gpu")) {
+      chosen = &f;
+    }
+  }
+  if (!chosen) {
+    std::ostringstream m;
+    m << "no OpenCL device matches";
+    if (!name.empty()) m << " name '" << name << "'";
+    if (!type.empty()) m << " type '" << type << "'";
+    m << "; available:";
+    for (const Found& f : all) m << " [" << describe(f.info) << " (" << f.info.type << ")]";
+    throw DeviceError(m.str(), CL_DEVICE_NOT_FOUND);
+  }
+  impl_ = std::make_unique<detail::DeviceImpl>(chosen->info, chosen->device);
+}
+
+Device::~Device() = default;
+Device::Device(Device&&) noexcept = default;
+Device& Device::operator=(Device&&) noexcept = default;
+
+const DeviceInfo& Device::info() const { return impl_->info; }
+std::string Device::description() const { return describe(impl_->info); }
+
+}  // namespace clrender

@@ -1,0 +1,31 @@
+#pragma once
+#include <map>
+#include <string>
+#include <utility>
+
+#include "cl/opencl.hpp"
+
+namespace clrender::detail {
+
+/// Builds programs from the embedded kernel sources (or, when the
+/// environment variable CLRENDER_KERNEL_DIR names a folder, from the files
+/// there, for kernel development without rebuilding) and caches them by
+/// (file, build options).
+class ProgramCache {
+ public:
+  ProgramCache(cl::Context context, cl::Device device)
+      : context_(std::move(context)), device_(std::move(device)) {}
+
+  const cl::Program& get(const std::string& file, const std::string& options);
+
+  /// The source of `file` with its #include "..." lines resolved, marked with
+  /// #line so build logs point at the real files.
+  static std::string flattened_source(const std::string& file);
+
+ private:
+  cl::Context context_;
+  cl::Device device_;
+  std::map<std::pair<std::string, std::string>, cl::Program> programs_;
+};
+
+}  // namespace clrender::detail

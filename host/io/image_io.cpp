@@ -1,0 +1,241 @@
+// Image output through OpenImageIO, written atomically.
+//
+// Every image goes to a temporary file beside the target and is renamed onto
+// it only after OIIO has closed it successfully, so neither a failed write nor
+// a crash mid-write leaves a truncated image or clobbers a good one.
+
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <vector>
+
+#include <OpenImageIO/imageio.h>
+
+namespace clrender {
+namespace {
+
+namespace fs = std::filesystem;
+
+enum class Format { kPng, kExr, kTiff };
+
+std::string one_line(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  std::replace(s.begin(), s.end(), '\r', ' ');
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+Format format_of(const std::string& path) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".png") return Format::kPng;
+  if (ext == ".exr") return Format::kExr;
+  if (ext == ".tif" || ext == ".tiff") return Format::kTiff;
+  if (ext.empty()) {
+    throw InputError(path +
+                     ": unsupported image format (no file extension; use .png, .exr or .tif)");
+  }
+  throw InputError(path + ": unsupported image format '" + ext + "' (use .png, .exr or .tif)");
+}
+
+// The exact piecewise sRGB curves (IEC 61966-2-1), not a 2.2 power law, so
+// 8-bit values match what other tools produce for the same linear data.
+double linear_to_srgb(double c) {
+  return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+}
+
+double srgb_to_linear(double c) {
+  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+}
+
+// NaN becomes 0 rather than poisoning the 8-bit conversion.
+double clamp01(double v) { return v > 0.0 ? (v < 1.0 ? v : 1.0) : 0.0; }
+
+std::uint8_t to_byte(double v) {
+  return static_cast<std::uint8_t>(std::lround(clamp01(v) * 255.0));
+}
+
+// Linear premultiplied floats to 8-bit sRGB with straight alpha.
+//
+// The background is taken as a display colour, the way users pick one
+// ("#202020", "1,1,1"): its r, g, b are sRGB-encoded and are decoded to linear
+// before compositing, and its alpha is straight (non-premultiplied). The
+// composite is the usual "over": C + (1 - A) * bg_a * bg_lin and
+// A + (1 - A) * bg_a. With an opaque background (the common case) the result
+// is opaque and needs no un-premultiplying.
+std::vector<std::uint8_t> to_png_pixels(const Image& image,
+                                        const std::optional<glm::dvec4>& background) {
+  const std::size_t n = std::size_t(image.width) * image.height;
+  std::vector<std::uint8_t> out(n * 4);
+  glm::dvec3 bg_lin(0.0);
+  double bg_a = 0.0;
+  if (background) {
+    for (int k = 0; k < 3; ++k) bg_lin[k] = srgb_to_linear((*background)[k]);
+    bg_a = (*background)[3];
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p = &image.rgba[i * 4];
+    double a = clamp01(p[3]);
+    glm::dvec3 c(p[0], p[1], p[2]);
+    if (background) {
+      c += (1.0 - a) * bg_a * bg_lin;
+      a += (1.0 - a) * bg_a;
+    }
+    for (int k = 0; k < 3; ++k) {
+      // Fully transparent pixels carry no colour; 0 avoids dividing by 0.
+      const double straight = a > 0.0 ? c[k] / a : 0.0;
+      out[i * 4 + k] = to_byte(linear_to_srgb(clamp01(straight)));
+    }
+    out[i * 4 + 3] = to_byte(a);
+  }
+  return out;
+}
+
+// A name unique within this process (counter) and among processes (pid),
+// keeping the real extension last so OIIO picks the same format plugin. The
+// stem is shortened so a target name near NAME_MAX still gets a legal
+// temporary name.
+fs::path temporary_path_for(const fs::path& target) {
+  static std::atomic<unsigned> counter{0};
+  std::string stem = target.stem().string();
+  constexpr std::size_t kMaxStem = 100;
+  if (stem.size() > kMaxStem) {
+    std::size_t keep = kMaxStem;
+    // Do not cut a UTF-8 sequence in half.
+    while (keep > 0 && (static_cast<unsigned char>(stem[keep]) & 0xC0) == 0x80) --keep;
+    stem.resize(keep);
+  }
+  std::ostringstream name;
+  name << stem << ".tmp-" << ::getpid() << "-" << counter++ << target.extension().string();
+  return target.parent_path() / name.str();
+}
+
+void validate(const std::string& path, const Image& image,
+              const std::optional<glm::dvec4>& background) {
+  if (image.width <= 0 || image.height <= 0) {
+    throw InputError(path + ": cannot write an empty image (" + std::to_string(image.width) + "x" +
+                     std::to_string(image.height) + ")");
+  }
+  const std::size_t expected = std::size_t(image.width) * image.height * 4;
+  if (image.rgba.size() != expected) {
+    throw InputError(path + ": image is " + std::to_string(image.width) + "x" +
+                     std::to_string(image.height) + " but holds " +
+                     std::to_string(image.rgba.size()) + " floats (expected " +
+                     std::to_string(expected) + ")");
+  }
+  if (background) {
+    for (int k = 0; k < 4; ++k) {
+      const double v = (*background)[k];
+      if (!(v >= 0.0 && v <= 1.0)) {
+        std::ostringstream m;
+        m << path << ": background component " << k << " = " << v << " is outside [0, 1]";
+        throw InputError(m.str());
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void check_image_path(const std::string& path) {
+  if (path.empty()) throw InputError("output image: empty file name");
+  format_of(path);
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory");
+  fs::path folder = fs::path(path).parent_path();
+  if (folder.empty()) folder = ".";
+  const fs::file_status status = fs::status(folder, ec);
+  if (!fs::exists(status)) {
+    throw InputError(path + ": folder '" + folder.string() + "' does not exist");
+  }
+  if (!fs::is_directory(status)) {
+    throw InputError(path + ": '" + folder.string() + "' is not a folder");
+  }
+  // Writing the temporary and renaming it needs write and search permission
+  // on the folder; the target file's own permissions do not matter.
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) {
+    throw InputError(path + ": folder '" + folder.string() + "' is not writable");
+  }
+}
+
+void write_image(const std::string& path, const Image& image,
+                 const std::optional<glm::dvec4>& background) {
+  // All checks come before the first byte is written.
+  check_image_path(path);
+  const Format format = format_of(path);
+  validate(path, image, background);
+
+  OIIO::ImageSpec spec;
+  std::vector<std::uint8_t> bytes;
+  std::vector<float> floats;
+  const void* pixels = nullptr;
+  if (format == Format::kPng) {
+    spec = OIIO::ImageSpec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+    bytes = to_png_pixels(image, background);
+    pixels = bytes.data();
+    // The bytes are already un-premultiplied; tell OIIO not to do it again.
+    spec.attribute("oiio:UnassociatedAlpha", 1);
+    spec.attribute("oiio:ColorSpace", "sRGB");
+  } else {
+    // EXR and TIFF carry the renderer's own data as is: linear, premultiplied,
+    // full float (half would round values that tests and tools compare
+    // exactly). The background is a display choice and applies to PNG only;
+    // these formats keep their alpha for compositing later.
+    spec = OIIO::ImageSpec(image.width, image.height, 4, OIIO::TypeDesc::FLOAT);
+    pixels = image.rgba.data();
+    spec.attribute("oiio:ColorSpace", "Linear");
+    if (format == Format::kExr) spec.attribute("compression", "zip");
+  }
+  spec.alpha_channel = 3;
+  spec.attribute("Software", "clrender");
+
+  const fs::path target(path);
+  const fs::path temporary = temporary_path_for(target);
+  // Removes the temporary on every way out but success, exceptions included.
+  struct TemporaryGuard {
+    const fs::path& file;
+    bool keep = false;
+    ~TemporaryGuard() {
+      std::error_code ignored;
+      if (!keep) fs::remove(file, ignored);
+    }
+  } guard{temporary};
+  auto fail = [&](const std::string& why) {
+    throw InputError(path + ": cannot write image: " + one_line(why));
+  };
+
+  {
+    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(temporary.string());
+    if (!out) fail(OIIO::geterror());
+    if (!out->open(temporary.string(), spec)) fail(out->geterror());
+    if (!out->write_image(spec.format, pixels)) {
+      const std::string why = out->geterror();
+      out->close();
+      fail(why);
+    }
+    if (!out->close()) fail(out->geterror());
+  }
+
+  std::error_code ec;
+  fs::rename(temporary, target, ec);
+  if (ec) fail("renaming '" + temporary.string() + "' onto it failed: " + ec.message());
+  guard.keep = true;
+}
+
+}  // namespace clrender

@@ -1,0 +1,420 @@
+// Volume readers: NRRD through teem's nrrd library, and the extension
+// dispatch of read_volume.
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
+
+#include <teem/nrrd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/stat.h>
+
+namespace clrender {
+namespace {
+
+// Largest voxel payload we agree to load. Checked from the header alone, so a
+// corrupt or hostile size field fails cleanly instead of exhausting memory.
+constexpr std::uint64_t kMaxVolumeBytes = std::uint64_t(16) << 30;
+
+// An off-axis component of a space direction smaller than this fraction of its
+// length is rounding noise from the writer, not a rotation.
+constexpr double kAxisAlignedTolerance = 1e-6;
+
+// biff keeps its messages in process-wide state, so two threads loading at
+// once would read each other's errors.
+std::mutex& teem_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+struct NrrdDeleter {
+  void operator()(Nrrd* n) const { nrrdNuke(n); }
+};
+struct IoStateDeleter {
+  void operator()(NrrdIoState* nio) const {
+    // With keepNrrdDataFileOpen the caller owns the data file teem left open.
+    if (nio->dataFile) std::fclose(nio->dataFile);
+    nrrdIoStateNix(nio);
+  }
+};
+using NrrdPtr = std::unique_ptr<Nrrd, NrrdDeleter>;
+using IoStatePtr = std::unique_ptr<NrrdIoState, IoStateDeleter>;
+
+NrrdPtr new_nrrd() {
+  NrrdPtr n(nrrdNew());
+  if (!n) throw InputError("nrrd: out of memory");
+  return n;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw InputError(path + ": " + what);
+}
+
+std::string trim(const std::string& s) {
+  const char* ws = " \t\r\n";
+  const auto b = s.find_first_not_of(ws);
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(ws) - b + 1);
+}
+
+// Drops teem's "[nrrd] function: " prefix; the function name means nothing
+// to a user.
+std::string strip_teem_prefix(std::string line) {
+  line = trim(line);
+  if (line.rfind("[nrrd]", 0) == 0) line = trim(line.substr(6));
+  std::size_t i = 0;
+  while (i < line.size() && (std::isalnum(static_cast<unsigned char>(line[i])) || line[i] == '_')) {
+    ++i;
+  }
+  if (i > 0 && line.compare(i, 1, ":") == 0) line = trim(line.substr(i + 1));
+  return line;
+}
+
+// biff prints the outermost caller first and the failing call last, one line
+// each. The last line says what actually went wrong; the header parser's
+// "trouble parsing FIELD info" line, if any, says where, so it is kept as a
+// "FIELD: " prefix.
+std::string most_specific_line(const std::string& text) {
+  std::string best, field;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    line = strip_teem_prefix(line);
+    if (line.empty()) continue;
+    best = line;
+    const std::string marker = "trouble parsing ";
+    const auto at = line.find(marker);
+    const auto end = line.find(" info", at == std::string::npos ? 0 : at);
+    if (at != std::string::npos && end != std::string::npos) {
+      field = line.substr(at + marker.size(), end - at - marker.size());
+    }
+  }
+  if (best.empty()) return "unknown teem error";
+  if (!field.empty() && best.rfind(field, 0) != 0) best = field + ": " + best;
+  // One printable line of sane length, whatever bytes a broken header held.
+  for (char& c : best) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  constexpr std::size_t kMaxLength = 300;
+  if (best.size() > kMaxLength) best = best.substr(0, kMaxLength) + "...";
+  return best;
+}
+
+// Takes (and clears) teem's pending error for the nrrd library as one line.
+std::string take_teem_error() {
+  char* err = biffGetDone(NRRD);
+  std::string text = err ? err : "";
+  std::free(err);
+  return most_specific_line(text);
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+// Refuses what teem would otherwise report obscurely (a directory opens fine
+// with fopen on Linux; an empty file fails deep in the magic check).
+void check_readable_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) {
+    if (ec && ec != std::errc::no_such_file_or_directory) {
+      fail(path, "cannot read: " + ec.message());
+    }
+    fail(path, "cannot read: no such file");
+  }
+  if (fs::is_directory(st)) fail(path, "cannot read: is a directory, not a file");
+  if (!fs::is_regular_file(st)) fail(path, "cannot read: not a regular file");
+  const auto size = fs::file_size(path, ec);
+  if (ec) fail(path, "cannot read: " + ec.message());
+  if (size == 0) fail(path, "cannot read: file is empty");
+}
+
+// nrrdLoad would also accept PNM, PNG, VTK and plain-text numbers (and leaks
+// memory on some of those error paths); this reader promises NRRD only, and
+// every NRRD file, attached or detached, starts with the "NRRD000N" magic.
+void check_nrrd_magic(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) fail(path, std::string("cannot read: ") + std::strerror(errno));
+  char magic[4] = {0, 0, 0, 0};
+  const std::size_t got = std::fread(magic, 1, sizeof magic, f);
+  std::fclose(f);
+  if (got != sizeof magic || std::memcmp(magic, "NRRD", 4) != 0) {
+    fail(path, "not a NRRD file (it does not start with the NRRD magic)");
+  }
+}
+
+// What read_nrrd needs from a header, checked before any data is read.
+struct Layout {
+  glm::ivec3 dims{0};
+  glm::dvec3 spacing{1.0};
+  glm::dvec3 origin{0.0};
+  int teem_type = nrrdTypeUnknown;
+  VoxelType voxel_type = VoxelType::Float32;
+  bool convert = false;     // teem_type is not stored as is
+  unsigned first_axis = 0;  // 1 when a leading axis of size 1 is skipped
+};
+
+// Kept types map one to one; every other scalar type becomes float32 (an
+// approximation for 32/64-bit integers and doubles, exact for int8).
+bool voxel_type_for(int teem_type, VoxelType* out) {
+  switch (teem_type) {
+    case nrrdTypeUChar: *out = VoxelType::UInt8; return true;
+    case nrrdTypeShort: *out = VoxelType::Int16; return true;
+    case nrrdTypeUShort: *out = VoxelType::UInt16; return true;
+    case nrrdTypeFloat: *out = VoxelType::Float32; return true;
+    default: *out = VoxelType::Float32; return false;
+  }
+}
+
+Layout check_header(const std::string& path, const Nrrd* n, bool warn) {
+  Layout out;
+  if (n->dim == 4 && n->axis[0].size == 1) {
+    out.first_axis = 1;  // e.g. a scalar written as a 1-component vector
+  } else if (n->dim != 3) {
+    std::ostringstream m;
+    m << "dimension is " << n->dim << " (need a 3-D scalar volume)";
+    if (n->dim == 4) m << "; axis 0 has size " << n->axis[0].size << ", not 1";
+    fail(path, m.str());
+  }
+  for (unsigned a = 0; a < 3; ++a) {
+    const NrrdAxisInfo& ax = n->axis[out.first_axis + a];
+    // A 3-D file whose first axis is e.g. "RGB-color" is an image, not a volume.
+    if (ax.kind != nrrdKindUnknown && !nrrdKindIsDomain(ax.kind)) {
+      std::ostringstream m;
+      m << "kinds: axis " << out.first_axis + a << " is '" << airEnumStr(nrrdKind, ax.kind)
+        << "' (need a 3-D scalar volume)";
+      fail(path, m.str());
+    }
+    if (ax.size > std::size_t(std::numeric_limits<int>::max())) {
+      std::ostringstream m;
+      m << "sizes: axis " << out.first_axis + a << " is " << ax.size << " (too large)";
+      fail(path, m.str());
+    }
+    out.dims[a] = static_cast<int>(ax.size);
+  }
+
+  if (n->type == nrrdTypeBlock) fail(path, "type is 'block' (need a scalar type)");
+  if (n->type <= nrrdTypeUnknown || n->type > nrrdTypeDouble) fail(path, "type is not supported");
+  out.teem_type = n->type;
+  out.convert = !voxel_type_for(n->type, &out.voxel_type);
+
+  // Both the file's own type and what we store must fit the limit, since teem
+  // holds the former while we convert to the latter.
+  const std::uint64_t elem =
+      std::max<std::uint64_t>(nrrdTypeSize[n->type], voxel_size(out.voxel_type));
+  std::uint64_t bytes = elem;
+  for (unsigned a = 0; a < 3; ++a) {
+    const std::uint64_t s = std::max<std::uint64_t>(out.dims[a], 1);
+    if (bytes > kMaxVolumeBytes / s) {
+      std::ostringstream m;
+      m << "sizes: " << out.dims.x << "x" << out.dims.y << "x" << out.dims.z << " "
+        << airEnumStr(nrrdType, n->type) << " voxels exceed the " << (kMaxVolumeBytes >> 30)
+        << " GiB limit";
+      fail(path, m.str());
+    }
+    bytes *= s;
+  }
+
+  bool warned = !warn;
+  for (unsigned a = 0; a < 3; ++a) {
+    const unsigned axis = out.first_axis + a;
+    const NrrdAxisInfo& ax = n->axis[axis];
+    if (n->spaceDim > 0 && nrrdSpaceVecExists(n->spaceDim, ax.spaceDirection)) {
+      const double len = nrrdSpaceVecNorm(n->spaceDim, ax.spaceDirection);
+      if (!(std::isfinite(len) && len > 0.0)) {
+        std::ostringstream m;
+        m << "space directions: axis " << axis << " has length " << len
+          << " (must be finite and > 0)";
+        fail(path, m.str());
+      }
+      // Aligned means parallel to world axis a (either sign). A rotated or
+      // permuted grid cannot be represented by a Volume; keep its scale.
+      bool aligned = n->spaceDim == 3;
+      for (unsigned c = 0; c < n->spaceDim && aligned; ++c) {
+        if (c != a && std::fabs(ax.spaceDirection[c]) > kAxisAlignedTolerance * len) {
+          aligned = false;
+        }
+      }
+      if (!aligned && !warned) {
+        std::cerr << path
+                  << ": warning: space directions are not axis-aligned; using their lengths "
+                     "as spacing\n";
+        warned = true;
+      }
+      out.spacing[a] = len;
+    } else if (AIR_EXISTS(ax.spacing)) {
+      if (!(ax.spacing > 0.0)) {
+        std::ostringstream m;
+        m << "spacings: axis " << axis << " is " << ax.spacing << " (must be finite and > 0)";
+        fail(path, m.str());
+      }
+      out.spacing[a] = ax.spacing;
+    }  // else: no spacing information; the default 1 stands.
+  }
+  if (n->spaceDim > 0 && nrrdSpaceVecExists(n->spaceDim, n->spaceOrigin)) {
+    for (unsigned c = 0; c < std::min(n->spaceDim, 3u); ++c) out.origin[c] = n->spaceOrigin[c];
+  }
+  return out;
+}
+
+// teem's gzip reader (a copy of zlib's old gzio) silently passes through
+// bytes that are not a gzip stream at all, as if they were raw, so a
+// mislabelled or corrupt file would load as noise. A real stream starts with
+// the gzip magic bytes; check them on the data file teem left open.
+void check_gzip_magic(const std::string& path, const NrrdIoState* nio) {
+  // Without an open file there were several data files; teem keeps none.
+  if (nio->encoding != nrrdEncodingGzip || !nio->dataFile) return;
+  unsigned char magic[2] = {0, 0};
+  const std::size_t got = std::fread(magic, 1, 2, nio->dataFile);
+  if (got == 0) fail(path, "cannot read: encoding is gzip but there is no data");
+  if (got != 2 || magic[0] != 0x1f || magic[1] != 0x8b) {
+    fail(path, "cannot read: encoding is gzip but the data is not a gzip stream");
+  }
+}
+
+// For raw data, the bytes the file holds can be compared with what the header
+// asks for before teem allocates the volume: a corrupt size field then fails
+// here instead of in a multi-gigabyte allocation. Trailing bytes are legal
+// but suspicious, so they earn a warning (teem's own is silenced).
+void check_raw_data_size(const std::string& path, const Nrrd* header, const NrrdIoState* nio) {
+  // Several data files, or data counted back from the end: teem checks those.
+  if (nio->encoding != nrrdEncodingRaw || !nio->dataFile || nio->byteSkip < 0) return;
+  struct stat st;
+  if (fstat(fileno(nio->dataFile), &st) != 0) return;
+  if (!S_ISREG(st.st_mode)) fail(path, "cannot read raw data: the data file is not a regular file");
+  const long pos = std::ftell(nio->dataFile);
+  if (pos < 0) return;
+  const std::uint64_t have =
+      std::uint64_t(st.st_size) > std::uint64_t(pos) ? std::uint64_t(st.st_size - pos) : 0;
+  const std::uint64_t need = std::uint64_t(nrrdElementNumber(header)) * nrrdElementSize(header);
+  if (have < need) {
+    std::ostringstream m;
+    m << "cannot read raw data: truncated, " << have << " bytes where the header needs " << need;
+    fail(path, m.str());
+  }
+  if (have > need) {
+    std::cerr << path << ": warning: " << have - need
+              << " bytes after the voxel data are ignored\n";
+  }
+}
+
+// teem prints some warnings straight to stderr (e.g. "file not at EOF");
+// this reader reports in its own words, so teem stays quiet while it works.
+class QuietTeem {
+ public:
+  QuietTeem() : saved_(nrrdStateVerboseIO) { nrrdStateVerboseIO = 0; }
+  ~QuietTeem() { nrrdStateVerboseIO = saved_; }
+  QuietTeem(const QuietTeem&) = delete;
+  QuietTeem& operator=(const QuietTeem&) = delete;
+
+ private:
+  int saved_;
+};
+
+}  // namespace
+
+Volume read_nrrd(const std::string& path) {
+  check_readable_file(path);
+  check_nrrd_magic(path);
+  std::unique_lock<std::mutex> lock(teem_mutex());
+  std::optional<QuietTeem> quiet(std::in_place);
+
+  // Pass 1: the header only, so sizes are checked before anything is
+  // allocated. For detached headers teem also checks the data file opens.
+  Layout layout;
+  std::string encoding = "the";  // for messages: "cannot read gzip data: ..."
+  {
+    NrrdPtr header = new_nrrd();
+    IoStatePtr nio(nrrdIoStateNew());
+    if (!nio) throw InputError(path + ": out of memory");
+    nrrdIoStateSet(nio.get(), nrrdIoStateSkipData, AIR_TRUE);
+    // Leaves the (single) data file open at the start of its data, for
+    // check_gzip_magic and check_raw_data_size.
+    nrrdIoStateSet(nio.get(), nrrdIoStateKeepNrrdDataFileOpen, AIR_TRUE);
+    if (nrrdLoad(header.get(), path.c_str(), nio.get())) {
+      fail(path, "cannot read: " + take_teem_error());
+    }
+    // teem also reads PNM, VTK and plain text; this reader promises NRRD only.
+    if (nio->format != nrrdFormatNRRD) {
+      fail(path, std::string("not a NRRD file (teem sees format '") +
+                     (nio->format ? nio->format->name : "unknown") + "')");
+    }
+    if (nio->encoding && nio->encoding != nrrdEncodingUnknown) encoding = nio->encoding->name;
+    layout = check_header(path, header.get(), /*warn=*/true);
+    check_gzip_magic(path, nio.get());
+    check_raw_data_size(path, header.get(), nio.get());
+  }
+
+  // Pass 2: the data. teem decodes, checks the byte count against the header
+  // (raw and gzip alike) and swaps to native byte order.
+  NrrdPtr full = new_nrrd();
+  if (nrrdLoad(full.get(), path.c_str(), nullptr)) {
+    fail(path, "cannot read " + encoding + " data: " + take_teem_error());
+  }
+  // The file could have changed between the passes; never trust pass 1 blindly.
+  const Layout again = check_header(path, full.get(), /*warn=*/false);
+  if (again.dims != layout.dims || again.teem_type != layout.teem_type || !full->data) {
+    fail(path, "cannot read data: file changed while reading");
+  }
+
+  const Nrrd* src = full.get();
+  NrrdPtr converted;
+  if (layout.convert) {
+    converted = new_nrrd();
+    if (nrrdConvert(converted.get(), full.get(), nrrdTypeFloat)) {
+      fail(path, std::string("cannot convert ") + airEnumStr(nrrdType, layout.teem_type) +
+                     " to float32: " + take_teem_error());
+    }
+    src = converted.get();
+  }
+
+  const std::size_t count =
+      std::size_t(layout.dims.x) * std::size_t(layout.dims.y) * std::size_t(layout.dims.z);
+  const std::size_t bytes = count * voxel_size(layout.voxel_type);
+  if (nrrdElementNumber(src) != count || nrrdElementSize(src) != voxel_size(layout.voxel_type)) {
+    fail(path, "cannot read data: unexpected data size");
+  }
+  std::vector<std::byte> data(bytes);
+  if (bytes) std::memcpy(data.data(), src->data, bytes);
+  converted.reset();
+  full.reset();
+  quiet.reset();
+  lock.unlock();  // the Volume's own checks need no teem state
+
+  try {
+    return Volume(layout.dims, layout.spacing, layout.origin, layout.voxel_type, std::move(data));
+  } catch (const InputError& e) {
+    // The Volume names itself "volume: ..."; the user needs the file instead.
+    std::string what = e.what();
+    if (what.rfind("volume: ", 0) == 0) what = what.substr(8);
+    fail(path, what);
+  }
+}
+
+Volume read_volume(const std::string& path) {
+  const std::string ext = lower(std::filesystem::path(path).extension().string());
+  if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path);
+  if (ext.empty()) fail(path, "unsupported volume format: no extension (supported: .nrrd, .nhdr)");
+  fail(path, "unsupported volume format '" + ext + "' (supported: .nrrd, .nhdr)");
+}
+
+}  // namespace clrender

@@ -1,0 +1,95 @@
+#include "render/kernel_params.hpp"
+
+#include <clrender/error.hpp>
+
+#include <algorithm>
+
+namespace clrender::detail {
+namespace {
+
+Float4 f4(glm::dvec3 v, double w = 0.0) {
+  return {float(v.x), float(v.y), float(v.z), float(w)};
+}
+
+const char* voxel_c_type(VoxelType t) {
+  switch (t) {
+    case VoxelType::UInt8: return "uchar";
+    case VoxelType::Int16: return "short";
+    case VoxelType::UInt16: return "ushort";
+    case VoxelType::Float32: return "float";
+  }
+  return "float";
+}
+
+}  // namespace
+
+double step_world(const Volume& volume, const RenderSettings& settings) {
+  const glm::dvec3 s = volume.spacing();
+  return settings.step_voxels * std::min({s.x, s.y, s.z});
+}
+
+int field_option(const Volume& volume, const RenderSettings& settings) {
+  if (settings.field_evaluation == FieldEvaluation::Grid) return CLR_FIELD_GRID;
+  if (!volume.field()) {
+    throw InputError("analytic field evaluation needs a built-in procedural volume "
+                     "(builtin:NAME); this volume is a voxel grid");
+  }
+  switch (volume.field()->kind) {
+    case FieldKind::Coulomb: return CLR_FIELD_COULOMB;
+    case FieldKind::MarschnerLobb: return CLR_FIELD_MARSCHNER_LOBB;
+    case FieldKind::Hydrogen: return CLR_FIELD_HYDROGEN;
+    case FieldKind::Sphere: return CLR_FIELD_SPHERE;
+    case FieldKind::Ramp: return CLR_FIELD_RAMP;
+  }
+  return CLR_FIELD_GRID;
+}
+
+std::string raymarch_options(const Volume& volume, const RenderSettings& settings) {
+  std::string o = "-DFIELD=" + std::to_string(field_option(volume, settings));
+  o += std::string(" -DVOXEL_T=") + voxel_c_type(volume.type());
+  o += std::string(" -DINTEGRAL_SCALE_INVARIANT=") +
+       (settings.integral == Integral::ScaleInvariant ? "1" : "0");
+  return o;
+}
+
+RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,
+                                const Camera& camera, const RenderSettings& settings) {
+  settings.validate();
+  const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(),
+                                        double(settings.width) / settings.height);
+  RenderParams p{};
+  p.eye = f4(frame.eye);
+  p.forward = f4(frame.forward);
+  p.right = f4(frame.right);
+  p.up = f4(frame.up);
+  p.origin = f4(volume.origin());
+  p.inv_spacing = f4(1.0 / volume.spacing());
+  if (volume.field()) {
+    const glm::dvec3 lo = volume.field()->domain_lo(), hi = volume.field()->domain_hi();
+    p.field_lo = f4(lo);
+    p.field_step = f4((hi - lo) / glm::dvec3(volume.dims() - 1));
+  }
+  p.dims = {volume.dims().x, volume.dims().y, volume.dims().z, 0};
+  const auto [lo, hi] = tf.domain_or(volume.value_min(), volume.value_max());
+  p.value_lo = float(lo);
+  p.value_scale = float(1.0 / (hi - lo));
+  p.step_world = float(step_world(volume, settings));
+  p.termination_opacity = float(settings.termination_opacity);
+  p.width = settings.width;
+  p.height = settings.height;
+  p.projection = frame.projection == Projection::Perspective ? CLR_PROJECTION_PERSPECTIVE
+                                                             : CLR_PROJECTION_ORTHOGRAPHIC;
+  p.tf_size = settings.tf_table_size;
+  return p;
+}
+
+std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n) {
+  std::vector<Float4> table(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const double x = double(i) / (n - 1);
+    table[std::size_t(i)] = f4(tf.color(x), tf.attenuation(x));
+  }
+  return table;
+}
+
+}  // namespace clrender::detail

@@ -1,0 +1,42 @@
+#pragma once
+// Host side of the parameter block shared with the kernels.
+#include <clrender/camera.hpp>
+#include <clrender/settings.hpp>
+#include <clrender/transfer_function.hpp>
+#include <clrender/volume.hpp>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "shared_types.h"
+
+namespace clrender::detail {
+
+static_assert(sizeof(Float4) == 16 && sizeof(Int4) == 16, "vector types must be 16 bytes");
+static_assert(offsetof(RenderParams, eye) == 0);
+static_assert(offsetof(RenderParams, dims) == 128);
+static_assert(offsetof(RenderParams, value_lo) == 144);
+static_assert(offsetof(RenderParams, termination_opacity) == 156);
+static_assert(offsetof(RenderParams, width) == 160);
+static_assert(offsetof(RenderParams, tf_size) == 172);
+static_assert(sizeof(RenderParams) == 176);
+
+/// Fills the kernel parameters for one render.
+RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,
+                                const Camera& camera, const RenderSettings& settings);
+
+/// The transfer function sampled at n evenly spaced normalised positions
+/// (r, g, b, attenuation), for linear interpolation on the device.
+std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n);
+
+/// The FIELD build option for a volume under the given settings.
+int field_option(const Volume& volume, const RenderSettings& settings);
+
+/// The kernel's build options for a volume and settings.
+std::string raymarch_options(const Volume& volume, const RenderSettings& settings);
+
+/// World-space sampling distance: step_voxels times the smallest spacing.
+double step_world(const Volume& volume, const RenderSettings& settings);
+
+}  // namespace clrender::detail

@@ -1,0 +1,51 @@
+#include <clrender/error.hpp>
+#include <clrender/settings.hpp>
+
+#include <cmath>
+
+namespace clrender {
+
+void RenderSettings::validate() const {
+  if (width < 1 || height < 1 || width > 16384 || height > 16384) {
+    throw InputError("settings: image size " + std::to_string(width) + "x" +
+                     std::to_string(height) + " outside 1..16384");
+  }
+  if (!(std::isfinite(step_voxels) && step_voxels >= 1e-3 && step_voxels <= 100.0)) {
+    throw InputError("settings: step " + std::to_string(step_voxels) +
+                     " voxels outside [0.001, 100]");
+  }
+  if (!(termination_opacity > 0.0 && termination_opacity <= 1.0)) {
+    throw InputError("settings: termination opacity must be in (0, 1]");
+  }
+  if (tf_table_size < 2 || tf_table_size > 65536) {
+    throw InputError("settings: transfer-function table size outside [2, 65536]");
+  }
+}
+
+const char* to_string(Integral v) {
+  return v == Integral::ScaleInvariant ? "scale-invariant" : "standard";
+}
+const char* to_string(Classification v) {
+  return v == Classification::Post ? "post" : "preintegrated";
+}
+const char* to_string(FieldEvaluation v) {
+  return v == FieldEvaluation::Grid ? "grid" : "analytic";
+}
+
+Integral parse_integral(const std::string& s) {
+  if (s == "scale-invariant") return Integral::ScaleInvariant;
+  if (s == "standard") return Integral::Standard;
+  throw InputError("--integral: '" + s + "' is not one of scale-invariant, standard");
+}
+Classification parse_classification(const std::string& s) {
+  if (s == "post") return Classification::Post;
+  if (s == "preintegrated") return Classification::Preintegrated;
+  throw InputError("--classification: '" + s + "' is not one of post, preintegrated");
+}
+FieldEvaluation parse_field_evaluation(const std::string& s) {
+  if (s == "grid") return FieldEvaluation::Grid;
+  if (s == "analytic") return FieldEvaluation::Analytic;
+  throw InputError("--field: '" + s + "' is not one of grid, analytic");
+}
+
+}  // namespace clrender

@@ -1,0 +1,40 @@
+#pragma once
+/// \file field.hpp
+/// Built-in procedural scalar fields with closed-form values and gradients
+/// (math.md §9). They are the analytic truth the tests hold the renderer to.
+
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace clrender {
+
+enum class FieldKind {
+  Coulomb,        ///< three Coulomb potentials, two scaled-down copies of the third
+  MarschnerLobb,  ///< Marschner–Lobb test signal, isovalue 0.5
+  Hydrogen,       ///< |psi|^2 of the hydrogen 3d_z^2 orbital, normalised to max 1
+  Sphere,         ///< nested eccentric spheres: isosurface v is the sphere of
+                  ///< radius v centred at (v/2, 0, 0); |grad s| varies 3x over it
+  Ramp,           ///< s = (x + 1) / 2, linear
+};
+
+/// A procedural field on its native domain box [lo, hi].
+struct ProceduralField {
+  FieldKind kind;
+
+  /// The field's native domain (the box it is sampled or rendered over).
+  glm::dvec3 domain_lo() const;
+  glm::dvec3 domain_hi() const;
+
+  /// Value and gradient at a point of the native domain.
+  double value(glm::dvec3 p) const;
+  glm::dvec3 gradient(glm::dvec3 p) const;
+
+  /// Parses "coulomb", "marschner-lobb", "hydrogen", "sphere", "ramp".
+  static ProceduralField from_name(const std::string& name);
+  const char* name() const;
+  static std::vector<std::string> names();
+};
+
+}  // namespace clrender

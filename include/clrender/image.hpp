@@ -1,0 +1,26 @@
+#pragma once
+/// \file image.hpp
+/// Linear, premultiplied RGBA float images.
+
+#include <cstddef>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+namespace clrender {
+
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<float> rgba;  ///< width * height * 4, row 0 at the top
+
+  Image() = default;
+  Image(int w, int h) : width(w), height(h), rgba(std::size_t(w) * h * 4, 0.0f) {}
+
+  glm::vec4 at(int x, int y) const {
+    const float* p = &rgba[(std::size_t(y) * width + x) * 4];
+    return {p[0], p[1], p[2], p[3]};
+  }
+};
+
+}  // namespace clrender

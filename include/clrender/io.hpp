@@ -1,0 +1,47 @@
+#pragma once
+/// \file io.hpp
+/// Reading volumes and transfer functions, writing images. Every function
+/// throws InputError with one line naming the file, the field and the fault.
+
+#include <clrender/image.hpp>
+#include <clrender/transfer_function.hpp>
+#include <clrender/volume.hpp>
+
+#include <optional>
+#include <string>
+
+#include <glm/vec4.hpp>
+
+namespace clrender {
+
+/// Reads a volume file, choosing the reader by extension (.nrrd, .nhdr).
+Volume read_volume(const std::string& path);
+
+/// NRRD through teem: attached (.nrrd) and detached (.nhdr) headers, raw and
+/// gzip encodings, both endiannesses, `spacings` or axis-aligned
+/// `space directions`, `space origin`. uint8, int16, uint16 and float32 are
+/// kept as stored; other types (int8, int32, uint32, 64-bit, double) are
+/// converted to float32 (exact up to 2^24).
+Volume read_nrrd(const std::string& path);
+
+/// Transfer function from a JSON file (format in README.md).
+TransferFunction read_transfer_function(const std::string& path);
+/// The same from JSON text; `source` names it in error messages.
+TransferFunction parse_transfer_function(const std::string& json_text,
+                                         const std::string& source);
+
+/// Parses "#rrggbb" or "r,g,b" (each in [0, 1]).
+glm::dvec3 parse_color(const std::string& text, const std::string& what);
+
+/// Writes an image chosen by extension: .png (8-bit sRGB; straight alpha, or
+/// composited over `background` when given), .exr (linear premultiplied
+/// float RGBA). Written to a temporary file beside the target, then renamed,
+/// so a failure never leaves a partial file.
+void write_image(const std::string& path, const Image& image,
+                 const std::optional<glm::dvec4>& background = std::nullopt);
+
+/// Throws InputError unless `path` has a supported image extension and its
+/// folder exists and is writable; lets the CLI fail before rendering.
+void check_image_path(const std::string& path);
+
+}  // namespace clrender

@@ -1,0 +1,53 @@
+#pragma once
+/// \file renderer.hpp
+/// The OpenCL renderer and the double-precision CPU reference renderer.
+
+#include <clrender/camera.hpp>
+#include <clrender/device.hpp>
+#include <clrender/image.hpp>
+#include <clrender/settings.hpp>
+#include <clrender/transfer_function.hpp>
+#include <clrender/volume.hpp>
+
+#include <cstdint>
+#include <memory>
+
+namespace clrender {
+
+/// What one render cost.
+struct RenderStats {
+  double kernel_ms = 0.0;     ///< ray-march kernel time from profiling events
+  std::uint64_t samples = 0;  ///< volume samples taken by all rays
+};
+
+namespace detail {
+struct RendererImpl;
+}
+
+/// Owns the device resources of a scene: programs, the uploaded volume and
+/// the transfer-function tables. Uploads and table builds happen only when
+/// their inputs change; a new camera costs one ray-march launch.
+/// The Device must outlive the Renderer. Not shared between threads.
+class Renderer {
+ public:
+  explicit Renderer(Device& device);
+  ~Renderer();
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) noexcept;
+
+  void set_volume(const Volume& volume);
+  void set_transfer_function(const TransferFunction& tf);
+
+  Image render(const Camera& camera, const RenderSettings& settings);
+  const RenderStats& last_stats() const;
+
+ private:
+  std::unique_ptr<detail::RendererImpl> impl_;
+};
+
+/// The CPU reference: the same mathematics in double precision, written
+/// independently of the kernels; the oracle the tests trust.
+Image render_reference(const Volume& volume, const TransferFunction& tf,
+                       const Camera& camera, const RenderSettings& settings);
+
+}  // namespace clrender

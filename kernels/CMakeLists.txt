@@ -1,0 +1,16 @@
+# The kernels are real OpenCL C files, embedded into the library at build time.
+file(GLOB CLRENDER_KERNEL_FILES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/*.cl ${CMAKE_CURRENT_SOURCE_DIR}/*.clh
+     ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+list(SORT CLRENDER_KERNEL_FILES)
+string(REPLACE ";" "|" _files "${CLRENDER_KERNEL_FILES}")
+set(CLRENDER_EMBEDDED_KERNELS ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp)
+add_custom_command(
+  OUTPUT ${CLRENDER_EMBEDDED_KERNELS}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CLRENDER_EMBEDDED_KERNELS} "-DFILES=${_files}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${CLRENDER_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding OpenCL kernels"
+  VERBATIM)
+add_custom_target(clrender_kernels DEPENDS ${CLRENDER_EMBEDDED_KERNELS})
+set(CLRENDER_EMBEDDED_KERNELS ${CLRENDER_EMBEDDED_KERNELS} PARENT_SCOPE)

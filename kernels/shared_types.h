@@ -1,0 +1,66 @@
+/* Plain structs and constants seen by both the host (C++) and the device
+ * (OpenCL C). Only scalars and 16-byte vectors: never float3, which is 16
+ * bytes on the device and 12 in GLM. The host static_asserts the layout in
+ * host/render/kernel_params.hpp and a kernel test compares it on the device. */
+#ifndef CLRENDER_SHARED_TYPES_H
+#define CLRENDER_SHARED_TYPES_H
+
+#ifdef __OPENCL_C_VERSION__
+#define CLR_FLOAT4 float4
+#define CLR_INT4 int4
+#define CLR_INT int
+#define CLR_FLOAT float
+#else
+#include <cstdint>
+namespace clrender::detail {
+struct alignas(16) Float4 {
+  float x, y, z, w;
+};
+struct alignas(16) Int4 {
+  std::int32_t x, y, z, w;
+};
+#define CLR_FLOAT4 Float4
+#define CLR_INT4 Int4
+#define CLR_INT std::int32_t
+#define CLR_FLOAT float
+#endif
+
+/* Values of the FIELD build option: where samples come from. */
+#define CLR_FIELD_GRID 0
+#define CLR_FIELD_COULOMB 1
+#define CLR_FIELD_MARSCHNER_LOBB 2
+#define CLR_FIELD_HYDROGEN 3
+#define CLR_FIELD_SPHERE 4
+#define CLR_FIELD_RAMP 5
+
+#define CLR_PROJECTION_PERSPECTIVE 0
+#define CLR_PROJECTION_ORTHOGRAPHIC 1
+
+/* Per-launch parameters of the ray-march kernel. World-space camera frame
+ * (see clrender::RayFrame), the volume's placement, the transfer-function
+ * domain and the sampling. */
+typedef struct {
+  CLR_FLOAT4 eye;         /* world */
+  CLR_FLOAT4 forward;     /* world, unit */
+  CLR_FLOAT4 right;       /* world, carries the image half-width */
+  CLR_FLOAT4 up;          /* world, carries the image half-height */
+  CLR_FLOAT4 origin;      /* world position of voxel (0,0,0) */
+  CLR_FLOAT4 inv_spacing; /* voxels per world unit, per axis */
+  CLR_FLOAT4 field_lo;    /* procedural fields: native coordinates of voxel 0 */
+  CLR_FLOAT4 field_step;  /* procedural fields: native units per voxel */
+  CLR_INT4 dims;          /* voxels per axis */
+  CLR_FLOAT value_lo;     /* transfer-function domain start, data units */
+  CLR_FLOAT value_scale;  /* 1 / (domain end - domain start) */
+  CLR_FLOAT step_world;   /* sampling distance d, world units */
+  CLR_FLOAT termination_opacity;
+  CLR_INT width;
+  CLR_INT height;
+  CLR_INT projection;
+  CLR_INT tf_size;        /* entries of the 1D transfer-function table */
+} RenderParams;
+
+#ifndef __OPENCL_C_VERSION__
+}  // namespace clrender::detail
+#endif
+
+#endif

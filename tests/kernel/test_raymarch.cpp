@@ -1,0 +1,142 @@
+// OpenCL ray marching against the double-precision CPU reference (rung 3 of
+// the oracle ladder), for every field, storage, integral and projection.
+#include <clrender/renderer.hpp>
+
+#include <cstring>
+#include <tuple>
+
+#include <gtest/gtest.h>
+
+#include "device_fixture.hpp"
+#include "image_compare.hpp"
+
+using namespace clrender;
+
+namespace {
+
+TransferFunction test_tf(FieldKind kind) {
+  // Narrow-ish features so the comparison is not only of smooth haze.
+  std::vector<ColorPoint> colors = {{0.0, {0.1, 0.2, 0.9}}, {0.5, {0.9, 0.9, 0.2}},
+                                    {1.0, {0.9, 0.1, 0.1}}};
+  if (kind == FieldKind::Coulomb || kind == FieldKind::Hydrogen) {
+    // Values of interest are near the low end of these fields' ranges.
+    return TransferFunction(colors, {{0.0, 0.0}, {0.05, 6.0}, {0.2, 2.0}, {0.3, 0.0}});
+  }
+  return TransferFunction(colors, {{0.0, 0.0}, {0.4, 0.0}, {0.5, 8.0}, {0.6, 1.0}, {1.0, 3.0}});
+}
+
+}  // namespace
+
+using RaymarchCase = std::tuple<FieldKind, FieldEvaluation, Integral, Projection>;
+
+class RaymarchVsReference : public ::testing::TestWithParam<RaymarchCase> {};
+
+TEST_P(RaymarchVsReference, AgreesWithinTolerance) {
+  const auto [kind, eval, integral, projection] = GetParam();
+  const Volume volume = Volume::from_field(ProceduralField{kind}, 40);
+  const TransferFunction tf = test_tf(kind);
+  Camera camera;
+  camera.projection = projection;
+  camera.azimuth_deg = 25.0;
+  camera.elevation_deg = 15.0;
+  RenderSettings settings;
+  settings.width = settings.height = 40;
+  settings.field_evaluation = eval;
+  settings.integral = integral;
+  settings.termination_opacity = 1.0;
+  if (integral == Integral::Standard && kind == FieldKind::Hydrogen) {
+    // tau_p is per world unit; the hydrogen domain is 40 units wide.
+    settings.step_voxels = 0.5;
+  }
+
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(tf);
+  const Image gpu = renderer.render(camera, settings);
+  const Image ref = render_reference(volume, tf, camera, settings);
+
+  ASSERT_GT(test::max_alpha(ref), 0.05) << "test scene is blank";
+  // Measured on PoCL: max |diff| below 1e-4, mean below 1e-6 (float
+  // positions and the 4096-entry table against double and the exact
+  // piecewise-linear function).
+  const test::Difference d = test::compare(gpu, ref, 2e-4);
+  EXPECT_LT(d.max_abs, 5e-4) << d.describe();
+  EXPECT_LT(d.mean_abs, 5e-6) << d.describe();
+  EXPECT_LT(d.fail_fraction, 0.005) << d.describe();
+  EXPECT_GT(renderer.last_stats().samples, 0u);
+  RecordProperty("difference", d.describe());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Fields, RaymarchVsReference,
+    ::testing::Combine(::testing::Values(FieldKind::Coulomb, FieldKind::MarschnerLobb,
+                                         FieldKind::Hydrogen, FieldKind::Sphere),
+                       ::testing::Values(FieldEvaluation::Grid, FieldEvaluation::Analytic),
+                       ::testing::Values(Integral::ScaleInvariant, Integral::Standard),
+                       ::testing::Values(Projection::Perspective)));
+
+INSTANTIATE_TEST_SUITE_P(
+    Orthographic, RaymarchVsReference,
+    ::testing::Combine(::testing::Values(FieldKind::MarschnerLobb),
+                       ::testing::Values(FieldEvaluation::Grid),
+                       ::testing::Values(Integral::ScaleInvariant, Integral::Standard),
+                       ::testing::Values(Projection::Orthographic)));
+
+TEST(RaymarchVoxelTypes, IntegerVolumesMatchTheReference) {
+  // A uint16, int16 and uint8 version of the same data.
+  const glm::ivec3 dims(24, 20, 18);
+  const ProceduralField field{FieldKind::MarschnerLobb};
+  for (VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::UInt16}) {
+    std::vector<std::byte> bytes(std::size_t(dims.x) * dims.y * dims.z * voxel_size(type));
+    std::size_t n = 0;
+    for (int k = 0; k < dims.z; ++k)
+      for (int j = 0; j < dims.y; ++j)
+        for (int i = 0; i < dims.x; ++i, ++n) {
+          const glm::dvec3 p = -1.0 + 2.0 * glm::dvec3(i, j, k) / glm::dvec3(dims - 1);
+          const double s = field.value(p);
+          if (type == VoxelType::UInt8) {
+            bytes[n] = std::byte(std::uint8_t(s * 255.0));
+          } else {
+            const std::int32_t q = type == VoxelType::Int16 ? std::int32_t(s * 20000.0 - 10000.0)
+                                                            : std::int32_t(s * 60000.0);
+            const std::uint16_t u = std::uint16_t(q);
+            std::memcpy(&bytes[n * 2], &u, 2);
+          }
+        }
+    const Volume volume(dims, {0.5, 0.6, 0.7}, {3, -2, 1}, type, bytes);
+    const TransferFunction tf = test_tf(FieldKind::MarschnerLobb);
+    Camera camera;
+    camera.azimuth_deg = -40.0;
+    RenderSettings settings;
+    settings.width = settings.height = 32;
+    settings.termination_opacity = 1.0;
+    Renderer renderer(test::shared_device());
+    renderer.set_volume(volume);
+    renderer.set_transfer_function(tf);
+    const Image gpu = renderer.render(camera, settings);
+    const Image ref = render_reference(volume, tf, camera, settings);
+    ASSERT_GT(test::max_alpha(ref), 0.05);
+    const test::Difference d = test::compare(gpu, ref, 2e-4);
+    EXPECT_LT(d.max_abs, 5e-4) << to_string(type) << ": " << d.describe();
+    EXPECT_LT(d.mean_abs, 5e-6) << to_string(type) << ": " << d.describe();
+  }
+}
+
+TEST(RaymarchTermination, StopsEarlyAndStaysWithinTheThreshold) {
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Sphere}, 32);
+  const TransferFunction tf = TransferFunction::constant({1, 1, 1}, 40.0);
+  Camera camera;
+  RenderSettings settings;
+  settings.width = settings.height = 24;
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(tf);
+  settings.termination_opacity = 1.0;
+  const Image full = renderer.render(camera, settings);
+  const auto full_samples = renderer.last_stats().samples;
+  settings.termination_opacity = 0.95;
+  const Image early = renderer.render(camera, settings);
+  EXPECT_LT(renderer.last_stats().samples, full_samples / 2);
+  const test::Difference d = test::compare(early, full);
+  EXPECT_LT(d.max_abs, 0.05 + 1e-6) << d.describe();  // at most the remaining 1 - 0.95
+}

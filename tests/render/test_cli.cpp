@@ -1,0 +1,113 @@
+// The clrender command: bad input gets one clear line and a non-zero exit,
+// and never leaves an output file behind.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int exit_code;
+  std::string stderr_text;
+};
+
+Result run_cli(const std::string& args) {
+  const fs::path err = fs::temp_directory_path() / ("clrender_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(CLRENDER_CLI_PATH) + " " + args + " >/dev/null 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(err);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  fs::remove(err);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("clrender_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string out(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+void expect_one_line_error(const Result& r, const std::string& must_contain) {
+  EXPECT_NE(r.exit_code, 0);
+  ASSERT_FALSE(r.stderr_text.empty());
+  EXPECT_EQ(r.stderr_text.find('\n'), r.stderr_text.size() - 1) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find(must_contain), std::string::npos) << r.stderr_text;
+}
+
+}  // namespace
+
+TEST_F(Cli, RendersTheDefaultSceneToPngAndExr) {
+  for (const char* name : {"a.png", "a.exr"}) {
+    const Result r = run_cli("--size 32x24 -o " + out(name));
+    EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+    EXPECT_TRUE(fs::exists(out(name)));
+  }
+}
+
+TEST_F(Cli, FramesPrintsTimingJson) {
+  const std::string json = out("t.json");
+  const std::string cmd = std::string(CLRENDER_CLI_PATH) + " --size 16x16 --frames 2 > " + json;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(json);
+  std::string line;
+  std::getline(in, line);
+  for (const char* key : {"\"frames\"", "\"render_ms_median\"", "\"render_ms_min\"", "\"samples\"",
+                          "\"msamples_per_s\"", "\"device\""}) {
+    EXPECT_NE(line.find(key), std::string::npos) << key << " missing from " << line;
+  }
+}
+
+TEST_F(Cli, UnknownFlag) {
+  expect_one_line_error(run_cli("--no-such-flag -o " + out("x.png")), "no-such-flag");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, MissingVolumeFile) {
+  expect_one_line_error(run_cli("--volume /nonexistent/v.nrrd -o " + out("x.png")), "v.nrrd");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, MissingTransferFunctionFile) {
+  expect_one_line_error(run_cli("--tf /nonexistent/tf.json -o " + out("x.png")), "tf.json");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, BadValues) {
+  expect_one_line_error(run_cli("--integral magic -o " + out("x.png")), "magic");
+  expect_one_line_error(run_cli("--size 12by4 -o " + out("x.png")), "12by4");
+  expect_one_line_error(run_cli("--volume builtin:teapot -o " + out("x.png")), "teapot");
+  expect_one_line_error(run_cli("--volume builtin:ramp:x7 -o " + out("x.png")), "x7");
+  expect_one_line_error(run_cli("--step -1 -o " + out("x.png")), "step");
+  expect_one_line_error(run_cli("--zoom 0 -o " + out("x.png")), "zoom");
+  expect_one_line_error(run_cli("--background 2,0,0 -o " + out("x.png")), "background");
+  expect_one_line_error(run_cli("--spacing-scale -3 -o " + out("x.png")), "scale");
+  expect_one_line_error(run_cli("--eye 1,2 -o " + out("x.png")), "eye");
+  expect_one_line_error(run_cli("--device no-such-device -o " + out("x.png")), "no-such-device");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, UnsupportedOrUnwritableOutput) {
+  expect_one_line_error(run_cli("--size 8x8 -o " + out("x.bmpx")), "x.bmpx");
+  expect_one_line_error(run_cli("--size 8x8 -o " + out("no/such/dir/x.png")), "x.png");
+}
+
+TEST_F(Cli, ListDevicesNamesAtLeastOneDevice) {
+  const std::string txt = out("devices.txt");
+  ASSERT_EQ(std::system((std::string(CLRENDER_CLI_PATH) + " --list-devices > " + txt).c_str()), 0);
+  std::ifstream in(txt);
+  std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find(" / "), std::string::npos) << all;
+}

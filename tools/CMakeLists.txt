@@ -1,0 +1,10 @@
+add_executable(clrender_cli clrender/main.cpp)
+set_target_properties(clrender_cli PROPERTIES OUTPUT_NAME clrender)
+target_link_libraries(clrender_cli PRIVATE clrender CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+if(CLRENDER_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB CLRENDER_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  add_executable(clrender_bench ${CLRENDER_BENCH_SOURCES})
+  target_link_libraries(clrender_bench PRIVATE clrender benchmark::benchmark)
+endif()

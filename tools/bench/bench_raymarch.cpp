@@ -1,0 +1,107 @@
+// Kernel microbenchmarks: ray marching timed from OpenCL profiling events
+// (the renderer's RenderStats) after a warm-up, rates in samples per second.
+//   clrender_bench --benchmark_out=bench.json --benchmark_out_format=json
+// CLRENDER_BENCH_SIZE=WxH overrides the image size (default 512x512).
+#include <clrender/renderer.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <memory>
+
+#include <benchmark/benchmark.h>
+
+using namespace clrender;
+
+namespace {
+
+Device& device() {
+  static Device d;
+  return d;
+}
+
+// Marschner–Lobb sampled onto an n^3 grid, stored as `type`.
+const Volume& volume(int n, VoxelType type) {
+  static std::map<std::pair<int, VoxelType>, std::unique_ptr<Volume>> cache;
+  auto& slot = cache[{n, type}];
+  if (!slot) {
+    const Volume f = Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, n);
+    if (type == VoxelType::Float32) {
+      slot = std::make_unique<Volume>(f);
+    } else {
+      const double lo = f.value_min(), hi = f.value_max();
+      const double top = type == VoxelType::UInt8 ? 255.0 : 65535.0;
+      std::vector<std::byte> bytes(f.voxel_count() * voxel_size(type));
+      std::size_t idx = 0;
+      for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+          for (int i = 0; i < n; ++i, ++idx) {
+            const double q = (f.voxel(i, j, k) - lo) / (hi - lo) * top + 0.5;
+            if (type == VoxelType::UInt8) {
+              bytes[idx] = std::byte(std::uint8_t(q));
+            } else {
+              const std::uint16_t v = std::uint16_t(q);
+              std::memcpy(&bytes[idx * 2], &v, 2);
+            }
+          }
+      slot = std::make_unique<Volume>(f.dims(), f.spacing(), f.origin(), type, std::move(bytes));
+    }
+  }
+  return *slot;
+}
+
+void image_size(RenderSettings& s) {
+  s.width = s.height = 512;
+  if (const char* e = std::getenv("CLRENDER_BENCH_SIZE")) std::sscanf(e, "%dx%d", &s.width, &s.height);
+}
+
+// A narrow shell around the isovalue 0.5 with a soft tail: the scene of the
+// paper's Figure 8 and of the VTK comparison.
+TransferFunction bench_tf() {
+  return TransferFunction({{0.0, {0.9, 0.9, 0.9}}, {1.0, {1.0, 0.5, 0.2}}},
+                          {{0.0, 0.0}, {0.4, 0.0}, {0.5, 20.0}, {0.6, 0.0}, {1.0, 0.0}});
+}
+
+void BM_Raymarch(benchmark::State& state, Integral integral, VoxelType type,
+                 FieldEvaluation eval) {
+  const int n = int(state.range(0));
+  RenderSettings settings;
+  image_size(settings);
+  settings.integral = integral;
+  settings.field_evaluation = eval;
+  Renderer renderer(device());
+  renderer.set_volume(eval == FieldEvaluation::Analytic
+                          ? Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, n)
+                          : volume(n, type));
+  renderer.set_transfer_function(bench_tf());
+  Camera camera;
+  camera.azimuth_deg = 30.0;
+  camera.elevation_deg = 20.0;
+  renderer.render(camera, settings);  // warm-up: program build, uploads
+  std::uint64_t samples = 0;
+  for (auto _ : state) {
+    renderer.render(camera, settings);
+    state.SetIterationTime(renderer.last_stats().kernel_ms * 1e-3);
+    samples += renderer.last_stats().samples;
+  }
+  state.SetItemsProcessed(std::int64_t(samples));
+  state.counters["rays"] = double(settings.width) * settings.height;
+  state.counters["samples_per_frame"] = double(samples) / double(state.iterations());
+  state.SetLabel(device().info().device_name);
+}
+
+}  // namespace
+
+#define CLR_RAYMARCH(name, integral, type, eval)                                        \
+  BENCHMARK_CAPTURE(BM_Raymarch, name, integral, type, eval)                            \
+      ->ArgName("n")->Arg(128)->Arg(256)->UseManualTime()->Unit(benchmark::kMillisecond) \
+      ->MinTime(1.0)
+
+CLR_RAYMARCH(post_scale_invariant_float32, Integral::ScaleInvariant, VoxelType::Float32, FieldEvaluation::Grid);
+CLR_RAYMARCH(post_scale_invariant_uint16, Integral::ScaleInvariant, VoxelType::UInt16, FieldEvaluation::Grid);
+CLR_RAYMARCH(post_scale_invariant_uint8, Integral::ScaleInvariant, VoxelType::UInt8, FieldEvaluation::Grid);
+CLR_RAYMARCH(post_standard_uint16, Integral::Standard, VoxelType::UInt16, FieldEvaluation::Grid);
+CLR_RAYMARCH(post_scale_invariant_analytic, Integral::ScaleInvariant, VoxelType::Float32, FieldEvaluation::Analytic);
+
+BENCHMARK_MAIN();

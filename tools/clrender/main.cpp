@@ -1,0 +1,255 @@
+// clrender: render a volume with the scale-invariant or the standard volume
+// rendering integral. `clrender --help` lists the flags.
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
+#include <clrender/renderer.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+using namespace clrender;
+
+namespace {
+
+struct Options {
+  std::string volume = "builtin:coulomb";
+  std::string tf_path;
+  std::string integral = "scale-invariant";
+  std::string classification = "post";
+  std::string field = "grid";
+  double step = 0.5;
+  std::string size = "512x512";
+  std::string projection = "perspective";
+  double azimuth = 0.0, elevation = 0.0, zoom = 1.0, fov = 30.0;
+  std::vector<double> eye, look_at, up;
+  double spacing_scale = 1.0;
+  std::string background;
+  std::string device;
+  std::string device_type;
+  bool list_devices = false;
+  std::string output = "clrender.png";
+  bool output_given = false;
+  int frames = 0;
+  double termination = 0.99;
+};
+
+constexpr int kDefaultBuiltinGrid = 128;
+
+Volume load_volume(const std::string& spec) {
+  const std::string prefix = "builtin:";
+  if (spec.rfind(prefix, 0) != 0) return read_volume(spec);
+  std::string rest = spec.substr(prefix.size());
+  int n = kDefaultBuiltinGrid;
+  if (auto colon = rest.find(':'); colon != std::string::npos) {
+    const std::string count = rest.substr(colon + 1);
+    std::size_t used = 0;
+    try {
+      n = std::stoi(count, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != count.size()) {
+      throw InputError("--volume " + spec + ": grid size '" + count + "' is not an integer");
+    }
+    rest = rest.substr(0, colon);
+  }
+  return Volume::from_field(ProceduralField::from_name(rest), n);
+}
+
+void parse_size(const std::string& text, int& w, int& h) {
+  int consumed = 0;
+  if (std::sscanf(text.c_str(), "%dx%d%n", &w, &h, &consumed) != 2 ||
+      consumed != int(text.size()) || w < 1 || h < 1) {
+    throw InputError("--size: '" + text + "' is not WIDTHxHEIGHT with positive integers");
+  }
+}
+
+glm::dvec3 vec3_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+
+std::optional<glm::dvec4> parse_background(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  std::vector<double> c;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t comma = text.find(',', start);
+    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !(value >= 0.0 && value <= 1.0)) {
+      throw InputError("--background: '" + text + "' is not R,G,B[,A] with values in [0, 1]");
+    }
+    c.push_back(value);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (c.size() != 3 && c.size() != 4) {
+    throw InputError("--background: '" + text + "' needs 3 or 4 values");
+  }
+  return glm::dvec4(c[0], c[1], c[2], c.size() == 4 ? c[3] : 1.0);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int run(const Options& o) {
+  if (o.list_devices) {
+    const auto devices = list_devices();
+    if (devices.empty()) std::cout << "no OpenCL platform found\n";
+    for (const DeviceInfo& d : devices) {
+      std::cout << d.platform_index << "." << d.device_index << "  " << d.platform_name << " / "
+                << d.device_name << "  (" << d.type << ", " << d.version << ", "
+                << d.compute_units << " compute units, " << (d.global_mem_bytes >> 20)
+                << " MiB)\n";
+    }
+    return 0;
+  }
+
+  RenderSettings settings;
+  parse_size(o.size, settings.width, settings.height);
+  settings.integral = parse_integral(o.integral);
+  settings.classification = parse_classification(o.classification);
+  if (settings.classification == Classification::Preintegrated) {
+    throw InputError("--classification preintegrated is not available yet (use post)");
+  }
+  settings.field_evaluation = parse_field_evaluation(o.field);
+  settings.step_voxels = o.step;
+  settings.termination_opacity = o.termination;
+  settings.validate();
+
+  Camera camera;
+  if (o.projection == "perspective") {
+    camera.projection = Projection::Perspective;
+  } else if (o.projection == "orthographic") {
+    camera.projection = Projection::Orthographic;
+  } else {
+    throw InputError("--projection: '" + o.projection + "' is not one of perspective, orthographic");
+  }
+  camera.azimuth_deg = o.azimuth;
+  camera.elevation_deg = o.elevation;
+  camera.zoom = o.zoom;
+  camera.fov_deg = o.fov;
+  if (!o.eye.empty() || !o.look_at.empty()) {
+    if (o.eye.empty() || o.look_at.empty()) {
+      throw InputError("--eye and --look-at must be given together");
+    }
+    camera.explicit_eye = true;
+    camera.eye = vec3_of(o.eye);
+    camera.look_at = vec3_of(o.look_at);
+    if (!o.up.empty()) camera.up = vec3_of(o.up);
+  }
+  camera.validate();
+  const std::optional<glm::dvec4> background = parse_background(o.background);
+
+  Volume volume = load_volume(o.volume);
+  if (o.spacing_scale != 1.0) volume = volume.scaled(o.spacing_scale);
+  const TransferFunction tf =
+      o.tf_path.empty() ? TransferFunction::default_for_volume() : read_transfer_function(o.tf_path);
+  // Timing runs write an image only when asked to.
+  const bool write_output = o.frames == 0 || o.output_given;
+  if (write_output) check_image_path(o.output);
+
+  Device device(DeviceSelector{o.device, o.device_type});
+  Renderer renderer(device);
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(tf);
+
+  Image image = renderer.render(camera, settings);  // also warms the program cache
+  if (o.frames > 0) {
+    std::vector<double> kernel_ms, wall_ms;
+    for (int f = 0; f < o.frames; ++f) {
+      const auto t0 = std::chrono::steady_clock::now();
+      image = renderer.render(camera, settings);
+      const auto t1 = std::chrono::steady_clock::now();
+      kernel_ms.push_back(renderer.last_stats().kernel_ms);
+      wall_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
+    const double med = median(kernel_ms);
+    const auto samples = renderer.last_stats().samples;
+    nlohmann::json j = {{"frames", o.frames},
+                        {"render_ms_median", med},
+                        {"render_ms_min", *std::min_element(kernel_ms.begin(), kernel_ms.end())},
+                        {"wall_ms_median", median(wall_ms)},
+                        {"samples", samples},
+                        {"msamples_per_s", double(samples) / (med * 1e3)},
+                        {"device", device.description()},
+                        {"width", settings.width},
+                        {"height", settings.height},
+                        {"integral", to_string(settings.integral)},
+                        {"classification", to_string(settings.classification)},
+                        {"volume", o.volume}};
+    std::cout << j.dump() << std::endl;
+  }
+  if (write_output) write_image(o.output, image, background);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL"};
+  app.add_option("--volume", o.volume, "volume file (.nrrd, .nhdr) or builtin:NAME[:N] (" +
+                                           std::string("coulomb, marschner-lobb, hydrogen, sphere, ramp)"))
+      ->capture_default_str();
+  app.add_option("--tf", o.tf_path, "transfer-function JSON file");
+  app.add_option("--integral", o.integral, "scale-invariant | standard")->capture_default_str();
+  app.add_option("--classification", o.classification, "post")->capture_default_str();
+  app.add_option("--field", o.field,
+                 "grid | analytic: sample a built-in field's grid, or evaluate it in the kernel")
+      ->capture_default_str();
+  app.add_option("--step", o.step, "sampling distance in voxels")->capture_default_str();
+  app.add_option("--size", o.size, "image size WxH")->capture_default_str();
+  app.add_option("--termination", o.termination, "early ray termination opacity (1 = off)")
+      ->capture_default_str();
+  app.add_option("--projection", o.projection, "perspective | orthographic")->capture_default_str();
+  app.add_option("--azimuth", o.azimuth, "orbit azimuth, degrees")->capture_default_str();
+  app.add_option("--elevation", o.elevation, "orbit elevation, degrees")->capture_default_str();
+  app.add_option("--zoom", o.zoom, "zoom factor")->capture_default_str();
+  app.add_option("--fov", o.fov, "vertical field of view, degrees")->capture_default_str();
+  app.add_option("--eye", o.eye, "explicit eye X,Y,Z (world)")->delimiter(',')->expected(3);
+  app.add_option("--look-at", o.look_at, "explicit look-at X,Y,Z")->delimiter(',')->expected(3);
+  app.add_option("--up", o.up, "explicit up X,Y,Z")->delimiter(',')->expected(3);
+  app.add_option("--spacing-scale", o.spacing_scale,
+                 "multiply spacing and origin by K (the same data, K times larger)")
+      ->capture_default_str();
+  app.add_option("--background", o.background, "composite PNG output over R,G,B[,A]");
+  app.add_option("--device", o.device, "OpenCL device name substring (env CLRENDER_DEVICE)");
+  app.add_option("--device-type", o.device_type, "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)");
+  app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit");
+  CLI::Option* output =
+      app.add_option("-o,--output", o.output, "output image (.png, .exr, .tif)")->capture_default_str();
+  app.add_option("--frames", o.frames, "render N timed frames and print a JSON line")
+      ->check(CLI::NonNegativeNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "clrender: " << e.what() << " (see --help)" << std::endl;
+    return 2;
+  }
+  o.output_given = output->count() > 0;
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    std::string msg = e.what();
+    std::cerr << "clrender: " << msg << std::endl;
+    return 1;
+  }
+}
