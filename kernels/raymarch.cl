@@ -25,7 +25,7 @@
 
 /* Entry and exit distances of the ray o + x u with the box [0, dims - 1]
  * (index space; x is world length). Returns 0 when the ray misses. */
-inline int clip_to_box(float3 o, float3 u, int4 dims, float* x_near, float* x_far) {
+CLR_INLINE int clip_to_box(float3 o, float3 u, int4 dims, float* x_near, float* x_far) {
   float3 hi = convert_float3(dims.xyz - 1);
   /* Axis-parallel rays: a tiny direction keeps the slab test finite. */
   float3 safe_u = select(u, copysign((float3)(1e-30f), u), fabs(u) < 1e-30f);

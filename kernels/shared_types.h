@@ -25,6 +25,11 @@ struct alignas(16) Int4 {
 #define CLR_FLOAT float
 #endif
 
+#ifdef __OPENCL_C_VERSION__
+/* Helpers are always inlined: PoCL otherwise may keep calls and spill. */
+#define CLR_INLINE inline __attribute__((always_inline))
+#endif
+
 /* Values of the FIELD build option: where samples come from. */
 #define CLR_FIELD_GRID 0
 #define CLR_FIELD_COULOMB 1

@@ -68,7 +68,9 @@ const cl::Program& ProgramCache::get(const std::string& file, const std::string&
   const std::string source = flattened_source(file);
   cl::Program program = cl_call("clCreateProgramWithSource",
                                 [&] { return cl::Program(context_, source); });
-  const std::string full_options = "-cl-std=CL1.2 " + options;
+  std::string full_options = "-cl-std=CL1.2 " + options;
+  // For kernel experiments: extra options for every program.
+  if (const char* extra = std::getenv("CLRENDER_CL_OPTIONS")) full_options += std::string(" ") + extra;
   try {
     program.build({device_}, full_options.c_str());
   } catch (const cl::Error& e) {

@@ -1,8 +1,6 @@
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
 
-#include <cstdio>
-#include <cstdlib>
 #include <optional>
 
 #include "cl/device_impl.hpp"
@@ -48,16 +46,6 @@ struct RendererImpl {
 
 }  // namespace detail
 
-namespace {
-cl::NDRange local_range(const RenderSettings&) {
-  if (const char* e = std::getenv("CLRENDER_LOCAL")) {
-    int x = 0, y = 0;
-    if (std::sscanf(e, "%dx%d", &x, &y) == 2) return cl::NDRange(x, y);
-  }
-  return cl::NullRange;
-}
-}  // namespace
-
 Renderer::Renderer(Device& device) : impl_(std::make_unique<detail::RendererImpl>(device.impl())) {}
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
@@ -66,6 +54,11 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 void Renderer::set_volume(const Volume& volume) {
   auto& r = *impl_;
   const std::size_t bytes = volume.bytes().size();
+  if (volume.voxel_count() >= (std::size_t(1) << 31)) {
+    // The kernels index voxels with 32-bit offsets.
+    throw InputError("volume of " + std::to_string(volume.voxel_count()) +
+                     " voxels is too large (at most 2^31 - 1)");
+  }
   if (bytes > r.dev->info.max_alloc_bytes) {
     throw DeviceError("volume of " + std::to_string(bytes) + " bytes exceeds the device's "
                       "largest allocation (" + std::to_string(r.dev->info.max_alloc_bytes) +
@@ -108,7 +101,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     kernel.setArg(4, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
         kernel, cl::NullRange, cl::NDRange(std::size_t(settings.width), std::size_t(settings.height)),
-        local_range(settings), nullptr, &done);
+        cl::NullRange, nullptr, &done);
   });
   Image image(settings.width, settings.height);
   std::vector<cl_uint> counts(pixels);
