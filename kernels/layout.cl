@@ -12,4 +12,6 @@ __kernel void render_params_layout(__global int* out) {
   out[4] = CLR_OFFSET(RenderParams, termination_opacity);
   out[5] = CLR_OFFSET(RenderParams, width);
   out[6] = CLR_OFFSET(RenderParams, tf_size);
+  out[7] = CLR_OFFSET(RenderParams, table_size);
+  out[8] = CLR_OFFSET(RenderParams, table_depth);
 }

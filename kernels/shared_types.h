@@ -62,6 +62,10 @@ typedef struct {
   CLR_INT height;
   CLR_INT projection;
   CLR_INT tf_size;        /* entries of the 1D transfer-function table */
+  CLR_INT table_size;     /* n of the n x n pre-integration table(s) */
+  CLR_INT table_depth;    /* slices of the standard 3D table (length 0 .. d) */
+  CLR_INT pad0;
+  CLR_INT pad1;
 } RenderParams;
 
 #ifndef __OPENCL_C_VERSION__

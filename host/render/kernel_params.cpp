@@ -49,6 +49,11 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   o += std::string(" -DVOXEL_T=") + voxel_c_type(volume.type());
   o += std::string(" -DINTEGRAL_SCALE_INVARIANT=") +
        (settings.integral == Integral::ScaleInvariant ? "1" : "0");
+  o += std::string(" -DCLASSIFICATION_PREINTEGRATED=") +
+       (settings.classification == Classification::Preintegrated ? "1" : "0");
+  if (settings.integral == Integral::Standard && settings.standard_always_3d) {
+    o += " -DSTANDARD_ALWAYS_3D=1";
+  }
   return o;
 }
 
@@ -80,6 +85,8 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   p.projection = frame.projection == Projection::Perspective ? CLR_PROJECTION_PERSPECTIVE
                                                              : CLR_PROJECTION_ORTHOGRAPHIC;
   p.tf_size = settings.tf_table_size;
+  p.table_size = settings.table_size;
+  p.table_depth = settings.table_depth;
   return p;
 }
 
@@ -90,6 +97,29 @@ std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n
     table[std::size_t(i)] = f4(tf.color(x), tf.attenuation(x));
   }
   return table;
+}
+
+TransferFunction effective_transfer_function(const TransferFunction& tf, const Volume& volume,
+                                             const RenderSettings& settings) {
+  if (settings.integral == Integral::ScaleInvariant || tf.isosurfaces().empty()) return tf;
+  const auto [lo, hi] = tf.domain_or(volume.value_min(), volume.value_max());
+  return tf.with_isosurface_peaks(settings.iso_peak_width, lo, hi);
+}
+
+std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume) {
+  const auto [lo, hi] = tf.domain_or(volume.value_min(), volume.value_max());
+  std::vector<Isosurface> isos;
+  for (const Isosurface& iso : tf.isosurfaces()) {
+    if (iso.opacity > 0.0) isos.push_back(iso);  // opacity 0 is a no-op
+  }
+  std::sort(isos.begin(), isos.end(),
+            [](const Isosurface& a, const Isosurface& b) { return a.value < b.value; });
+  std::vector<Float4> block;
+  for (const Isosurface& iso : isos) {
+    block.push_back({float((iso.value - lo) / (hi - lo)), float(iso.opacity), 0.0f, 0.0f});
+    block.push_back(f4(iso.rgb));
+  }
+  return block;
 }
 
 }  // namespace clrender::detail

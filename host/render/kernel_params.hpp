@@ -20,7 +20,9 @@ static_assert(offsetof(RenderParams, value_lo) == 144);
 static_assert(offsetof(RenderParams, termination_opacity) == 156);
 static_assert(offsetof(RenderParams, width) == 160);
 static_assert(offsetof(RenderParams, tf_size) == 172);
-static_assert(sizeof(RenderParams) == 176);
+static_assert(offsetof(RenderParams, table_size) == 176);
+static_assert(offsetof(RenderParams, table_depth) == 180);
+static_assert(sizeof(RenderParams) == 192);
 
 /// Fills the kernel parameters for one render.
 RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,
@@ -29,6 +31,15 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
 /// The transfer function sampled at n evenly spaced normalised positions
 /// (r, g, b, attenuation), for linear interpolation on the device.
 std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n);
+
+/// The transfer function the kernels see: under the standard integral the
+/// isosurfaces become attenuation peaks (RenderSettings::iso_peak_width).
+TransferFunction effective_transfer_function(const TransferFunction& tf, const Volume& volume,
+                                             const RenderSettings& settings);
+
+/// Isosurfaces for the kernel, sorted by value, opacity-0 ones dropped:
+/// (normalised value, opacity, 0, 0), (r, g, b, 0) per isosurface.
+std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume);
 
 /// The FIELD build option for a volume under the given settings.
 int field_option(const Volume& volume, const RenderSettings& settings);

@@ -1,35 +1,105 @@
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
 
+#include <functional>
 #include <optional>
+#include <tuple>
 
 #include "cl/device_impl.hpp"
 #include "render/kernel_params.hpp"
+#include "render/preintegration.hpp"
 
 namespace clrender {
 namespace detail {
+
+// What a pre-integration table was built from; a table is rebuilt only when
+// this changes. The scale-invariant table depends on the transfer function
+// and n alone; the standard one also on the step (the paper's point).
+struct TableKey {
+  std::uint64_t tf_version = 0;
+  Integral integral = Integral::ScaleInvariant;
+  int n = 0, depth = 0;
+  double step = 0.0, peak_width = 0.0, lo = 0.0, hi = 0.0;
+  bool operator==(const TableKey& o) const {
+    return std::tie(tf_version, integral, n, depth, step, peak_width, lo, hi) ==
+           std::tie(o.tf_version, o.integral, o.n, o.depth, o.step, o.peak_width, o.lo, o.hi);
+  }
+};
 
 struct RendererImpl {
   DeviceImpl* dev;
   std::optional<Volume> volume;
   std::optional<TransferFunction> tf;
+  std::uint64_t tf_version = 0;
   cl::Buffer volume_buffer;
-  cl::Buffer tf_buffer;
-  int tf_buffer_size = 0;  // entries in tf_buffer; 0 when stale
+  cl::Buffer tf_buffer, iso_buffer, table_buffer, dummy_buffer;
+  TableKey tf_key, iso_key, table_key;  // what each buffer holds
+  int iso_count = 0;
   cl::Buffer image_buffer, count_buffer;
   std::size_t pixel_capacity = 0;
   RenderStats stats;
 
-  explicit RendererImpl(DeviceImpl& d) : dev(&d) {}
+  explicit RendererImpl(DeviceImpl& d) : dev(&d) {
+    const Float4 zero{};
+    dummy_buffer = make_buffer(dev->context, &zero, sizeof(zero), "clCreateBuffer (dummy)");
+  }
 
-  void ensure_tf_table(int n) {
-    if (tf_buffer_size == n) return;
-    const std::vector<Float4> table = resample_transfer_function(*tf, n);
-    tf_buffer = cl_call("clCreateBuffer (transfer function)", [&] {
-      return cl::Buffer(dev->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                        table.size() * sizeof(Float4), const_cast<Float4*>(table.data()));
-    });
-    tf_buffer_size = n;
+  TableKey key_for(const RenderSettings& s) const {
+    TableKey k;
+    k.tf_version = tf_version;
+    k.integral = s.integral;
+    k.n = s.table_size;
+    k.depth = s.table_depth;
+    const auto [lo, hi] = tf->domain_or(volume->value_min(), volume->value_max());
+    k.lo = lo;
+    k.hi = hi;
+    if (s.integral == Integral::Standard) {
+      k.step = step_world(*volume, s);
+      k.peak_width = s.iso_peak_width;
+    }
+    return k;
+  }
+
+  // The 1D table and the isosurfaces depend on fewer inputs than the 2D/3D
+  // tables: their keys leave the rest at zero.
+  void ensure_tf_table(const std::function<const TransferFunction&()>& effective,
+                       const RenderSettings& s, TableKey key) {
+    key.n = s.tf_table_size;
+    key.depth = 0;
+    key.step = 0.0;
+    if (tf_buffer() && tf_key == key) return;
+    const std::vector<Float4> table = resample_transfer_function(effective(), s.tf_table_size);
+    tf_buffer = make_buffer(dev->context, table.data(), table.size() * sizeof(Float4),
+                            "clCreateBuffer (transfer function)");
+    tf_key = key;
+  }
+
+  void ensure_isosurfaces(const RenderSettings& s, TableKey key) {
+    key.n = key.depth = 0;
+    key.step = key.peak_width = 0.0;
+    if (iso_buffer() && iso_key == key) return;
+    std::vector<Float4> block;
+    if (s.integral == Integral::ScaleInvariant) block = isosurface_block(*tf, *volume);
+    iso_count = int(block.size() / 2);
+    iso_buffer = make_buffer(dev->context, block.data(), block.size() * sizeof(Float4),
+                             "clCreateBuffer (isosurfaces)");
+    iso_key = key;
+  }
+
+  void check_alloc(std::size_t bytes, const char* what) const {
+    check_allocation(*dev, bytes, what);
+  }
+
+  // Builds the pre-integration table on the device; returns its kernel time.
+  double build_table(const TransferFunction& effective, const RenderSettings& s,
+                     const TableKey& key) {
+    PreintegratedTable t =
+        s.integral == Integral::ScaleInvariant
+            ? build_scale_invariant_table(*dev, effective, s.table_size)
+            : build_standard_table(*dev, effective, s.table_size, s.table_depth, key.step);
+    table_buffer = t.buffer;
+    table_key = key;
+    return t.kernel_ms;
   }
 
   void ensure_pixels(std::size_t pixels) {
@@ -53,28 +123,21 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
 void Renderer::set_volume(const Volume& volume) {
   auto& r = *impl_;
-  const std::size_t bytes = volume.bytes().size();
   if (volume.voxel_count() >= (std::size_t(1) << 31)) {
     // The kernels index voxels with 32-bit offsets.
     throw InputError("volume of " + std::to_string(volume.voxel_count()) +
                      " voxels is too large (at most 2^31 - 1)");
   }
-  if (bytes > r.dev->info.max_alloc_bytes) {
-    throw DeviceError("volume of " + std::to_string(bytes) + " bytes exceeds the device's "
-                      "largest allocation (" + std::to_string(r.dev->info.max_alloc_bytes) +
-                      " bytes, CL_DEVICE_MAX_MEM_ALLOC_SIZE)",
-                      CL_INVALID_BUFFER_SIZE);
-  }
-  r.volume_buffer = detail::cl_call("clCreateBuffer (volume)", [&] {
-    return cl::Buffer(r.dev->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes,
-                      const_cast<std::byte*>(volume.bytes().data()));
-  });
+  const std::size_t bytes = volume.bytes().size();
+  r.check_alloc(bytes, "volume");
+  r.volume_buffer = detail::make_buffer(r.dev->context, volume.bytes().data(), bytes,
+                                        "clCreateBuffer (volume)");
   r.volume = volume;
 }
 
 void Renderer::set_transfer_function(const TransferFunction& tf) {
   impl_->tf = tf;
-  impl_->tf_buffer_size = 0;
+  ++impl_->tf_version;
 }
 
 const RenderStats& Renderer::last_stats() const { return impl_->stats; }
@@ -82,9 +145,24 @@ const RenderStats& Renderer::last_stats() const { return impl_->stats; }
 Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   auto& r = *impl_;
   if (!r.volume) throw Error("Renderer::render: no volume set");
-  if (!r.tf) r.tf = TransferFunction::default_for_volume();
-  const detail::RenderParams params = detail::make_render_params(*r.volume, *r.tf, camera, settings);
-  r.ensure_tf_table(settings.tf_table_size);
+  if (!r.tf) set_transfer_function(TransferFunction::default_for_volume());
+  const detail::RenderParams params =
+      detail::make_render_params(*r.volume, *r.tf, camera, settings);
+  const detail::TableKey key = r.key_for(settings);
+  const bool preintegrated = settings.classification == Classification::Preintegrated;
+  std::optional<TransferFunction> effective;  // made only if a table is rebuilt
+  const auto get_effective = [&]() -> const TransferFunction& {
+    if (!effective) effective = detail::effective_transfer_function(*r.tf, *r.volume, settings);
+    return *effective;
+  };
+  r.ensure_tf_table(get_effective, settings, key);
+  r.ensure_isosurfaces(settings, key);
+  r.stats.table_ms = 0.0;
+  r.stats.table_rebuilt = false;
+  if (preintegrated && !(r.table_buffer() && r.table_key == key)) {
+    r.stats.table_ms = r.build_table(get_effective(), settings, key);
+    r.stats.table_rebuilt = true;
+  }
   const std::size_t pixels = std::size_t(settings.width) * settings.height;
   r.ensure_pixels(pixels);
 
@@ -97,8 +175,11 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     kernel.setArg(0, sizeof(params), &params);
     kernel.setArg(1, r.volume_buffer);
     kernel.setArg(2, r.tf_buffer);
-    kernel.setArg(3, r.image_buffer);
-    kernel.setArg(4, r.count_buffer);
+    kernel.setArg(3, preintegrated ? r.table_buffer : r.dummy_buffer);
+    kernel.setArg(4, r.iso_buffer);
+    kernel.setArg(5, r.iso_count);
+    kernel.setArg(6, r.image_buffer);
+    kernel.setArg(7, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
         kernel, cl::NullRange, cl::NDRange(std::size_t(settings.width), std::size_t(settings.height)),
         cl::NullRange, nullptr, &done);
@@ -111,9 +192,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     return r.dev->queue.enqueueReadBuffer(r.count_buffer, CL_TRUE, 0, pixels * sizeof(cl_uint),
                                           counts.data());
   });
-  const cl_ulong start = done.getProfilingInfo<CL_PROFILING_COMMAND_START>();
-  const cl_ulong end = done.getProfilingInfo<CL_PROFILING_COMMAND_END>();
-  r.stats.kernel_ms = double(end - start) * 1e-6;
+  r.stats.kernel_ms = detail::event_ms(done);
   r.stats.samples = 0;
   for (cl_uint c : counts) r.stats.samples += c;
   return image;

@@ -17,6 +17,15 @@ void RenderSettings::validate() const {
   if (!(termination_opacity > 0.0 && termination_opacity <= 1.0)) {
     throw InputError("settings: termination opacity must be in (0, 1]");
   }
+  if (table_size < 2 || table_size > 4096) {
+    throw InputError("settings: table size " + std::to_string(table_size) + " outside [2, 4096]");
+  }
+  if (table_depth < 2 || table_depth > 256) {
+    throw InputError("settings: table depth " + std::to_string(table_depth) + " outside [2, 256]");
+  }
+  if (!(iso_peak_width > 0.0 && iso_peak_width <= 1.0)) {
+    throw InputError("settings: isosurface peak width must be in (0, 1]");
+  }
   if (tf_table_size < 2 || tf_table_size > 65536) {
     throw InputError("settings: transfer-function table size outside [2, 65536]");
   }

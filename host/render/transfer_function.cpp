@@ -131,4 +131,61 @@ TransferFunction TransferFunction::with_isosurfaces(std::vector<Isosurface> isos
   return TransferFunction(colors_, attenuation_, std::move(isos), domain_, "transfer function");
 }
 
+TransferFunction TransferFunction::with_isosurface_peaks(double width, double lo, double hi) const {
+  struct Peak {
+    double x, height;
+    glm::dvec3 rgb;
+  };
+  std::vector<Peak> peaks;
+  const double half = 0.5 * width;
+  for (const Isosurface& iso : isosurfaces_) {
+    if (iso.opacity <= 0.0) continue;
+    const double x = (iso.value - lo) / (hi - lo);
+    const double area = -std::log(1.0 - std::min(iso.opacity, 0.999));
+    peaks.push_back({x, 2.0 * area / width, iso.rgb});
+  }
+  auto tents = [&](double x) {
+    double t = 0.0;
+    for (const Peak& p : peaks) t += p.height * std::max(0.0, 1.0 - std::abs(x - p.x) / half);
+    return t;
+  };
+  // Sum of piecewise-linear functions: evaluate at the union of breakpoints,
+  // clipped to [0, 1].
+  std::vector<double> xs;
+  for (const auto& p : attenuation_) xs.push_back(p.x);
+  for (const Peak& p : peaks) {
+    for (double x : {p.x - half, p.x, p.x + half}) xs.push_back(std::clamp(x, 0.0, 1.0));
+  }
+  xs.push_back(0.0);
+  xs.push_back(1.0);
+  std::sort(xs.begin(), xs.end());
+  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+  std::vector<AttenuationPoint> tau;
+  for (double x : xs) tau.push_back({x, attenuation(x) + tents(x)});
+
+  // Colours: the isosurface's inside its tent, the original elsewhere.
+  auto inside = [&](double x) {
+    for (const Peak& p : peaks) {
+      if (std::abs(x - p.x) <= half) return true;
+    }
+    return false;
+  };
+  std::vector<ColorPoint> colors;
+  for (const auto& c : colors_) {
+    if (!inside(c.x)) colors.push_back(c);
+  }
+  for (const Peak& p : peaks) {
+    for (double x : {p.x - half, p.x, p.x + half}) {
+      if (x >= 0.0 && x <= 1.0) colors.push_back({x, p.rgb});
+    }
+  }
+  std::sort(colors.begin(), colors.end(),
+            [](const ColorPoint& a, const ColorPoint& b) { return a.x < b.x; });
+  colors.erase(std::unique(colors.begin(), colors.end(),
+                           [](const ColorPoint& a, const ColorPoint& b) { return a.x == b.x; }),
+               colors.end());
+  if (colors.empty()) colors.push_back({0.0, {1.0, 1.0, 1.0}});
+  return TransferFunction(colors, tau, {}, domain_, "isosurface peaks");
+}
+
 }  // namespace clrender

@@ -18,6 +18,8 @@ namespace clrender {
 struct RenderStats {
   double kernel_ms = 0.0;     ///< ray-march kernel time from profiling events
   std::uint64_t samples = 0;  ///< volume samples taken by all rays
+  double table_ms = 0.0;      ///< pre-integration kernels' time, when rebuilt
+  bool table_rebuilt = false; ///< whether this render rebuilt its table
 };
 
 namespace detail {

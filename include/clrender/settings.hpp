@@ -17,7 +17,7 @@ struct RenderSettings {
   int width = 512;
   int height = 512;
   Integral integral = Integral::ScaleInvariant;
-  Classification classification = Classification::Post;
+  Classification classification = Classification::Preintegrated;
   FieldEvaluation field_evaluation = FieldEvaluation::Grid;
   /// Sampling distance in voxels of the smallest spacing.
   double step_voxels = 0.5;
@@ -26,6 +26,17 @@ struct RenderSettings {
   double termination_opacity = 0.99;
   /// Entries of the resampled 1D transfer-function table (post-classification).
   int tf_table_size = 4096;
+  /// n of the n x n pre-integration tables (2 .. 4096).
+  int table_size = 256;
+  /// Slices of the standard 3D table over segment lengths 0 .. d (2 .. 256).
+  int table_depth = 16;
+  /// Standard pre-integration: look every segment up in the 3D table, not
+  /// only the exit's partial one (to compare 3D against 2D lookups).
+  bool standard_always_3d = false;
+  /// Standard integral: full width, as a fraction of the transfer-function
+  /// domain, of the attenuation peak an isosurface becomes (see
+  /// TransferFunction::with_isosurface_peaks).
+  double iso_peak_width = 0.02;
 
   void validate() const;  ///< throws InputError naming the bad setting
 };

@@ -73,6 +73,14 @@ class TransferFunction {
 
   TransferFunction with_isosurfaces(std::vector<Isosurface> isos) const;
 
+  /// What users of the standard integral build today: every isosurface
+  /// becomes a tent of attenuation of full width `width` (normalised) around
+  /// its value, of area -ln(1 - opacity) (opacity capped at 0.999), so a
+  /// crossing where the normalised value changes by one domain per world
+  /// unit gets the isosurface's opacity, and any other crossing does not.
+  /// Colours inside the tent are the isosurface's. `lo`, `hi`: the domain.
+  TransferFunction with_isosurface_peaks(double width, double lo, double hi) const;
+
  private:
   std::vector<ColorPoint> colors_;
   std::vector<AttenuationPoint> attenuation_;

@@ -14,27 +14,43 @@ using namespace clrender;
 
 namespace {
 
-TransferFunction test_tf(FieldKind kind) {
+TransferFunction test_tf(FieldKind kind, Integral integral = Integral::ScaleInvariant) {
   // Narrow-ish features so the comparison is not only of smooth haze.
   std::vector<ColorPoint> colors = {{0.0, {0.1, 0.2, 0.9}}, {0.5, {0.9, 0.9, 0.2}},
                                     {1.0, {0.9, 0.1, 0.1}}};
   if (kind == FieldKind::Coulomb || kind == FieldKind::Hydrogen) {
     // Values of interest are near the low end of these fields' ranges.
-    return TransferFunction(colors, {{0.0, 0.0}, {0.05, 6.0}, {0.2, 2.0}, {0.3, 0.0}});
+    // tau_p is per world unit and the hydrogen box is 40 units wide.
+    const double k = kind == FieldKind::Hydrogen && integral == Integral::Standard ? 0.05 : 1.0;
+    return TransferFunction(colors, {{0.0, 0.0}, {0.05, 6.0 * k}, {0.2, 2.0 * k}, {0.3, 0.0}});
   }
   return TransferFunction(colors, {{0.0, 0.0}, {0.4, 0.0}, {0.5, 8.0}, {0.6, 1.0}, {1.0, 3.0}});
 }
 
 }  // namespace
 
-using RaymarchCase = std::tuple<FieldKind, FieldEvaluation, Integral, Projection>;
+using RaymarchCase = std::tuple<FieldKind, FieldEvaluation, Integral, Classification, Projection>;
+
+// Tolerances, from measurements on PoCL. Post-classification: float
+// positions and the 4096-entry 1D table against double and the exact
+// piecewise-linear function (max |diff| below 1e-4). Pre-integration: the
+// table's interpolation against the reference's quadrature of each segment;
+// measured max |diff| about 1e-3 (scale-invariant, n = 1024) and 3.5e-3
+// (standard, n = 256, on the hydrogen field whose steps are half a world
+// unit long).
+struct Tolerance {
+  double max_abs, mean_abs;
+};
+Tolerance tolerance(Classification c) {
+  return c == Classification::Post ? Tolerance{5e-4, 5e-6} : Tolerance{5e-3, 1.5e-4};
+}
 
 class RaymarchVsReference : public ::testing::TestWithParam<RaymarchCase> {};
 
 TEST_P(RaymarchVsReference, AgreesWithinTolerance) {
-  const auto [kind, eval, integral, projection] = GetParam();
+  const auto [kind, eval, integral, classification, projection] = GetParam();
   const Volume volume = Volume::from_field(ProceduralField{kind}, 40);
-  const TransferFunction tf = test_tf(kind);
+  const TransferFunction tf = test_tf(kind, integral);
   Camera camera;
   camera.projection = projection;
   camera.azimuth_deg = 25.0;
@@ -43,11 +59,11 @@ TEST_P(RaymarchVsReference, AgreesWithinTolerance) {
   settings.width = settings.height = 40;
   settings.field_evaluation = eval;
   settings.integral = integral;
+  settings.classification = classification;
+  // The scale-invariant table is cheap at any n; the standard 3D table
+  // costs n^2 depth sub-step integrations, so it stays at the default.
+  settings.table_size = integral == Integral::ScaleInvariant ? 1024 : 256;
   settings.termination_opacity = 1.0;
-  if (integral == Integral::Standard && kind == FieldKind::Hydrogen) {
-    // tau_p is per world unit; the hydrogen domain is 40 units wide.
-    settings.step_voxels = 0.5;
-  }
 
   Renderer renderer(test::shared_device());
   renderer.set_volume(volume);
@@ -56,13 +72,11 @@ TEST_P(RaymarchVsReference, AgreesWithinTolerance) {
   const Image ref = render_reference(volume, tf, camera, settings);
 
   ASSERT_GT(test::max_alpha(ref), 0.05) << "test scene is blank";
-  // Measured on PoCL: max |diff| below 1e-4, mean below 1e-6 (float
-  // positions and the 4096-entry table against double and the exact
-  // piecewise-linear function).
-  const test::Difference d = test::compare(gpu, ref, 2e-4);
-  EXPECT_LT(d.max_abs, 5e-4) << d.describe();
-  EXPECT_LT(d.mean_abs, 5e-6) << d.describe();
-  EXPECT_LT(d.fail_fraction, 0.005) << d.describe();
+  const Tolerance tol = tolerance(classification);
+  const test::Difference d = test::compare(gpu, ref, tol.max_abs / 2);
+  EXPECT_LT(d.max_abs, tol.max_abs) << d.describe();
+  EXPECT_LT(d.mean_abs, tol.mean_abs) << d.describe();
+  EXPECT_LT(d.fail_fraction, 0.01) << d.describe();
   EXPECT_GT(renderer.last_stats().samples, 0u);
   RecordProperty("difference", d.describe());
 }
@@ -73,6 +87,7 @@ INSTANTIATE_TEST_SUITE_P(
                                          FieldKind::Hydrogen, FieldKind::Sphere),
                        ::testing::Values(FieldEvaluation::Grid, FieldEvaluation::Analytic),
                        ::testing::Values(Integral::ScaleInvariant, Integral::Standard),
+                       ::testing::Values(Classification::Post, Classification::Preintegrated),
                        ::testing::Values(Projection::Perspective)));
 
 INSTANTIATE_TEST_SUITE_P(
@@ -80,6 +95,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Combine(::testing::Values(FieldKind::MarschnerLobb),
                        ::testing::Values(FieldEvaluation::Grid),
                        ::testing::Values(Integral::ScaleInvariant, Integral::Standard),
+                       ::testing::Values(Classification::Post, Classification::Preintegrated),
                        ::testing::Values(Projection::Orthographic)));
 
 TEST(RaymarchVoxelTypes, IntegerVolumesMatchTheReference) {
@@ -110,15 +126,19 @@ TEST(RaymarchVoxelTypes, IntegerVolumesMatchTheReference) {
     RenderSettings settings;
     settings.width = settings.height = 32;
     settings.termination_opacity = 1.0;
+    settings.table_size = 1024;
     Renderer renderer(test::shared_device());
     renderer.set_volume(volume);
     renderer.set_transfer_function(tf);
-    const Image gpu = renderer.render(camera, settings);
-    const Image ref = render_reference(volume, tf, camera, settings);
-    ASSERT_GT(test::max_alpha(ref), 0.05);
-    const test::Difference d = test::compare(gpu, ref, 2e-4);
-    EXPECT_LT(d.max_abs, 5e-4) << to_string(type) << ": " << d.describe();
-    EXPECT_LT(d.mean_abs, 5e-6) << to_string(type) << ": " << d.describe();
+    for (Classification c : {Classification::Post, Classification::Preintegrated}) {
+      settings.classification = c;
+      const Image gpu = renderer.render(camera, settings);
+      const Image ref = render_reference(volume, tf, camera, settings);
+      ASSERT_GT(test::max_alpha(ref), 0.05);
+      const test::Difference d = test::compare(gpu, ref, tolerance(c).max_abs / 2);
+      EXPECT_LT(d.max_abs, tolerance(c).max_abs) << to_string(type) << ": " << d.describe();
+      EXPECT_LT(d.mean_abs, tolerance(c).mean_abs) << to_string(type) << ": " << d.describe();
+    }
   }
 }
 

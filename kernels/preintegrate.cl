@@ -1,0 +1,122 @@
+/* Pre-integration tables (math.md §3), built in O(n^2) without the unstable
+ * exp(+T) closed form: only opacities in [0, 1] and their complements are
+ * ever multiplied.
+ *
+ * The scale-invariant table has n rows f (s_f = f h, h = 1 / (n - 1)) and
+ * n + 2 columns b = -1 .. n (s_b = b h; the first and last lie one cell
+ * outside the domain, where the transfer function holds its end values, so
+ * that the sheared lookup's corners always exist). Entry (f, b), at index
+ * f * (n + 2) + b + 1, describes the segment s_f -> s_b as (C / alpha, tau):
+ * its non-associated colour and its optical depth tau = |T(s_b) - T(s_f)|,
+ * alpha = 1 - exp(-tau). Both interpolate far better than (C, alpha):
+ * depth is additive, exactly linear in s_b - s_f for a constant transfer
+ * function, and the colour of a thin segment tends to c(s) (stored on the
+ * diagonal) instead of to zero. The standard tables hold premultiplied
+ * (r, g, b, alpha), smooth across their diagonal.
+ *
+ * Inputs are exact sub-step integrals of the transfer function from the host
+ * (host/render/preintegration.cpp): for sub-step i of the normalised domain,
+ * steps[i] = (int c tau, int tau) over it, in double then rounded once. */
+
+#include "classify.clh"
+#include "shared_types.h"
+
+/* One sub-step as a segment: opacity 1 - exp(-dT) is exact; its colour is
+ * the tau-weighted mean colour dK / dT times that opacity. */
+CLR_INLINE void composite_step(float4* acc, float4 step) {
+  const float dt = step.w;
+  const float alpha = 1.0f - exp(-dt);
+  /* alpha / dT, stable as dT -> 0. */
+  const float ratio = dt > 1e-4f ? alpha / dt : 1.0f - 0.5f * dt;
+  composite(acc, step.xyz * ratio, alpha);
+}
+
+/* Cells: up[k] is the segment s_{k-1} -> s_k, down[k] is s_k -> s_{k-1}
+ * (k = 0 .. n), each composited from its `substeps` sub-steps in traversal
+ * order. */
+__kernel void preintegrate_cells(const int n, const int substeps,
+                                 __global const float4* restrict steps,
+                                 __global float4* restrict up, __global float4* restrict down) {
+  const int k = get_global_id(0);
+  if (k > n) return;
+  __global const float4* s = steps + (size_t)k * (size_t)substeps;
+  float4 acc_up = (float4)(0.0f), acc_down = (float4)(0.0f);
+  for (int j = 0; j < substeps; ++j) composite_step(&acc_up, s[j]);
+  for (int j = substeps - 1; j >= 0; --j) composite_step(&acc_down, s[j]);
+  up[k] = acc_up;
+  down[k] = acc_down;
+}
+
+/* (C, alpha) and the accumulated depth as a table entry (C / alpha, depth);
+ * thin segments keep the limit colour. */
+CLR_INLINE float4 si_entry(float4 acc, float depth, float4 limit_colour) {
+  return acc.w > 1e-6f ? (float4)(acc.xyz / acc.w, depth) : (float4)(limit_colour.xyz, depth);
+}
+
+/* Rows: entry (f, b + 1) is entry (f, b) with cell b + 1 = [s_b, s_{b+1}]
+ * composited behind it; the mirror rule for b < f. Colour is asymmetric
+ * (traversal order), opacity symmetric, and (s, s) is transparent with
+ * colour c(s_f). cell_depth[k] = T(s_k) - T(s_{k-1}); colour[f] = c(s_f). */
+__kernel void preintegrate_rows(const int n, __global const float4* restrict up,
+                                __global const float4* restrict down,
+                                __global const float* restrict cell_depth,
+                                __global const float4* restrict colour,
+                                __global float4* restrict table) {
+  const int f = get_global_id(0);
+  if (f >= n) return;
+  __global float4* row = table + (size_t)f * (size_t)(n + 2) + 1; /* row[b], b = -1 .. n */
+  const float4 limit = colour[f];
+  row[f] = si_entry((float4)(0.0f), 0.0f, limit);
+  float4 acc = (float4)(0.0f);
+  float depth = 0.0f;
+  for (int b = f + 1; b <= n; ++b) {
+    const float4 cell = up[b];
+    composite(&acc, cell.xyz, cell.w);
+    depth += cell_depth[b];
+    row[b] = si_entry(acc, depth, limit);
+  }
+  acc = (float4)(0.0f);
+  depth = 0.0f;
+  for (int b = f - 1; b >= -1; --b) {
+    const float4 cell = down[b + 1];
+    composite(&acc, cell.xyz, cell.w);
+    depth += cell_depth[b + 1];
+    row[b] = si_entry(acc, depth, limit);
+  }
+}
+
+/* Standard pre-integration (Engel et al. 2001) for physical length
+ * d_k = d_max k / (depth - 1): with s linear from s_f to s_b over d, a
+ * sub-step of data extent ds has optical depth (d / |s_b - s_f|) dT. The
+ * colour of a sub-step is dK / dT from the prefix sums K, T (prefix[i] at
+ * s = i / (count - 1), interpolated). Slice k = depth - 1 is the 2D table of
+ * the fixed step d_max. Index: (k * n + f) * n + b. */
+__kernel void preintegrate_standard(const int n, const int depth, const float d_max,
+                                    const int substeps, const int prefix_count,
+                                    __global const float4* restrict prefix,
+                                    __global const float4* restrict tf, const int tf_size,
+                                    __global float4* restrict table) {
+  const int b = get_global_id(0), f = get_global_id(1), k = get_global_id(2);
+  if (b >= n || f >= n || k >= depth) return;
+  const float d = depth > 1 ? d_max * (float)k / (float)(depth - 1) : d_max;
+  const float s_f = (float)f / (float)(n - 1), s_b = (float)b / (float)(n - 1);
+  float4 acc = (float4)(0.0f);
+  if (f == b) {
+    const float4 c = tf_lookup(tf, tf_size, s_f);
+    const float alpha = 1.0f - exp(-c.w * d);
+    acc = (float4)(c.xyz * alpha, alpha);
+  } else if (d > 0.0f) {
+    const float ratio = d / fabs(s_b - s_f);
+    const float sign = s_b > s_f ? 1.0f : -1.0f;
+    float4 prev = (float4)(0.0f);
+    for (int j = 0; j <= substeps; ++j) {
+      const float s = s_f + (s_b - s_f) * (float)j / (float)substeps;
+      const float x = clamp(s, 0.0f, 1.0f) * (float)(prefix_count - 1);
+      const int i = min((int)x, prefix_count - 2);
+      const float4 p = mix(prefix[i], prefix[i + 1], x - (float)i);
+      if (j > 0) composite_step(&acc, sign * ratio * (p - prev));
+      prev = p;
+    }
+  }
+  table[((size_t)k * (size_t)n + (size_t)f) * (size_t)n + (size_t)b] = acc;
+}
