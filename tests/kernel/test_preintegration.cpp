@@ -1,6 +1,6 @@
 // Device pre-integration tables against brute-force quadrature of their
 // definitions in double (render/preintegration.cpp's reference_* functions).
-#include <clrender/transfer_function.hpp>
+#include <clrender/renderer.hpp>
 
 #include <cmath>
 #include <random>
@@ -146,4 +146,40 @@ TEST(Preintegration, StandardTableDependsOnTheStepScaleInvariantDoesNot) {
   const auto b = read_table(dev, build_standard_table(dev, tf, n, 2, 0.10).buffer, 2 * n * n);
   const std::size_t e = std::size_t(n) * n + 3 * n + 20;  // slice 1, f = 3, b = 20
   EXPECT_GT(std::abs(a[e].w - b[e].w), 0.01);
+}
+
+TEST(PreintegrationCache, ScaleInvariantTableSurvivesStepChangesStandardIsRebuilt) {
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, 24);
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(test_tfs()[0].tf);
+  Camera camera;
+  RenderSettings s;
+  s.width = s.height = 8;
+  renderer.render(camera, s);
+  EXPECT_TRUE(renderer.last_stats().table_rebuilt);
+  for (double step : {0.25, 1.0, 0.7}) {
+    s.step_voxels = step;
+    renderer.render(camera, s);
+    EXPECT_FALSE(renderer.last_stats().table_rebuilt) << "step " << step;
+  }
+  renderer.render(camera, s);  // a new camera or the same: no rebuild either
+  EXPECT_FALSE(renderer.last_stats().table_rebuilt);
+  renderer.set_volume(volume.scaled(3.0));
+  renderer.render(camera, s);
+  EXPECT_FALSE(renderer.last_stats().table_rebuilt) << "the scale-invariant table ignores scale";
+
+  s.integral = Integral::Standard;
+  renderer.render(camera, s);
+  EXPECT_TRUE(renderer.last_stats().table_rebuilt);
+  renderer.render(camera, s);
+  EXPECT_FALSE(renderer.last_stats().table_rebuilt);
+  s.step_voxels = 0.5;
+  renderer.render(camera, s);
+  EXPECT_TRUE(renderer.last_stats().table_rebuilt) << "the standard table holds for one step";
+
+  renderer.set_transfer_function(TransferFunction::constant({1, 1, 1}, 1.0));
+  s.integral = Integral::ScaleInvariant;
+  renderer.render(camera, s);
+  EXPECT_TRUE(renderer.last_stats().table_rebuilt) << "a new transfer function";
 }

@@ -111,3 +111,32 @@ TEST_F(Cli, ListDevicesNamesAtLeastOneDevice) {
   std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(all.find(" / "), std::string::npos) << all;
 }
+
+TEST_F(Cli, IsosurfacesFromFlags) {
+  const Result ok = run_cli("--size 16x16 --iso 5:0.5:#ff0000 --iso 2.4:1:0.1,0.2,1 -o " + out("i.png"));
+  EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
+  EXPECT_TRUE(fs::exists(out("i.png")));
+  const Result std_ok =
+      run_cli("--size 16x16 --integral standard --iso 5:0.5:#ff0000 -o " + out("s.png"));
+  EXPECT_EQ(std_ok.exit_code, 0) << std_ok.stderr_text;
+  expect_one_line_error(run_cli("--iso 5:1.5:#ff0000 -o " + out("x.png")), "1.5");
+  expect_one_line_error(run_cli("--iso 5:-0.1:#ff0000 -o " + out("x.png")), "outside [0, 1]");
+  expect_one_line_error(run_cli("--iso 5:0.5 -o " + out("x.png")), "VALUE:OPACITY:COLOR");
+  expect_one_line_error(run_cli("--iso five:0.5:#ff0000 -o " + out("x.png")), "five");
+  expect_one_line_error(run_cli("--iso 5:0.5:#ff00 -o " + out("x.png")), "#ff00");
+  expect_one_line_error(run_cli("--table-size 1 -o " + out("x.png")), "table size");
+  expect_one_line_error(run_cli("--classification pre -o " + out("x.png")), "pre");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, IsosurfacesFromTheTransferFunctionFile) {
+  const std::string tf = out("tf.json");
+  std::ofstream(tf) << R"({"colors": [[0, 1, 1, 1]], "attenuation": [[0, 0]],
+      "isosurfaces": [{"value": 5, "opacity": 0.4, "color": "#3366ff"}]})";
+  const Result r = run_cli("--size 16x16 --tf " + tf + " -o " + out("t.exr"));
+  EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_TRUE(fs::exists(out("t.exr")));
+  std::ofstream(out("bad.json")) << R"({"colors": [[0, 1, 1, 1]], "attenuation": [[0, 0]],
+      "isosurfaces": [{"value": 5, "opacity": 2, "color": "#3366ff"}]})";
+  expect_one_line_error(run_cli("--tf " + out("bad.json") + " -o " + out("x.png")), "opacity");
+}

@@ -2,6 +2,7 @@
 #include <clrender/renderer.hpp>
 
 #include <cmath>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -13,29 +14,36 @@ using namespace clrender;
 
 namespace {
 
-Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
-             const RenderSettings& settings) {
+Image render(const Volume &volume, const TransferFunction &tf,
+             const Camera &camera, const RenderSettings &settings) {
   Renderer renderer(test::shared_device());
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
   return renderer.render(camera, settings);
 }
 
-}  // namespace
+} // namespace
 
-class ScaleInvariance : public ::testing::TestWithParam<FieldEvaluation> {};
+class ScaleInvariance : public ::testing::TestWithParam<
+                            std::tuple<FieldEvaluation, Classification>> {};
 
 TEST_P(ScaleInvariance, SpacingScaleLeavesScaleInvariantImageUnchanged) {
-  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
-  const TransferFunction tf(
-      {{0.0, {0.2, 0.3, 1.0}}, {0.3, {1.0, 0.2, 0.1}}},
-      {{0.0, 0.0}, {0.06, 0.0}, {0.1, 8.0}, {0.2, 1.0}, {0.3, 12.0}, {0.4, 0.0}});
+  const Volume volume =
+      Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
+  const TransferFunction tf({{0.0, {0.2, 0.3, 1.0}}, {0.3, {1.0, 0.2, 0.1}}},
+                            {{0.0, 0.0},
+                             {0.06, 0.0},
+                             {0.1, 8.0},
+                             {0.2, 1.0},
+                             {0.3, 12.0},
+                             {0.4, 0.0}});
   Camera camera;
   camera.azimuth_deg = 20.0;
   camera.elevation_deg = 30.0;
   RenderSettings settings;
   settings.width = settings.height = 64;
-  settings.field_evaluation = GetParam();
+  settings.field_evaluation = std::get<0>(GetParam());
+  settings.classification = std::get<1>(GetParam());
   const Image base = render(volume, tf, camera, settings);
   ASSERT_GT(test::max_alpha(base), 0.3);
   for (double k : {0.1, 10.0}) {
@@ -52,13 +60,16 @@ TEST_P(ScaleInvariance, SpacingScaleLeavesScaleInvariantImageUnchanged) {
 }
 
 TEST_P(ScaleInvariance, SpacingScaleChangesStandardImage) {
-  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
-  const TransferFunction tf({{0.0, {1, 1, 1}}}, {{0.0, 0.0}, {0.06, 0.0}, {0.1, 3.0}, {0.4, 0.0}});
+  const Volume volume =
+      Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
+  const TransferFunction tf({{0.0, {1, 1, 1}}},
+                            {{0.0, 0.0}, {0.06, 0.0}, {0.1, 3.0}, {0.4, 0.0}});
   Camera camera;
   RenderSettings settings;
   settings.width = settings.height = 64;
   settings.integral = Integral::Standard;
-  settings.field_evaluation = GetParam();
+  settings.field_evaluation = std::get<0>(GetParam());
+  settings.classification = std::get<1>(GetParam());
   const Image base = render(volume, tf, camera, settings);
   for (double k : {0.1, 10.0}) {
     const Image scaled = render(volume.scaled(k), tf, camera, settings);
@@ -66,13 +77,18 @@ TEST_P(ScaleInvariance, SpacingScaleChangesStandardImage) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(GridAndAnalytic, ScaleInvariance,
-                         ::testing::Values(FieldEvaluation::Grid, FieldEvaluation::Analytic));
+INSTANTIATE_TEST_SUITE_P(
+    StorageAndClassification, ScaleInvariance,
+    ::testing::Combine(::testing::Values(FieldEvaluation::Grid,
+                                         FieldEvaluation::Analytic),
+                       ::testing::Values(Classification::Post,
+                                         Classification::Preintegrated)));
 
 TEST(ConstantTransferFunction, OpacityIsOneMinusExpOfTotalVariationOnARamp) {
   // math.md §8.3 through the kernels: the ramp s = (x + 1) / 2 varies by
   // |x_exit - x_entry| / 2 along a ray.
-  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 33);
+  const Volume volume =
+      Volume::from_field(ProceduralField{FieldKind::Ramp}, 33);
   const double c = 2.5;
   Camera camera;
   camera.azimuth_deg = 50.0;
@@ -80,26 +96,33 @@ TEST(ConstantTransferFunction, OpacityIsOneMinusExpOfTotalVariationOnARamp) {
   RenderSettings settings;
   settings.width = settings.height = 48;
   settings.termination_opacity = 1.0;
-  const Image img = render(volume, TransferFunction::constant({1, 0.5, 0.25}, c), camera, settings);
-  const RayFrame f = make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
-  double worst = 0.0;
-  int hits = 0;
-  for (int y = 0; y < 48; ++y) {
-    for (int x = 0; x < 48; ++x) {
-      glm::dvec3 o, u;
-      f.ray(x, y, 48, 48, o, u);
-      double x0, x1;
-      double expected = 0.0;
-      if (test::ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) {
-        expected = 1.0 - std::exp(-c * std::abs(u.x) * (x1 - x0) / 2.0);
-        ++hits;
+  for (Classification cl :
+       {Classification::Post, Classification::Preintegrated}) {
+    settings.classification = cl;
+    const Image img =
+        render(volume, TransferFunction::constant({1, 0.5, 0.25}, c), camera,
+               settings);
+    const RayFrame f =
+        make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
+    double worst = 0.0;
+    int hits = 0;
+    for (int y = 0; y < 48; ++y) {
+      for (int x = 0; x < 48; ++x) {
+        glm::dvec3 o, u;
+        f.ray(x, y, 48, 48, o, u);
+        double x0, x1;
+        double expected = 0.0;
+        if (test::ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) {
+          expected = 1.0 - std::exp(-c * std::abs(u.x) * (x1 - x0) / 2.0);
+          ++hits;
+        }
+        worst = std::max(worst, std::abs(img.at(x, y).a - expected));
+        EXPECT_NEAR(img.at(x, y).g, 0.5 * img.at(x, y).a, 1e-5);
       }
-      worst = std::max(worst, std::abs(img.at(x, y).a - expected));
-      EXPECT_NEAR(img.at(x, y).g, 0.5 * img.at(x, y).a, 1e-5);
     }
+    EXPECT_GT(hits, 1000);
+    EXPECT_LT(worst, 1e-4) << to_string(cl);
   }
-  EXPECT_GT(hits, 1000);
-  EXPECT_LT(worst, 1e-4);
 }
 
 TEST(ConstantTransferFunction, OpacityFollowsTotalVariationOnMarschnerLobb) {
@@ -115,19 +138,24 @@ TEST(ConstantTransferFunction, OpacityFollowsTotalVariationOnMarschnerLobb) {
   settings.termination_opacity = 1.0;
   settings.field_evaluation = FieldEvaluation::Analytic;
   settings.step_voxels = 0.1;
-  const Image img = render(volume, TransferFunction::constant({1, 1, 1}, c), camera, settings);
-  const RayFrame f = make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
+  const Image img = render(volume, TransferFunction::constant({1, 1, 1}, c),
+                           camera, settings);
+  const RayFrame f =
+      make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
   const double range = volume.value_max() - volume.value_min();
   for (int y = 0; y < 16; ++y) {
     for (int x = 0; x < 16; ++x) {
       glm::dvec3 o, u;
       f.ray(x, y, 16, 16, o, u);
       double x0, x1;
-      if (!test::ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) continue;
-      const double v = test::total_variation([&](glm::dvec3 p) { return field.value(p); }, o, u,
-                                             x0, x1, 20000) /
-                       range;
-      EXPECT_NEAR(img.at(x, y).a, 1.0 - std::exp(-c * v), 3e-3) << x << "," << y;
+      if (!test::ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1))
+        continue;
+      const double v =
+          test::total_variation([&](glm::dvec3 p) { return field.value(p); }, o,
+                                u, x0, x1, 20000) /
+          range;
+      EXPECT_NEAR(img.at(x, y).a, 1.0 - std::exp(-c * v), 3e-3)
+          << x << "," << y;
     }
   }
 }

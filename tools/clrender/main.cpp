@@ -5,6 +5,7 @@
 #include <clrender/renderer.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -23,7 +24,10 @@ struct Options {
   std::string volume = "builtin:coulomb";
   std::string tf_path;
   std::string integral = "scale-invariant";
-  std::string classification = "post";
+  std::string classification = "preintegrated";
+  int table_size = 256;
+  std::vector<std::string> isos;
+  double iso_width = 0.02;
   std::string field = "grid";
   double step = 0.5;
   std::string size = "512x512";
@@ -101,6 +105,51 @@ std::optional<glm::dvec4> parse_background(const std::string& text) {
   return glm::dvec4(c[0], c[1], c[2], c.size() == 4 ? c[3] : 1.0);
 }
 
+// --iso VALUE:OPACITY:COLOR, COLOR as #rrggbb or r,g,b.
+Isosurface parse_isosurface(const std::string& text) {
+  const auto c1 = text.find(':');
+  const auto c2 = c1 == std::string::npos ? c1 : text.find(':', c1 + 1);
+  if (c2 == std::string::npos) {
+    throw InputError("--iso: '" + text + "' is not VALUE:OPACITY:COLOR");
+  }
+  auto number = [&](const std::string& item, const char* what) {
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(v)) {
+      throw InputError("--iso: " + std::string(what) + " '" + item + "' in '" + text +
+                       "' is not a number");
+    }
+    return v;
+  };
+  Isosurface iso;
+  iso.value = number(text.substr(0, c1), "value");
+  iso.opacity = number(text.substr(c1 + 1, c2 - c1 - 1), "opacity");
+  if (iso.opacity < 0.0 || iso.opacity > 1.0) {
+    throw InputError("--iso: opacity " + text.substr(c1 + 1, c2 - c1 - 1) + " in '" + text +
+                     "' is outside [0, 1]");
+  }
+  iso.rgb = parse_color(text.substr(c2 + 1), "--iso " + text);
+  return iso;
+}
+
+// Without --tf: the built-in fields get the look of the paper's figures,
+// other volumes the generic default. With --iso and no --tf, none.
+TransferFunction default_transfer_function(const Volume& volume, bool continuous) {
+  if (!continuous) return TransferFunction::isosurfaces_only({});
+  if (volume.field() && volume.field()->kind == FieldKind::Coulomb) {
+    // Figure 1(c): a red isosurface around each charge and a blue one
+    // enclosing them, over a faint haze.
+    return TransferFunction({{0.0, {0.55, 0.65, 1.0}}}, {{0.0, 0.0}, {0.08, 0.6}, {0.3, 0.0}},
+                            {{2.4, 0.35, {0.15, 0.3, 1.0}}, {5.0, 0.55, {1.0, 0.15, 0.1}}});
+  }
+  return TransferFunction::default_for_volume();
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
@@ -124,9 +173,8 @@ int run(const Options& o) {
   parse_size(o.size, settings.width, settings.height);
   settings.integral = parse_integral(o.integral);
   settings.classification = parse_classification(o.classification);
-  if (settings.classification == Classification::Preintegrated) {
-    throw InputError("--classification preintegrated is not available yet (use post)");
-  }
+  settings.table_size = o.table_size;
+  settings.iso_peak_width = o.iso_width;
   settings.field_evaluation = parse_field_evaluation(o.field);
   settings.step_voxels = o.step;
   settings.termination_opacity = o.termination;
@@ -158,8 +206,14 @@ int run(const Options& o) {
 
   Volume volume = load_volume(o.volume);
   if (o.spacing_scale != 1.0) volume = volume.scaled(o.spacing_scale);
-  const TransferFunction tf =
-      o.tf_path.empty() ? TransferFunction::default_for_volume() : read_transfer_function(o.tf_path);
+  TransferFunction tf = default_transfer_function(volume, o.isos.empty());
+  if (!o.tf_path.empty()) tf = read_transfer_function(o.tf_path);
+  if (!o.isos.empty()) {
+    // --iso adds to the file's isosurfaces; without --tf only they render.
+    std::vector<Isosurface> all = o.tf_path.empty() ? std::vector<Isosurface>{} : tf.isosurfaces();
+    for (const std::string& text : o.isos) all.push_back(parse_isosurface(text));
+    tf = o.tf_path.empty() ? TransferFunction::isosurfaces_only(all) : tf.with_isosurfaces(all);
+  }
   // Timing runs write an image only when asked to.
   const bool write_output = o.frames == 0 || o.output_given;
   if (write_output) check_image_path(o.output);
@@ -209,7 +263,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--tf", o.tf_path, "transfer-function JSON file");
   app.add_option("--integral", o.integral, "scale-invariant | standard")->capture_default_str();
-  app.add_option("--classification", o.classification, "post")->capture_default_str();
+  app.add_option("--classification", o.classification, "preintegrated | post")
+      ->capture_default_str();
+  app.add_option("--table-size", o.table_size, "pre-integration table resolution n (2..4096)")
+      ->capture_default_str();
+  app.add_option("--iso", o.isos,
+                 "isosurface VALUE:OPACITY:COLOR (data units; #rrggbb or r,g,b); repeatable");
+  app.add_option("--iso-width", o.iso_width,
+                 "standard integral: an isosurface becomes an attenuation peak this wide "
+                 "(fraction of the domain)")
+      ->capture_default_str();
   app.add_option("--field", o.field,
                  "grid | analytic: sample a built-in field's grid, or evaluate it in the kernel")
       ->capture_default_str();
