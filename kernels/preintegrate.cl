@@ -6,13 +6,8 @@
  * n + 2 columns b = -1 .. n (s_b = b h; the first and last lie one cell
  * outside the domain, where the transfer function holds its end values, so
  * that the sheared lookup's corners always exist). Entry (f, b), at index
- * f * (n + 2) + b + 1, describes the segment s_f -> s_b as (C / alpha, tau):
- * its non-associated colour and its optical depth tau = |T(s_b) - T(s_f)|,
- * alpha = 1 - exp(-tau). Both interpolate far better than (C, alpha):
- * depth is additive, exactly linear in s_b - s_f for a constant transfer
- * function, and the colour of a thin segment tends to c(s) (stored on the
- * diagonal) instead of to zero. The standard tables hold premultiplied
- * (r, g, b, alpha), smooth across their diagonal.
+ * f * (n + 2) + b + 1, is the premultiplied (r, g, b, alpha) of the segment
+ * s_f -> s_b. The standard tables hold the same, indexed (k * n + f) * n + b.
  *
  * Inputs are exact sub-step integrals of the transfer function from the host
  * (host/render/preintegration.cpp): for sub-step i of the normalised domain,
@@ -47,41 +42,27 @@ __kernel void preintegrate_cells(const int n, const int substeps,
   down[k] = acc_down;
 }
 
-/* (C, alpha) and the accumulated depth as a table entry (C / alpha, depth);
- * thin segments keep the limit colour. */
-CLR_INLINE float4 si_entry(float4 acc, float depth, float4 limit_colour) {
-  return acc.w > 1e-6f ? (float4)(acc.xyz / acc.w, depth) : (float4)(limit_colour.xyz, depth);
-}
-
 /* Rows: entry (f, b + 1) is entry (f, b) with cell b + 1 = [s_b, s_{b+1}]
  * composited behind it; the mirror rule for b < f. Colour is asymmetric
- * (traversal order), opacity symmetric, and (s, s) is transparent with
- * colour c(s_f). cell_depth[k] = T(s_k) - T(s_{k-1}); colour[f] = c(s_f). */
+ * (traversal order), opacity symmetric, and (s, s) is transparent black. */
 __kernel void preintegrate_rows(const int n, __global const float4* restrict up,
                                 __global const float4* restrict down,
-                                __global const float* restrict cell_depth,
-                                __global const float4* restrict colour,
                                 __global float4* restrict table) {
   const int f = get_global_id(0);
   if (f >= n) return;
   __global float4* row = table + (size_t)f * (size_t)(n + 2) + 1; /* row[b], b = -1 .. n */
-  const float4 limit = colour[f];
-  row[f] = si_entry((float4)(0.0f), 0.0f, limit);
+  row[f] = (float4)(0.0f);
   float4 acc = (float4)(0.0f);
-  float depth = 0.0f;
   for (int b = f + 1; b <= n; ++b) {
     const float4 cell = up[b];
     composite(&acc, cell.xyz, cell.w);
-    depth += cell_depth[b];
-    row[b] = si_entry(acc, depth, limit);
+    row[b] = acc;
   }
   acc = (float4)(0.0f);
-  depth = 0.0f;
   for (int b = f - 1; b >= -1; --b) {
     const float4 cell = down[b + 1];
     composite(&acc, cell.xyz, cell.w);
-    depth += cell_depth[b + 1];
-    row[b] = si_entry(acc, depth, limit);
+    row[b] = acc;
   }
 }
 

@@ -118,16 +118,6 @@ PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFu
   cl::Context& ctx = dev.context;
   cl::Buffer steps_buf = make_buffer(ctx, steps.data(), steps.size() * sizeof(Float4),
                                      "clCreateBuffer (pre-integration steps)");
-  // Cell depths T(s_{k+1}) - T(s_k) in double, and the colours c(s_f) that
-  // thin segments tend to.
-  std::vector<double> depth_sum(std::size_t(n + 1), 0.0);
-  for (std::size_t i = 0; i < steps.size(); ++i) depth_sum[i / substeps] += steps[i].w;
-  const std::vector<float> cell_depth(depth_sum.begin(), depth_sum.end());
-  const std::vector<Float4> colours = resample_transfer_function(tf, n);
-  cl::Buffer depth_buf = make_buffer(ctx, cell_depth.data(), cell_depth.size() * sizeof(float),
-                                     "clCreateBuffer (cell depths)");
-  cl::Buffer colour_buf = make_buffer(ctx, colours.data(), colours.size() * sizeof(Float4),
-                                      "clCreateBuffer (colours)");
   PreintegratedTable t;
   cl::Event e1, e2;
   cl_call("pre-integration (scale-invariant)", [&] {
@@ -147,9 +137,7 @@ PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFu
     rows.setArg(0, n);
     rows.setArg(1, up);
     rows.setArg(2, down);
-    rows.setArg(3, depth_buf);
-    rows.setArg(4, colour_buf);
-    rows.setArg(5, t.buffer);
+    rows.setArg(3, t.buffer);
     dev.queue.enqueueNDRangeKernel(rows, cl::NullRange, cl::NDRange(std::size_t(n)),
                                    cl::NullRange, nullptr, &e2);
     return e2.wait();
@@ -200,11 +188,6 @@ std::vector<Float4> read_table(DeviceImpl& dev, const cl::Buffer& buffer, std::s
     return dev.queue.enqueueReadBuffer(buffer, CL_TRUE, 0, entries * sizeof(Float4), out.data());
   });
   return out;
-}
-
-glm::dvec4 scale_invariant_premultiplied(const Float4& e) {
-  const double alpha = 1.0 - std::exp(-double(e.w));
-  return {e.x * alpha, e.y * alpha, e.z * alpha, alpha};
 }
 
 glm::dvec4 reference_scale_invariant_entry(const TransferFunction& tf, double s_f, double s_b,

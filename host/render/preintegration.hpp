@@ -52,10 +52,6 @@ inline std::size_t si_table_index(int n, int f, int b) {
 /// Entries of an n-row scale-invariant table.
 inline std::size_t si_table_entries(int n) { return std::size_t(n) * std::size_t(n + 2); }
 
-/// A scale-invariant table entry (C / alpha, depth) as premultiplied
-/// (C, alpha).
-glm::dvec4 scale_invariant_premultiplied(const Float4& entry);
-
 /// Reads a device table back (for tests and tools).
 std::vector<Float4> read_table(DeviceImpl& dev, const cl::Buffer& buffer, std::size_t entries);
 

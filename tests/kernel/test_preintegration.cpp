@@ -44,6 +44,7 @@ double max_channel_error(const glm::dvec4& a, const glm::dvec4& b) {
 
 glm::dvec4 as_dvec4(const Float4& e) { return {e.x, e.y, e.z, e.w}; }
 
+
 }  // namespace
 
 TEST(Preintegration, ScaleInvariantTableMatchesBruteForceWithin1e4) {
@@ -61,7 +62,7 @@ TEST(Preintegration, ScaleInvariantTableMatchesBruteForceWithin1e4) {
       const glm::dvec4 ref =
           reference_scale_invariant_entry(c.tf, sf, sb, 20 + int(100000 * std::abs(sb - sf)));
       worst = std::max(
-          worst, max_channel_error(scale_invariant_premultiplied(table[si_table_index(n, f, b)]), ref));
+          worst, max_channel_error(as_dvec4(table[si_table_index(n, f, b)]), ref));
       ++checked;
     };
     for (int i = 0; i < 300; ++i) check(index(rng), index(rng));
@@ -82,14 +83,12 @@ TEST(Preintegration, ScaleInvariantTableHasTransparentDiagonalSymmetricOpacityAs
       read_table(dev, build_scale_invariant_table(dev, tf, n).buffer, si_table_entries(n));
   double colour_asymmetry = 0.0;
   for (int f = 0; f < n; ++f) {
-    const glm::dvec4 d = scale_invariant_premultiplied(t[si_table_index(n, f, f)]);
+    const glm::dvec4 d = as_dvec4(t[si_table_index(n, f, f)]);
     EXPECT_EQ(d.r, 0.0);
     EXPECT_EQ(d.a, 0.0);
-    // A thin segment tends to the transfer function's colour at s_f.
-    EXPECT_NEAR(t[si_table_index(n, f, f)].x, tf.color(double(f) / (n - 1)).r, 1e-6);
     for (int b = 0; b < n; ++b) {
-      const glm::dvec4 fb = scale_invariant_premultiplied(t[si_table_index(n, f, b)]);
-      const glm::dvec4 bf = scale_invariant_premultiplied(t[si_table_index(n, b, f)]);
+      const glm::dvec4 fb = as_dvec4(t[si_table_index(n, f, b)]);
+      const glm::dvec4 bf = as_dvec4(t[si_table_index(n, b, f)]);
       EXPECT_NEAR(fb.a, bf.a, 2e-6);
       colour_asymmetry = std::max(colour_asymmetry, std::abs(fb.r - bf.r));
     }
@@ -105,12 +104,11 @@ TEST(Preintegration, ScaleInvariantTableOfDepthThousandsStaysFinite) {
   const std::vector<Float4> t =
       read_table(dev, build_scale_invariant_table(dev, tf, n).buffer, si_table_entries(n));
   for (const Float4& e : t) {
-    const glm::dvec4 p = scale_invariant_premultiplied(e);
+    const glm::dvec4 p = as_dvec4(e);
     ASSERT_TRUE(std::isfinite(p.r) && std::isfinite(p.a));
     ASSERT_LE(p.a, 1.0);
   }
-  EXPECT_NEAR(scale_invariant_premultiplied(t[si_table_index(n, 0, n - 1)]).a, 1.0, 1e-6);
-  EXPECT_NEAR(t[si_table_index(n, 0, n - 1)].w, 5000.0, 0.5);  // the depth itself
+  EXPECT_NEAR(as_dvec4(t[si_table_index(n, 0, n - 1)]).a, 1.0, 1e-6);
 }
 
 TEST(Preintegration, StandardTableMatchesBruteForce) {

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -63,13 +64,27 @@ TransferFunction bench_tf() {
                           {{0.0, 0.0}, {0.4, 0.0}, {0.5, 20.0}, {0.6, 0.0}, {1.0, 0.0}});
 }
 
-void BM_Raymarch(benchmark::State& state, Integral integral, VoxelType type,
-                 FieldEvaluation eval) {
+struct Variant {
+  Integral integral;
+  Classification classification;
+  VoxelType type;
+  FieldEvaluation eval = FieldEvaluation::Grid;
+  bool standard_always_3d = false;
+};
+
+void BM_Raymarch(benchmark::State& state, Variant v) {
   const int n = int(state.range(0));
   RenderSettings settings;
   image_size(settings);
-  settings.integral = integral;
-  settings.field_evaluation = eval;
+  settings.integral = v.integral;
+  settings.classification = v.classification;
+  settings.field_evaluation = v.eval;
+  settings.standard_always_3d = v.standard_always_3d;
+  if (state.range(1) > 0) settings.table_size = int(state.range(1));
+  const Integral integral = v.integral;
+  const VoxelType type = v.type;
+  const FieldEvaluation eval = v.eval;
+  (void)integral;
   Renderer renderer(device());
   renderer.set_volume(eval == FieldEvaluation::Analytic
                           ? Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, n)
@@ -91,17 +106,60 @@ void BM_Raymarch(benchmark::State& state, Integral integral, VoxelType type,
   state.SetLabel(device().info().device_name);
 }
 
+// Table construction alone, from the kernels' profiling events.
+void BM_Table(benchmark::State& state, Integral integral, int depth) {
+  const int n = int(state.range(0));
+  RenderSettings settings;
+  settings.width = settings.height = 1;
+  settings.integral = integral;
+  settings.table_size = n;
+  settings.table_depth = std::max(depth, 2);
+  Renderer renderer(device());
+  renderer.set_volume(volume(32, VoxelType::Float32));
+  Camera camera;
+  double step = 0.5;
+  std::int64_t entries = 0;
+  for (auto _ : state) {
+    // A new step forces a standard rebuild; a new transfer function forces both.
+    renderer.set_transfer_function(bench_tf());
+    settings.step_voxels = (step += 1e-3);
+    renderer.render(camera, settings);
+    state.SetIterationTime(renderer.last_stats().table_ms * 1e-3);
+    entries += std::int64_t(n) * n * (integral == Integral::Standard ? settings.table_depth : 1);
+  }
+  state.SetItemsProcessed(entries);
+}
+
 }  // namespace
 
-#define CLR_RAYMARCH(name, integral, type, eval)                                        \
-  BENCHMARK_CAPTURE(BM_Raymarch, name, integral, type, eval)                            \
-      ->ArgName("n")->Arg(128)->Arg(256)->UseManualTime()->Unit(benchmark::kMillisecond) \
-      ->MinTime(1.0)
+constexpr auto SI = Integral::ScaleInvariant;
+constexpr auto STD = Integral::Standard;
+constexpr auto POST = Classification::Post;
+constexpr auto PRE = Classification::Preintegrated;
 
-CLR_RAYMARCH(post_scale_invariant_float32, Integral::ScaleInvariant, VoxelType::Float32, FieldEvaluation::Grid);
-CLR_RAYMARCH(post_scale_invariant_uint16, Integral::ScaleInvariant, VoxelType::UInt16, FieldEvaluation::Grid);
-CLR_RAYMARCH(post_scale_invariant_uint8, Integral::ScaleInvariant, VoxelType::UInt8, FieldEvaluation::Grid);
-CLR_RAYMARCH(post_standard_uint16, Integral::Standard, VoxelType::UInt16, FieldEvaluation::Grid);
-CLR_RAYMARCH(post_scale_invariant_analytic, Integral::ScaleInvariant, VoxelType::Float32, FieldEvaluation::Analytic);
+#define CLR_RAYMARCH(name, ...)                                                 \
+  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__})                    \
+      ->ArgNames({"n", "table"})->Args({128, 0})->Args({256, 0})->UseManualTime() \
+      ->Unit(benchmark::kMillisecond)->MinTime(1.0)
+
+CLR_RAYMARCH(post_scale_invariant_float32, SI, POST, VoxelType::Float32);
+CLR_RAYMARCH(post_scale_invariant_uint16, SI, POST, VoxelType::UInt16);
+CLR_RAYMARCH(post_scale_invariant_uint8, SI, POST, VoxelType::UInt8);
+CLR_RAYMARCH(post_standard_uint16, STD, POST, VoxelType::UInt16);
+CLR_RAYMARCH(post_scale_invariant_analytic, SI, POST, VoxelType::Float32, FieldEvaluation::Analytic);
+CLR_RAYMARCH(pre_scale_invariant_uint16, SI, PRE, VoxelType::UInt16);
+CLR_RAYMARCH(pre_standard_2d_uint16, STD, PRE, VoxelType::UInt16);
+CLR_RAYMARCH(pre_standard_3d_uint16, STD, PRE, VoxelType::UInt16, FieldEvaluation::Grid, true);
+BENCHMARK_CAPTURE(BM_Raymarch, pre_scale_invariant_uint16_table1024,
+                  Variant{SI, PRE, VoxelType::UInt16})
+    ->ArgNames({"n", "table"})->Args({256, 1024})->UseManualTime()
+    ->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+BENCHMARK_CAPTURE(BM_Table, scale_invariant, SI, 1)
+    ->ArgName("n")->Arg(256)->Arg(1024)->Arg(4096)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Table, standard_2d, STD, 1)
+    ->ArgName("n")->Arg(256)->Arg(1024)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Table, standard_3d_depth16, STD, 16)
+    ->ArgName("n")->Arg(256)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
