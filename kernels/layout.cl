@@ -14,4 +14,6 @@ __kernel void render_params_layout(__global int* out) {
   out[6] = CLR_OFFSET(RenderParams, tf_size);
   out[7] = CLR_OFFSET(RenderParams, table_size);
   out[8] = CLR_OFFSET(RenderParams, table_depth);
+  out[9] = CLR_OFFSET(RenderParams, light_count);
+  out[10] = CLR_OFFSET(RenderParams, specular);
 }

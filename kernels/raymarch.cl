@@ -7,6 +7,7 @@
  *   CLASSIFICATION_PREINTEGRATED 1: table lookups per segment, 0: per sample
  *   STANDARD_ALWAYS_3D           1: standard lookups always in the 3D table
  *                                (for comparisons), 0: 2D for full steps
+ *   SHADING, SILHOUETTE          see shade.clh
  *
  * The ray is cut into segments of length d from where it enters the box;
  * the last one ends where the ray leaves it, so the lengths sum to the exact
@@ -18,7 +19,8 @@
  * standard in the 3D table (s_f, s_b, len), whose last slice is len = d.
  * Isosurfaces (scale-invariant only) are delta peaks composited exactly at
  * each crossing, in traversal order. Values are normalised to the
- * transfer-function domain throughout. */
+ * transfer-function domain throughout. Every contribution goes through
+ * shade_composite (silhouettes, illumination, compositing). */
 
 #ifndef INTEGRAL_SCALE_INVARIANT
 #define INTEGRAL_SCALE_INVARIANT 1
@@ -29,12 +31,21 @@
 #ifndef STANDARD_ALWAYS_3D
 #define STANDARD_ALWAYS_3D 0
 #endif
-/* Read by sampling.clh: only scale-invariant post-classification needs the
- * gradient (for the projected gradient). */
-#define NEED_GRADIENT (INTEGRAL_SCALE_INVARIANT && !CLASSIFICATION_PREINTEGRATED)
+#ifndef SHADING
+#define SHADING CLR_SHADING_NONE
+#endif
+#ifndef SILHOUETTE
+#define SILHOUETTE CLR_SILHOUETTE_OFF
+#endif
+#define NEED_SHAPE (SHADING != CLR_SHADING_NONE || SILHOUETTE != CLR_SILHOUETTE_OFF)
+/* Read by sampling.clh: scale-invariant post-classification needs the
+ * gradient for the projected gradient, shading and silhouettes for |grad s|
+ * and the normal. */
+#define NEED_GRADIENT ((INTEGRAL_SCALE_INVARIANT && !CLASSIFICATION_PREINTEGRATED) || NEED_SHAPE)
 
 #include "classify.clh"
 #include "sampling.clh"
+#include "shade.clh"
 #include "shared_types.h"
 
 /* Entry and exit distances of the ray o + x u with the box [0, dims - 1]
@@ -55,50 +66,97 @@ CLR_INLINE int clip_to_box(float3 o, float3 u, int4 dims, float* x_near, float* 
  * (r, g, b, 0), sorted by value. */
 #define ISO_ARGS __global const float4* restrict iso, const int iso_count
 
-/* The continuous part of a span from -> to of one segment. */
+/* What every part of one segment shares: its ends' values and world
+ * gradients, its length, the ray direction, and the sign of v . grad s,
+ * which is that of s_f - s_b (math.md §7). */
+typedef struct {
+  float s_f, s_b;
+  float3 g_f, g_b;
+  float len;
+  float3 dir;
+  float vn;
+} Segment;
+
+/* The continuous part of the span from -> to (fractions ta, tb of the
+ * segment), looked up in the 2D table. Its silhouette factor uses
+ * |grad s . u| ~ |s_b - s_f| / len, its normal the gradient interpolated at
+ * the span's middle. */
 CLR_INLINE void composite_span(float4* acc, __global const float4* restrict table, int n,
-                               float from, float to) {
+                               const Segment* S, float from, float to, float ta, float tb,
+                               const RenderParams* P, LIGHT_ARGS) {
 #if CLASSIFICATION_PREINTEGRATED && INTEGRAL_SCALE_INVARIANT
   const float4 c = table_lookup_sheared(table, n, from, to);
+#if NEED_SHAPE
+  const float3 g = mix(S->g_f, S->g_b, 0.5f * (ta + tb));
+  const float factor =
+      silhouette_factor(length(g) * P->value_scale, fabs(S->s_b - S->s_f) / S->len);
+  shade_composite(acc, c.xyz, c.w, factor, g, S->vn, -S->dir, P, lights);
+#else
   composite(acc, c.xyz, c.w);
+#endif
 #endif
 }
 
-CLR_INLINE void composite_isosurface(float4* acc, ISO_ARGS, int i) {
+/* An isosurface crossing at fraction t of the segment: opacity alpha0, its
+ * colour, the gradient interpolated there. */
+CLR_INLINE void composite_isosurface(float4* acc, ISO_ARGS, int i, const Segment* S, float t,
+                                     const RenderParams* P, LIGHT_ARGS) {
   const float opacity = iso[2 * i].y;
-  composite(acc, iso[2 * i + 1].xyz * opacity, opacity);
+  const float3 assoc = iso[2 * i + 1].xyz * opacity;
+#if NEED_SHAPE
+  const float3 g = mix(S->g_f, S->g_b, t);
+  const float factor = silhouette_factor(length(g), fabs(dot(g, S->dir)));
+  shade_composite(acc, assoc, opacity, factor, g, S->vn, -S->dir, P, lights);
+#else
+  composite(acc, assoc, opacity);
+#endif
 }
 
 /* The segment s_f -> s_b, cut at every isosurface it crosses
  * (min < s_iso <= max, so a crossing at a sample counts once), in the order
  * crossed: span, isosurface, span, ..., span. */
 CLR_INLINE void composite_segment(float4* acc, __global const float4* restrict table, int n,
-                                  ISO_ARGS, float s_f, float s_b) {
-  float from = s_f;
+                                  ISO_ARGS, const Segment* S, const RenderParams* P, LIGHT_ARGS) {
+  const float s_f = S->s_f, s_b = S->s_b;
+  float from = s_f, t_from = 0.0f;
+  const float inv = s_b != s_f ? 1.0f / (s_b - s_f) : 0.0f;
   if (s_b > s_f) {
     for (int i = 0; i < iso_count; ++i) {
       const float v = iso[2 * i].x;
       if (v > s_f && v <= s_b) {
-        composite_span(acc, table, n, from, v);
-        composite_isosurface(acc, iso, iso_count, i);
+        const float t = (v - s_f) * inv;
+        composite_span(acc, table, n, S, from, v, t_from, t, P, lights);
+        composite_isosurface(acc, iso, iso_count, i, S, t, P, lights);
         from = v;
+        t_from = t;
       }
     }
   } else if (s_b < s_f) {
     for (int i = iso_count - 1; i >= 0; --i) {
       const float v = iso[2 * i].x;
       if (v > s_b && v <= s_f) {
-        composite_span(acc, table, n, from, v);
-        composite_isosurface(acc, iso, iso_count, i);
+        const float t = (v - s_f) * inv;
+        composite_span(acc, table, n, S, from, v, t_from, t, P, lights);
+        composite_isosurface(acc, iso, iso_count, i, S, t, P, lights);
         from = v;
+        t_from = t;
       }
     }
   }
-  composite_span(acc, table, n, from, s_b);
+  composite_span(acc, table, n, S, from, s_b, t_from, 1.0f, P, lights);
+}
+
+/* Value normalised to the transfer-function domain, and the world gradient
+ * of the raw value (when NEED_GRADIENT), at index-space point `idx`. */
+CLR_INLINE float sample_normalised(VOLUME_ARG, const RenderParams* P, float3 idx, float3* grad) {
+  float3 grad_idx = (float3)(0.0f);
+  const float s = sample_volume(VOLUME_PASS, P, idx, &grad_idx);
+  *grad = grad_idx * P->inv_spacing.xyz;
+  return (s - P->value_lo) * P->value_scale;
 }
 
 __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* restrict tf,
-                       __global const float4* restrict table, ISO_ARGS,
+                       __global const float4* restrict table, ISO_ARGS, LIGHT_ARGS,
                        __global float4* restrict image, __global uint* restrict sample_counts) {
   const int px = get_global_id(0), py = get_global_id(1);
   if (px >= P.width || py >= P.height) return;
@@ -125,71 +183,96 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   if (clip_to_box(o_idx, u_idx, P.dims, &x_near, &x_far)) {
     const float d = P.step_world;
     const int segments = (int)ceil((x_far - x_near) / d);
-    float3 grad_idx;
+    Segment S;
+    S.dir = dir;
 #if CLASSIFICATION_PREINTEGRATED
-    float s_prev = (sample_volume(VOLUME_PASS, &P, o_idx + x_near * u_idx, &grad_idx) -
-                    P.value_lo) * P.value_scale;
+    S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + x_near * u_idx, &S.g_b);
     ++count;
     for (int i = 0; i < segments; ++i) {
       const float xa = x_near + (float)i * d;
       const float xb = fmin(xa + d, x_far);
-      const float s = (sample_volume(VOLUME_PASS, &P, o_idx + xb * u_idx, &grad_idx) -
-                       P.value_lo) * P.value_scale;
+      S.s_f = S.s_b;
+      S.g_f = S.g_b;
+      S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + xb * u_idx, &S.g_b);
+      S.len = xb - xa;
+      S.vn = S.s_f > S.s_b ? 1.0f : (S.s_f < S.s_b ? -1.0f : 0.0f);
       ++count;
 #if INTEGRAL_SCALE_INVARIANT
-      composite_segment(&acc, table, n, iso, iso_count, s_prev, s);
+      composite_segment(&acc, table, n, iso, iso_count, &S, &P, lights);
 #else
 #if STANDARD_ALWAYS_3D
-      const float4 c = table_lookup_3d(table, n, P.table_depth, s_prev, s,
-                                       (xb - xa) / d * (float)(P.table_depth - 1));
+      const float4 c = table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b,
+                                       S.len / d * (float)(P.table_depth - 1));
 #else
       /* Full steps read the 2D slice of length d; the exit's partial step
        * needs the third dimension. */
       const float4 c = xa + d <= x_far
                            ? table_lookup_2d(table + (size_t)(P.table_depth - 1) * n * n, n,
-                                             s_prev, s)
-                           : table_lookup_3d(table, n, P.table_depth, s_prev, s,
-                                             (xb - xa) / d * (float)(P.table_depth - 1));
+                                             S.s_f, S.s_b)
+                           : table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b,
+                                             S.len / d * (float)(P.table_depth - 1));
 #endif
+#if NEED_SHAPE
+      const float3 g = 0.5f * (S.g_f + S.g_b);
+      const float vn = S.vn != 0.0f ? S.vn : -sign(dot(g, dir));
+      shade_composite(&acc, c.xyz, c.w, 1.0f, g, vn, -dir, &P, lights);
+#else
       composite(&acc, c.xyz, c.w);
 #endif
-      s_prev = s;
+#endif
       if (acc.w >= P.termination_opacity) break;
     }
 #else
     /* Post-classification; isosurfaces are composited between consecutive
      * samples, so the entry and exit values are sampled too when any exist. */
-    float s_prev = 0.0f;
     if (iso_count > 0) {
-      s_prev = (sample_volume(VOLUME_PASS, &P, o_idx + x_near * u_idx, &grad_idx) - P.value_lo) *
-               P.value_scale;
+      S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + x_near * u_idx, &S.g_b);
       ++count;
     }
     for (int i = 0; i < segments; ++i) {
       const float xa = x_near + (float)i * d;
       const float len = fmin(xa + d, x_far) - xa;
-      const float s_raw = sample_volume(VOLUME_PASS, &P, o_idx + (xa + 0.5f * len) * u_idx, &grad_idx);
-      const float s = (s_raw - P.value_lo) * P.value_scale;
+      float3 g;
+      const float s = sample_normalised(VOLUME_PASS, &P, o_idx + (xa + 0.5f * len) * u_idx, &g);
       ++count;
       if (iso_count > 0) {
-        composite_segment(&acc, table, n, iso, iso_count, s_prev, s);
-        s_prev = s;
+        S.s_f = S.s_b;
+        S.g_f = S.g_b;
+        S.s_b = s;
+        S.g_b = g;
+        S.vn = S.s_f > S.s_b ? 1.0f : -1.0f;
+        composite_segment(&acc, table, n, iso, iso_count, &S, &P, lights);
       }
       const float4 c = tf_lookup(tf, P.tf_size, s);
 #if INTEGRAL_SCALE_INVARIANT
-      const float depth = c.w * fabs(dot(grad_idx, u_idx)) * P.value_scale * len;
+      const float along = fabs(dot(g, dir)) * P.value_scale; /* |grad t . u| */
+      float depth = c.w * along * len;
 #else
       const float depth = c.w * len;
 #endif
+      float factor = 1.0f;
+#if SILHOUETTE == CLR_SILHOUETTE_EXACT
+      /* Exact silhouettes fold into the depth: tau |grad t| len (math.md §6). */
+      depth *= silhouette_factor(length(g) * P.value_scale, along);
+#elif SILHOUETTE == CLR_SILHOUETTE_APPROX
+      factor = silhouette_factor(length(g) * P.value_scale, along);
+#endif
       const float alpha = 1.0f - exp(-depth);
+#if NEED_SHAPE
+      shade_composite(&acc, c.xyz * alpha, alpha, factor, g, -sign(dot(g, dir)), -dir, &P,
+                      lights);
+#else
       composite(&acc, c.xyz * alpha, alpha);
+#endif
       if (acc.w >= P.termination_opacity) break;
     }
     if (iso_count > 0 && acc.w < P.termination_opacity) {
-      const float s = (sample_volume(VOLUME_PASS, &P, o_idx + x_far * u_idx, &grad_idx) -
-                       P.value_lo) * P.value_scale;
+      S.s_f = S.s_b;
+      S.g_f = S.g_b;
+      S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + x_far * u_idx, &S.g_b);
+      S.vn = S.s_f > S.s_b ? 1.0f : -1.0f;
       ++count;
-      composite_segment(&acc, table, n, iso, iso_count, s_prev, s);
+      composite_segment(&acc, table, n, iso, iso_count, &S, &P, lights);
     }
 #endif
   }

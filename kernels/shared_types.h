@@ -38,6 +38,17 @@ struct alignas(16) Int4 {
 #define CLR_FIELD_SPHERE 4
 #define CLR_FIELD_RAMP 5
 
+#define CLR_SHADING_NONE 0
+#define CLR_SHADING_PHONG 1
+#define CLR_SHADING_TRANSMISSIVE 2
+
+#define CLR_SILHOUETTE_OFF 0
+#define CLR_SILHOUETTE_EXACT 1
+#define CLR_SILHOUETTE_APPROX 2
+
+/* Largest silhouette factor g (clrender::kMaxSilhouetteFactor). */
+#define CLR_MAX_SILHOUETTE_FACTOR 64.0f
+
 #define CLR_PROJECTION_PERSPECTIVE 0
 #define CLR_PROJECTION_ORTHOGRAPHIC 1
 
@@ -64,8 +75,9 @@ typedef struct {
   CLR_INT tf_size;        /* entries of the 1D transfer-function table */
   CLR_INT table_size;     /* n of the n x n pre-integration table(s) */
   CLR_INT table_depth;    /* slices of the standard 3D table (length 0 .. d) */
-  CLR_INT pad0;
-  CLR_INT pad1;
+  CLR_INT light_count;    /* lights in the light buffer (shading) */
+  CLR_FLOAT ambient;      /* ambient intensity I_amb */
+  CLR_FLOAT4 specular;    /* rgb: specular colour C_spec, w: exponent p */
 } RenderParams;
 
 #ifndef __OPENCL_C_VERSION__

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include <glm/geometric.hpp>
+
 namespace clrender::detail {
 namespace {
 
@@ -54,6 +56,15 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   if (settings.integral == Integral::Standard && settings.standard_always_3d) {
     o += " -DSTANDARD_ALWAYS_3D=1";
   }
+  if (settings.shading != Shading::None) {
+    o += " -DSHADING=" + std::to_string(settings.shading == Shading::Phong ? CLR_SHADING_PHONG
+                                                                           : CLR_SHADING_TRANSMISSIVE);
+  }
+  if (settings.silhouette != Silhouette::Off) {
+    o += " -DSILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact
+                                               ? CLR_SILHOUETTE_EXACT
+                                               : CLR_SILHOUETTE_APPROX);
+  }
   return o;
 }
 
@@ -87,6 +98,9 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   p.tf_size = settings.tf_table_size;
   p.table_size = settings.table_size;
   p.table_depth = settings.table_depth;
+  p.light_count = int(world_lights(camera, volume, settings).size() / 2);
+  p.ambient = float(settings.ambient);
+  p.specular = f4(settings.specular, settings.shininess);
   return p;
 }
 
@@ -97,6 +111,24 @@ std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n
     table[std::size_t(i)] = f4(tf.color(x), tf.attenuation(x));
   }
   return table;
+}
+
+std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,
+                                 const RenderSettings& settings) {
+  const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(),
+                                        double(settings.width) / settings.height);
+  const glm::dvec3 right = glm::normalize(frame.right), up = glm::normalize(frame.up);
+  std::vector<Light> lights = settings.lights;
+  if (lights.empty()) lights.push_back(Light{});  // the headlight
+  std::vector<Float4> block;
+  for (const Light& l : lights) {
+    glm::dvec3 d = l.camera_relative
+                       ? l.direction.x * right + l.direction.y * up - l.direction.z * frame.forward
+                       : l.direction;
+    block.push_back(f4(glm::normalize(d)));
+    block.push_back(f4(l.rgb * l.intensity));
+  }
+  return block;
 }
 
 TransferFunction effective_transfer_function(const TransferFunction& tf, const Volume& volume,

@@ -22,7 +22,9 @@ static_assert(offsetof(RenderParams, width) == 160);
 static_assert(offsetof(RenderParams, tf_size) == 172);
 static_assert(offsetof(RenderParams, table_size) == 176);
 static_assert(offsetof(RenderParams, table_depth) == 180);
-static_assert(sizeof(RenderParams) == 192);
+static_assert(offsetof(RenderParams, light_count) == 184);
+static_assert(offsetof(RenderParams, specular) == 192);
+static_assert(sizeof(RenderParams) == 208);
 
 /// Fills the kernel parameters for one render.
 RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,
@@ -40,6 +42,11 @@ TransferFunction effective_transfer_function(const TransferFunction& tf, const V
 /// Isosurfaces for the kernel, sorted by value, opacity-0 ones dropped:
 /// (normalised value, opacity, 0, 0), (r, g, b, 0) per isosurface.
 std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume);
+
+/// The lights in world space, (direction towards the light, colour times
+/// intensity) per light; the default headlight when none are set.
+std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,
+                                 const RenderSettings& settings);
 
 /// The FIELD build option for a volume under the given settings.
 int field_option(const Volume& volume, const RenderSettings& settings);

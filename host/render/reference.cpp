@@ -88,10 +88,6 @@ void composite(glm::dvec4& acc, glm::dvec3 assoc, double alpha) {
   acc.a += w * alpha;
 }
 
-void composite(glm::dvec4& acc, const glm::dvec4& premultiplied) {
-  composite(acc, glm::dvec3(premultiplied), premultiplied.a);
-}
-
 // Quadrature steps for a segment spanning `extent` of the normalised domain:
 // fine enough for the narrow peaks the tests use.
 int steps_for(double extent) { return 8 + int(4000.0 * std::abs(extent)); }
@@ -101,13 +97,88 @@ struct NormalisedIso {
   glm::dvec3 rgb;
 };
 
+// Silhouettes (math.md §6) and illumination (§7) of one contribution, then
+// compositing; the double-precision counterpart of kernels/shade.clh.
+class Shader {
+ public:
+  Shader(const RenderSettings& s, const RayFrame& frame) : s_(s) {
+    std::vector<Light> lights = s.lights;
+    if (lights.empty()) lights.push_back(Light{});
+    const glm::dvec3 right = glm::normalize(frame.right), up = glm::normalize(frame.up);
+    for (const Light& l : lights) {
+      const glm::dvec3 d = l.camera_relative ? l.direction.x * right + l.direction.y * up -
+                                                   l.direction.z * frame.forward
+                                             : l.direction;
+      lights_.push_back({glm::normalize(d), l.rgb * l.intensity});
+    }
+  }
+
+  bool shaped() const { return s_.shading != Shading::None || s_.silhouette != Silhouette::Off; }
+
+  static double factor(double grad_len, double grad_along) {
+    if (grad_len <= 0.0) return 1.0;
+    return std::clamp(grad_len / std::max(grad_along, grad_len / kMaxSilhouetteFactor), 1.0,
+                      kMaxSilhouetteFactor);
+  }
+
+  // `assoc` = alpha C_diff; `vn` the sign of v . grad; v towards the viewer.
+  void contribute(glm::dvec4& acc, glm::dvec3 assoc, double alpha, double g, glm::dvec3 grad,
+                  double vn, glm::dvec3 v) const {
+    if (s_.silhouette != Silhouette::Off && alpha > 0.0) {
+      const double enhanced = s_.silhouette == Silhouette::Exact ? 1.0 - std::pow(1.0 - alpha, g)
+                                                                 : std::min(1.0, alpha * g);
+      assoc *= enhanced / alpha;
+      alpha = enhanced;
+    }
+    composite(acc, shade(assoc, alpha, grad, vn, v), alpha);
+  }
+
+ private:
+  glm::dvec3 shade(glm::dvec3 assoc, double alpha, glm::dvec3 grad, double vn, glm::dvec3 v) const {
+    if (s_.shading == Shading::None) return assoc;
+    glm::dvec3 out = s_.ambient * assoc;
+    const double len = glm::length(grad);
+    const double p = s_.shininess;
+    auto power = [p](double x) { return p > 0.0 ? std::pow(std::max(0.0, x), p) : 1.0; };
+    for (const auto& [l, intensity] : lights_) {
+      if (len <= 0.0) {
+        out += intensity * assoc;
+        continue;
+      }
+      const glm::dvec3 n = grad / len;
+      const double ln = glm::dot(l, n);
+      if (ln * vn > 0.0) {  // light and viewer on the same side: reflection
+        const glm::dvec3 r = 2.0 * ln * n - l;
+        out += intensity * (assoc * std::abs(ln) + alpha * power(glm::dot(r, v)) * s_.specular);
+      } else if (ln * vn < 0.0 && s_.shading == Shading::Transmissive) {
+        out += intensity * (1.0 - alpha) * (std::abs(ln) + power(-glm::dot(l, v))) * assoc;
+      }
+    }
+    return out;
+  }
+
+  const RenderSettings& s_;
+  std::vector<std::pair<glm::dvec3, glm::dvec3>> lights_;
+};
+
+// One segment between two samples: values (normalised), world gradients,
+// length, direction.
+struct RefSegment {
+  double s_f, s_b;
+  glm::dvec3 g_f, g_b;
+  double len;
+  glm::dvec3 u;
+};
+
 // The segment s_f -> s_b of the scale-invariant integral: its continuous part
 // by quadrature of the definition (when `continuous`), cut at the
 // isosurfaces it crosses, each of which contributes exactly its opacity
 // (math.md §5).
 void composite_segment(glm::dvec4& acc, const TransferFunction& tf,
-                       const std::vector<NormalisedIso>& isos, double s_f, double s_b,
-                       bool continuous) {
+                       const std::vector<NormalisedIso>& isos, const RefSegment& seg,
+                       bool continuous, const Shader& shader, double scale) {
+  const double s_f = seg.s_f, s_b = seg.s_b;
+  const double vn = s_f > s_b ? 1.0 : (s_f < s_b ? -1.0 : 0.0);
   std::vector<const NormalisedIso*> crossed;
   for (const NormalisedIso& iso : isos) {
     if (std::min(s_f, s_b) < iso.value && iso.value <= std::max(s_f, s_b)) crossed.push_back(&iso);
@@ -115,17 +186,24 @@ void composite_segment(glm::dvec4& acc, const TransferFunction& tf,
   std::sort(crossed.begin(), crossed.end(), [&](const NormalisedIso* a, const NormalisedIso* b) {
     return s_b > s_f ? a->value < b->value : a->value > b->value;
   });
+  const auto fraction = [&](double s) { return s_b != s_f ? (s - s_f) / (s_b - s_f) : 0.0; };
   double from = s_f;
   auto span = [&](double to) {
     if (!continuous || to == from) return;
     // Values outside the domain hold the end values of the transfer
     // function, as the kernels' clamped lookups do.
     const double a = std::clamp(from, 0.0, 1.0), b = std::clamp(to, 0.0, 1.0);
-    if (a != b) composite(acc, detail::reference_scale_invariant_entry(tf, a, b, steps_for(b - a)));
+    if (a == b) return;
+    const glm::dvec4 c = detail::reference_scale_invariant_entry(tf, a, b, steps_for(b - a));
+    const glm::dvec3 g = glm::mix(seg.g_f, seg.g_b, 0.5 * (fraction(from) + fraction(to)));
+    const double factor = Shader::factor(glm::length(g) * scale, std::abs(s_b - s_f) / seg.len);
+    shader.contribute(acc, glm::dvec3(c), c.a, factor, g, vn, -seg.u);
   };
   for (const NormalisedIso* iso : crossed) {
     span(iso->value);
-    composite(acc, iso->rgb * iso->opacity, iso->opacity);
+    const glm::dvec3 g = glm::mix(seg.g_f, seg.g_b, fraction(iso->value));
+    const double factor = Shader::factor(glm::length(g), std::abs(glm::dot(g, seg.u)));
+    shader.contribute(acc, iso->rgb * iso->opacity, iso->opacity, factor, g, vn, -seg.u);
     from = iso->value;
   }
   span(s_b);
@@ -147,9 +225,9 @@ Image render_reference(const Volume& volume, const TransferFunction& tf, const C
   const double scale = 1.0 / (hi - lo);
   const double d = detail::step_world(volume, settings);
   const bool scale_invariant = settings.integral == Integral::ScaleInvariant;
-
   const bool preintegrated = settings.classification == Classification::Preintegrated;
   const TransferFunction eff = detail::effective_transfer_function(tf, volume, settings);
+  const Shader shader(settings, frame);
   std::vector<NormalisedIso> isos;
   if (scale_invariant) {
     for (const Isosurface& iso : tf.isosurfaces()) {
@@ -167,43 +245,69 @@ Image render_reference(const Volume& volume, const TransferFunction& tf, const C
       glm::dvec4 acc(0.0);
       if (clip(o, u, volume.box_min(), volume.box_max(), x_near, x_far)) {
         const int segments = int(std::ceil((x_far - x_near) / d));
+        RefSegment seg{0.0, 0.0, glm::dvec3(0.0), glm::dvec3(0.0), 0.0, u};
         if (preintegrated) {
           // Segment ends are sampled; s is taken linear between them.
-          double s_f = normalised(sampler.at(o + x_near * u));
+          Sample end = sampler.at(o + x_near * u);
+          seg.s_b = normalised(end);
+          seg.g_b = end.grad_world;
           for (int i = 0; i < segments && acc.a < settings.termination_opacity; ++i) {
             const double xa = x_near + i * d;
             const double xb = std::min(xa + d, x_far);
-            const double s_b = normalised(sampler.at(o + xb * u));
+            end = sampler.at(o + xb * u);
+            seg.s_f = seg.s_b;
+            seg.g_f = seg.g_b;
+            seg.s_b = normalised(end);
+            seg.g_b = end.grad_world;
+            seg.len = xb - xa;
             if (scale_invariant) {
-              composite_segment(acc, eff, isos, s_f, s_b, true);
+              composite_segment(acc, eff, isos, seg, true, shader, scale);
             } else {
-              const double a = std::clamp(s_f, 0.0, 1.0), b = std::clamp(s_b, 0.0, 1.0);
-              composite(acc, detail::reference_standard_entry(eff, a, b, xb - xa, steps_for(b - a)));
+              const double a = std::clamp(seg.s_f, 0.0, 1.0), b = std::clamp(seg.s_b, 0.0, 1.0);
+              const glm::dvec4 c =
+                  detail::reference_standard_entry(eff, a, b, seg.len, steps_for(b - a));
+              const glm::dvec3 g = 0.5 * (seg.g_f + seg.g_b);
+              const double vn = seg.s_f != seg.s_b ? (seg.s_f > seg.s_b ? 1.0 : -1.0)
+                                                   : -std::copysign(1.0, glm::dot(g, u));
+              shader.contribute(acc, glm::dvec3(c), c.a, 1.0, g, vn, -u);
             }
-            s_f = s_b;
           }
         } else {
-          double s_prev = isos.empty() ? 0.0 : normalised(sampler.at(o + x_near * u));
+          if (!isos.empty()) {
+            const Sample entry = sampler.at(o + x_near * u);
+            seg.s_b = normalised(entry);
+            seg.g_b = entry.grad_world;
+          }
           for (int i = 0; i < segments && acc.a < settings.termination_opacity; ++i) {
             const double xa = x_near + i * d;
             const double len = std::min(xa + d, x_far) - xa;
             const Sample s = sampler.at(o + (xa + 0.5 * len) * u);
             const double t = normalised(s);
             if (!isos.empty()) {
-              composite_segment(acc, eff, isos, s_prev, t, false);
-              s_prev = t;
+              seg.s_f = seg.s_b;
+              seg.g_f = seg.g_b;
+              seg.s_b = t;
+              seg.g_b = s.grad_world;
+              composite_segment(acc, eff, isos, seg, false, shader, scale);
             }
             const double tau = eff.attenuation(t);
             // Scale-invariant: attenuation per unit of the normalised data
             // value, times |d t / d xi| (K 8-11); standard: per unit length.
-            const double depth = scale_invariant
-                                     ? tau * std::abs(glm::dot(s.grad_world, u)) * scale * len
-                                     : tau * len;
+            const double along = std::abs(glm::dot(s.grad_world, u)) * scale;
+            const double depth = scale_invariant ? tau * along * len : tau * len;
             const double alpha = 1.0 - std::exp(-depth);
-            composite(acc, eff.color(t) * alpha, alpha);
+            const double factor = Shader::factor(glm::length(s.grad_world) * scale, along);
+            const double vn = -std::copysign(1.0, glm::dot(s.grad_world, u));
+            shader.contribute(acc, eff.color(t) * alpha, alpha, factor, s.grad_world,
+                              glm::dot(s.grad_world, u) != 0.0 ? vn : 0.0, -u);
           }
           if (!isos.empty() && acc.a < settings.termination_opacity) {
-            composite_segment(acc, eff, isos, s_prev, normalised(sampler.at(o + x_far * u)), false);
+            const Sample exit = sampler.at(o + x_far * u);
+            seg.s_f = seg.s_b;
+            seg.g_f = seg.g_b;
+            seg.s_b = normalised(exit);
+            seg.g_b = exit.grad_world;
+            composite_segment(acc, eff, isos, seg, false, shader, scale);
           }
         }
       }

@@ -170,6 +170,10 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
       r.dev->programs.get("raymarch.cl", detail::raymarch_options(*r.volume, settings));
   cl::Kernel kernel = detail::cl_call("clCreateKernel (raymarch)",
                                       [&] { return cl::Kernel(program, "raymarch"); });
+  const std::vector<detail::Float4> lights = detail::world_lights(camera, *r.volume, settings);
+  cl::Buffer light_buffer = detail::make_buffer(r.dev->context, lights.data(),
+                                                lights.size() * sizeof(detail::Float4),
+                                                "clCreateBuffer (lights)");
   cl::Event done;
   detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
     kernel.setArg(0, sizeof(params), &params);
@@ -178,8 +182,9 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     kernel.setArg(3, preintegrated ? r.table_buffer : r.dummy_buffer);
     kernel.setArg(4, r.iso_buffer);
     kernel.setArg(5, r.iso_count);
-    kernel.setArg(6, r.image_buffer);
-    kernel.setArg(7, r.count_buffer);
+    kernel.setArg(6, light_buffer);
+    kernel.setArg(7, r.image_buffer);
+    kernel.setArg(8, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
         kernel, cl::NullRange, cl::NDRange(std::size_t(settings.width), std::size_t(settings.height)),
         cl::NullRange, nullptr, &done);

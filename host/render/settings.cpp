@@ -26,6 +26,32 @@ void RenderSettings::validate() const {
   if (!(iso_peak_width > 0.0 && iso_peak_width <= 1.0)) {
     throw InputError("settings: isosurface peak width must be in (0, 1]");
   }
+  if (silhouette != Silhouette::Off && integral != Integral::ScaleInvariant) {
+    throw InputError("settings: silhouette enhancement applies to the scale-invariant integral");
+  }
+  if (lights.size() > 16) throw InputError("settings: at most 16 lights");
+  for (std::size_t i = 0; i < lights.size(); ++i) {
+    const Light& l = lights[i];
+    const std::string where = "settings: light " + std::to_string(i);
+    const double len2 = l.direction.x * l.direction.x + l.direction.y * l.direction.y +
+                        l.direction.z * l.direction.z;
+    if (!(std::isfinite(len2) && len2 > 0.0)) throw InputError(where + ": direction must be non-zero");
+    if (!(std::isfinite(l.intensity) && l.intensity >= 0.0)) {
+      throw InputError(where + ": intensity must be >= 0");
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!(l.rgb[k] >= 0.0 && l.rgb[k] <= 1.0)) throw InputError(where + ": colour outside [0, 1]");
+    }
+  }
+  if (!(std::isfinite(ambient) && ambient >= 0.0)) throw InputError("settings: ambient must be >= 0");
+  for (int k = 0; k < 3; ++k) {
+    if (!(specular[k] >= 0.0 && specular[k] <= 1.0)) {
+      throw InputError("settings: specular colour outside [0, 1]");
+    }
+  }
+  if (!(std::isfinite(shininess) && shininess >= 0.0 && shininess <= 10000.0)) {
+    throw InputError("settings: shininess must be in [0, 10000]");
+  }
   if (tf_table_size < 2 || tf_table_size > 65536) {
     throw InputError("settings: transfer-function table size outside [2, 65536]");
   }
@@ -39,6 +65,35 @@ const char* to_string(Classification v) {
 }
 const char* to_string(FieldEvaluation v) {
   return v == FieldEvaluation::Grid ? "grid" : "analytic";
+}
+
+const char* to_string(Silhouette v) {
+  switch (v) {
+    case Silhouette::Off: return "off";
+    case Silhouette::Exact: return "exact";
+    case Silhouette::Approx: return "approx";
+  }
+  return "?";
+}
+const char* to_string(Shading v) {
+  switch (v) {
+    case Shading::None: return "none";
+    case Shading::Phong: return "phong";
+    case Shading::Transmissive: return "transmissive";
+  }
+  return "?";
+}
+Silhouette parse_silhouette(const std::string& s) {
+  if (s == "off") return Silhouette::Off;
+  if (s == "exact") return Silhouette::Exact;
+  if (s == "approx") return Silhouette::Approx;
+  throw InputError("--silhouette: '" + s + "' is not one of off, exact, approx");
+}
+Shading parse_shading(const std::string& s) {
+  if (s == "none") return Shading::None;
+  if (s == "phong") return Shading::Phong;
+  if (s == "transmissive") return Shading::Transmissive;
+  throw InputError("--shading: '" + s + "' is not one of none, phong, transmissive");
 }
 
 Integral parse_integral(const std::string& s) {

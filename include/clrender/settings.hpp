@@ -3,11 +3,37 @@
 /// Render settings: which integral, which classification, sampling.
 
 #include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
 
 namespace clrender {
 
 enum class Integral { ScaleInvariant, Standard };
 enum class Classification { Post, Preintegrated };
+
+/// Silhouette enhancement (math.md §6): off, exact alpha' = 1 - (1 - alpha)^g
+/// (K 15), or approximate alpha' = min(1, alpha g) (K 16), g = |grad s| /
+/// |grad s . u| clamped to kMaxSilhouetteFactor. Scale-invariant only.
+enum class Silhouette { Off, Exact, Approx };
+
+/// Local illumination (math.md §7): none, Phong (reflection only), or
+/// Kraus' model with diffuse and specular transmission (K 19).
+enum class Shading { None, Phong, Transmissive };
+
+/// Largest silhouette factor g: grazing rays (|grad s . u| -> 0) are
+/// clamped here, which bounds alpha' below 1 - (1 - alpha)^64.
+constexpr double kMaxSilhouetteFactor = 64.0;
+
+/// A directional light. `direction` points towards the light; in world
+/// space, or in camera space (x right, y up, z towards the viewer) when
+/// `camera_relative`.
+struct Light {
+  glm::dvec3 direction{0.0, 0.0, 1.0};
+  glm::dvec3 rgb{1.0, 1.0, 1.0};
+  double intensity = 1.0;
+  bool camera_relative = true;
+};
 
 /// How a volume that came from a procedural field is sampled: trilinear
 /// interpolation of its grid, or the closed-form field in the kernel.
@@ -38,12 +64,24 @@ struct RenderSettings {
   /// TransferFunction::with_isosurface_peaks).
   double iso_peak_width = 0.02;
 
+  Silhouette silhouette = Silhouette::Off;
+  Shading shading = Shading::None;
+  /// Lights for shading; empty means one headlight (camera space +z).
+  std::vector<Light> lights;
+  double ambient = 0.2;
+  glm::dvec3 specular{0.5, 0.5, 0.5};  ///< specular colour C_spec
+  double shininess = 32.0;             ///< specular exponent p
+
   void validate() const;  ///< throws InputError naming the bad setting
 };
 
 const char* to_string(Integral v);
 const char* to_string(Classification v);
 const char* to_string(FieldEvaluation v);
+const char* to_string(Silhouette v);
+const char* to_string(Shading v);
+Silhouette parse_silhouette(const std::string& s);
+Shading parse_shading(const std::string& s);
 Integral parse_integral(const std::string& s);
 Classification parse_classification(const std::string& s);
 FieldEvaluation parse_field_evaluation(const std::string& s);
