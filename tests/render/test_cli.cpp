@@ -140,3 +140,19 @@ TEST_F(Cli, IsosurfacesFromTheTransferFunctionFile) {
       "isosurfaces": [{"value": 5, "opacity": 2, "color": "#3366ff"}]})";
   expect_one_line_error(run_cli("--tf " + out("bad.json") + " -o " + out("x.png")), "opacity");
 }
+
+TEST_F(Cli, ShadingSilhouettesAndLights) {
+  const Result ok = run_cli("--size 16x16 --shading transmissive --silhouette exact --light "
+                            "0,0,1 --light -1,0.5,-1:#ffddaa:0.7:world --ambient 0.1 --specular "
+                            "1,1,1 --shininess 16 -o " + out("s.png"));
+  EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
+  expect_one_line_error(run_cli("--shading gouraud -o " + out("x.png")), "gouraud");
+  expect_one_line_error(run_cli("--silhouette on -o " + out("x.png")), "'on'");
+  expect_one_line_error(run_cli("--light 0,0 -o " + out("x.png")), "DX,DY,DZ");
+  expect_one_line_error(run_cli("--light 0,0,0 -o " + out("x.png")), "non-zero");
+  expect_one_line_error(run_cli("--light 0,0,1:bright -o " + out("x.png")), "bright");
+  expect_one_line_error(run_cli("--silhouette exact --integral standard -o " + out("x.png")),
+                        "scale-invariant");
+  expect_one_line_error(run_cli("--specular 2,0,0 -o " + out("x.png")), "specular");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}

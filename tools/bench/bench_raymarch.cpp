@@ -70,6 +70,8 @@ struct Variant {
   VoxelType type;
   FieldEvaluation eval = FieldEvaluation::Grid;
   bool standard_always_3d = false;
+  Shading shading = Shading::None;
+  Silhouette silhouette = Silhouette::Off;
 };
 
 void BM_Raymarch(benchmark::State& state, Variant v) {
@@ -80,6 +82,8 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   settings.classification = v.classification;
   settings.field_evaluation = v.eval;
   settings.standard_always_3d = v.standard_always_3d;
+  settings.shading = v.shading;
+  settings.silhouette = v.silhouette;
   if (state.range(1) > 0) settings.table_size = int(state.range(1));
   const Integral integral = v.integral;
   const VoxelType type = v.type;
@@ -150,6 +154,25 @@ CLR_RAYMARCH(post_scale_invariant_analytic, SI, POST, VoxelType::Float32, FieldE
 CLR_RAYMARCH(pre_scale_invariant_uint16, SI, PRE, VoxelType::UInt16);
 CLR_RAYMARCH(pre_standard_2d_uint16, STD, PRE, VoxelType::UInt16);
 CLR_RAYMARCH(pre_standard_3d_uint16, STD, PRE, VoxelType::UInt16, FieldEvaluation::Grid, true);
+// The cost of shading and silhouettes relative to unshaded pre-integration.
+#define CLR_SHADED(name, ...)                                              \
+  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__})               \
+      ->ArgNames({"n", "table"})->Args({256, 0})->UseManualTime()          \
+      ->Unit(benchmark::kMillisecond)->MinTime(1.0)
+constexpr auto GRID = FieldEvaluation::Grid;
+CLR_SHADED(pre_scale_invariant_uint16_phong, SI, PRE, VoxelType::UInt16, GRID, false,
+           Shading::Phong);
+CLR_SHADED(pre_scale_invariant_uint16_transmissive, SI, PRE, VoxelType::UInt16, GRID, false,
+           Shading::Transmissive);
+CLR_SHADED(pre_scale_invariant_uint16_silhouette_exact, SI, PRE, VoxelType::UInt16, GRID, false,
+           Shading::None, Silhouette::Exact);
+CLR_SHADED(pre_scale_invariant_uint16_silhouette_approx, SI, PRE, VoxelType::UInt16, GRID, false,
+           Shading::None, Silhouette::Approx);
+CLR_SHADED(pre_scale_invariant_uint16_transmissive_exact, SI, PRE, VoxelType::UInt16, GRID, false,
+           Shading::Transmissive, Silhouette::Exact);
+CLR_SHADED(post_scale_invariant_uint16_transmissive_exact, SI, POST, VoxelType::UInt16, GRID,
+           false, Shading::Transmissive, Silhouette::Exact);
+
 BENCHMARK_CAPTURE(BM_Raymarch, pre_scale_invariant_uint16_table1024,
                   Variant{SI, PRE, VoxelType::UInt16})
     ->ArgNames({"n", "table"})->Args({256, 1024})->UseManualTime()

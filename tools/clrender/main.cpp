@@ -28,6 +28,12 @@ struct Options {
   int table_size = 256;
   std::vector<std::string> isos;
   double iso_width = 0.02;
+  std::string silhouette = "off";
+  std::string shading = "none";
+  std::vector<std::string> lights;
+  double ambient = 0.2;
+  std::string specular = "0.5,0.5,0.5";
+  double shininess = 32.0;
   std::string field = "grid";
   double step = 0.5;
   std::string size = "512x512";
@@ -137,6 +143,46 @@ Isosurface parse_isosurface(const std::string& text) {
   return iso;
 }
 
+// --light DX,DY,DZ[:COLOR][:INTENSITY][:camera|world]; the direction points
+// towards the light, in camera space (x right, y up, z towards the viewer)
+// unless `world` is given.
+Light parse_light(const std::string& text) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const auto colon = text.find(':', start);
+    parts.push_back(text.substr(start, colon == std::string::npos ? colon : colon - start));
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  const std::string usage = "--light: '" + text + "' is not DX,DY,DZ[:COLOR][:INTENSITY][:camera|world]";
+  Light light;
+  double xyz[3];
+  int used = 0;
+  if (std::sscanf(parts[0].c_str(), "%lf,%lf,%lf%n", &xyz[0], &xyz[1], &xyz[2], &used) != 3 ||
+      used != int(parts[0].size())) {
+    throw InputError(usage);
+  }
+  light.direction = {xyz[0], xyz[1], xyz[2]};
+  for (std::size_t i = 1; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    if (p == "camera" || p == "world") {
+      light.camera_relative = p == "camera";
+    } else if (p.find(',') != std::string::npos || (!p.empty() && p[0] == '#')) {
+      light.rgb = parse_color(p, "--light " + text);
+    } else {
+      std::size_t n = 0;
+      try {
+        light.intensity = std::stod(p, &n);
+      } catch (const std::exception&) {
+        n = 0;
+      }
+      if (n == 0 || n != p.size()) throw InputError(usage);
+    }
+  }
+  return light;
+}
+
 // Without --tf: the built-in fields get the look of the paper's figures,
 // other volumes the generic default. With --iso and no --tf, none.
 TransferFunction default_transfer_function(const Volume& volume, bool continuous) {
@@ -175,6 +221,12 @@ int run(const Options& o) {
   settings.classification = parse_classification(o.classification);
   settings.table_size = o.table_size;
   settings.iso_peak_width = o.iso_width;
+  settings.silhouette = parse_silhouette(o.silhouette);
+  settings.shading = parse_shading(o.shading);
+  for (const std::string& text : o.lights) settings.lights.push_back(parse_light(text));
+  settings.ambient = o.ambient;
+  settings.specular = parse_color(o.specular, "--specular");
+  settings.shininess = o.shininess;
   settings.field_evaluation = parse_field_evaluation(o.field);
   settings.step_voxels = o.step;
   settings.termination_opacity = o.termination;
@@ -276,6 +328,16 @@ int main(int argc, char** argv) {
   app.add_option("--field", o.field,
                  "grid | analytic: sample a built-in field's grid, or evaluate it in the kernel")
       ->capture_default_str();
+  app.add_option("--silhouette", o.silhouette, "off | exact | approx (scale-invariant only)")
+      ->capture_default_str();
+  app.add_option("--shading", o.shading, "none | phong | transmissive")->capture_default_str();
+  app.add_option("--light", o.lights,
+                 "light DX,DY,DZ[:COLOR][:INTENSITY][:camera|world], towards the light; "
+                 "repeatable (default: one headlight)");
+  app.add_option("--ambient", o.ambient, "ambient intensity")->capture_default_str();
+  app.add_option("--specular", o.specular, "specular colour r,g,b or #rrggbb")
+      ->capture_default_str();
+  app.add_option("--shininess", o.shininess, "specular exponent")->capture_default_str();
   app.add_option("--step", o.step, "sampling distance in voxels")->capture_default_str();
   app.add_option("--size", o.size, "image size WxH")->capture_default_str();
   app.add_option("--termination", o.termination, "early ray termination opacity (1 = off)")
