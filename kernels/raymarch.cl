@@ -119,22 +119,14 @@ CLR_INLINE void composite_segment(float4* acc, __global const float4* restrict t
                                   ISO_ARGS, const Segment* S, const RenderParams* P, LIGHT_ARGS) {
   const float s_f = S->s_f, s_b = S->s_b;
   float from = s_f, t_from = 0.0f;
-  const float inv = s_b != s_f ? 1.0f / (s_b - s_f) : 0.0f;
-  if (s_b > s_f) {
-    for (int i = 0; i < iso_count; ++i) {
+  if (s_b != s_f) {
+    /* The isosurfaces are sorted by value: walk them upwards when s rises
+     * along the ray, downwards when it falls. */
+    const float lo = fmin(s_f, s_b), hi = fmax(s_f, s_b), inv = 1.0f / (s_b - s_f);
+    const int step = s_b > s_f ? 1 : -1;
+    for (int k = 0, i = s_b > s_f ? 0 : iso_count - 1; k < iso_count; ++k, i += step) {
       const float v = iso[2 * i].x;
-      if (v > s_f && v <= s_b) {
-        const float t = (v - s_f) * inv;
-        composite_span(acc, table, n, S, from, v, t_from, t, P, lights);
-        composite_isosurface(acc, iso, iso_count, i, S, t, P, lights);
-        from = v;
-        t_from = t;
-      }
-    }
-  } else if (s_b < s_f) {
-    for (int i = iso_count - 1; i >= 0; --i) {
-      const float v = iso[2 * i].x;
-      if (v > s_b && v <= s_f) {
+      if (v > lo && v <= hi) {
         const float t = (v - s_f) * inv;
         composite_span(acc, table, n, S, from, v, t_from, t, P, lights);
         composite_isosurface(acc, iso, iso_count, i, S, t, P, lights);

@@ -47,16 +47,15 @@ glm::dvec4 integrate(const TransferFunction& tf, const std::vector<double>& brea
   return sum + integrate_piece(tf, lo, b);
 }
 
-// Front-to-back compositing in double.
-void composite(glm::dvec4& acc, glm::dvec3 assoc, double alpha) {
+}  // namespace
+
+void composite_reference(glm::dvec4& acc, glm::dvec3 assoc, double alpha) {
   const double w = 1.0 - acc.a;
   acc.r += w * assoc.r;
   acc.g += w * assoc.g;
   acc.b += w * assoc.b;
   acc.a += w * alpha;
 }
-
-}  // namespace
 
 std::vector<Float4> prefix_steps(const TransferFunction& tf, double lo, double hi, int count) {
   const std::vector<double> breaks = breakpoints(tf);
@@ -199,7 +198,7 @@ glm::dvec4 reference_scale_invariant_entry(const TransferFunction& tf, double s_
   for (int i = 0; i < steps; ++i) {
     const double s = s_f + (i + 0.5) * h;
     const double alpha = 1.0 - std::exp(-tf.attenuation(s) * std::abs(h));
-    composite(acc, tf.color(s) * alpha, alpha);
+    composite_reference(acc, tf.color(s) * alpha, alpha);
   }
   return acc;
 }
@@ -212,7 +211,7 @@ glm::dvec4 reference_standard_entry(const TransferFunction& tf, double s_f, doub
   for (int i = 0; i < steps; ++i) {
     const double s = s_f + (s_b - s_f) * (i + 0.5) / steps;
     const double alpha = 1.0 - std::exp(-tf.attenuation(s) * h);
-    composite(acc, tf.color(s) * alpha, alpha);
+    composite_reference(acc, tf.color(s) * alpha, alpha);
   }
   return acc;
 }

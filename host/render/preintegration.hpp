@@ -66,6 +66,9 @@ double event_ms(const cl::Event& e);
 /// largest allocation.
 void check_allocation(const DeviceImpl& dev, std::size_t bytes, const char* what);
 
+/// Front-to-back compositing in double, for the CPU references.
+void composite_reference(glm::dvec4& acc, glm::dvec3 assoc, double alpha);
+
 /// CPU references by brute-force quadrature of the definitions (double):
 /// integrate the exact transfer function from s_f to s_b in `steps` steps.
 glm::dvec4 reference_scale_invariant_entry(const TransferFunction& tf, double s_f, double s_b,

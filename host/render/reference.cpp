@@ -80,14 +80,6 @@ bool clip(glm::dvec3 o, glm::dvec3 u, glm::dvec3 lo, glm::dvec3 hi, double& x_ne
   return x_far > x_near;
 }
 
-void composite(glm::dvec4& acc, glm::dvec3 assoc, double alpha) {
-  const double w = 1.0 - acc.a;
-  acc.r += w * assoc.r;
-  acc.g += w * assoc.g;
-  acc.b += w * assoc.b;
-  acc.a += w * alpha;
-}
-
 // Quadrature steps for a segment spanning `extent` of the normalised domain:
 // fine enough for the narrow peaks the tests use.
 int steps_for(double extent) { return 8 + int(4000.0 * std::abs(extent)); }
@@ -130,7 +122,7 @@ class Shader {
       assoc *= enhanced / alpha;
       alpha = enhanced;
     }
-    composite(acc, shade(assoc, alpha, grad, vn, v), alpha);
+    detail::composite_reference(acc, shade(assoc, alpha, grad, vn, v), alpha);
   }
 
  private:

@@ -15,14 +15,6 @@ using namespace clrender;
 
 namespace {
 
-Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
-             const RenderSettings& settings) {
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  return renderer.render(camera, settings);
-}
-
 // The sphere field's isosurface 0.5 is the sphere of radius 0.5 centred at
 // (0.25, 0, 0), and |grad s| varies threefold over it. Seen orthographically
 // down -z, the rays through the disc of radius 0.5 around (0.25, 0) cross it
@@ -65,7 +57,7 @@ TEST_P(UniformOpacity, EveryPixelCrossingTheSphereTwiceHasOneMinusSquare) {
   settings.field_evaluation = eval;
   settings.step_voxels = step;
   settings.termination_opacity = 1.0;
-  const Image img = render(volume, tf, ortho_down_z(), settings);
+  const Image img = test::render_image(volume, tf, ortho_down_z(), settings);
   const std::vector<double> alphas = alphas_inside_disc(img, ortho_down_z(), volume);
   ASSERT_GT(alphas.size(), 300u);
   for (double a : alphas) ASSERT_NEAR(a, 1.0 - 0.7 * 0.7, 1e-3);
@@ -95,7 +87,7 @@ TEST(UniformOpacity, StandardIntegralWithANarrowPeakVariesWithTheGradient) {
   settings.termination_opacity = 1.0;
   for (Classification c : {Classification::Post, Classification::Preintegrated}) {
     settings.classification = c;
-    const Image img = render(volume, tf, ortho_down_z(), settings);
+    const Image img = test::render_image(volume, tf, ortho_down_z(), settings);
     const std::vector<double> alphas = alphas_inside_disc(img, ortho_down_z(), volume);
     const auto [lo, hi] = std::minmax_element(alphas.begin(), alphas.end());
     EXPECT_GT(*hi - *lo, 0.1) << to_string(c) << ": alpha spans " << *lo << " .. " << *hi;
@@ -108,12 +100,12 @@ TEST(UniformOpacity, OpacityOneIsOpaqueAndZeroIsANoOp) {
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Sphere}, 32);
   RenderSettings settings;
   settings.width = settings.height = 32;
-  const Image opaque = render(
+  const Image opaque = test::render_image(
       volume, TransferFunction::isosurfaces_only({{0.5, 1.0, {0.2, 0.4, 0.6}}}), ortho_down_z(),
       settings);
   for (double a : alphas_inside_disc(opaque, ortho_down_z(), volume)) ASSERT_NEAR(a, 1.0, 1e-6);
   EXPECT_NEAR(opaque.at(16, 16).b, 0.6, 1e-6);  // the first crossing's colour alone
-  const Image none = render(
+  const Image none = test::render_image(
       volume, TransferFunction::isosurfaces_only({{0.5, 0.0, {1, 1, 1}}}), ortho_down_z(), settings);
   EXPECT_EQ(test::max_alpha(none), 0.0);
 }
@@ -128,7 +120,7 @@ TEST(UniformOpacity, SeveralIsosurfacesInOneSegmentCompositeInCrossingOrder) {
   settings.width = settings.height = 24;
   settings.step_voxels = 4.0;  // segments much longer than the gap
   Camera camera = ortho_down_z();
-  const Image img = render(volume, tf, camera, settings);
+  const Image img = test::render_image(volume, tf, camera, settings);
   // Coming from outside (s decreasing) the ray crosses 0.50 first: red.
   EXPECT_NEAR(img.at(12, 12).r, 1.0, 1e-6);
   EXPECT_NEAR(img.at(12, 12).b, 0.0, 1e-6);
@@ -150,11 +142,11 @@ TEST(Additivity, PreintegratedImagesAgreeAcrossSteps) {
   settings.table_size = 1024;
   settings.termination_opacity = 1.0;
   settings.step_voxels = 0.25;
-  const Image fine = render(volume, tf, camera, settings);
+  const Image fine = test::render_image(volume, tf, camera, settings);
   ASSERT_GT(test::max_alpha(fine), 0.3);
   for (double step : {0.5, 1.0}) {
     settings.step_voxels = step;
-    const test::Difference d = test::compare(render(volume, tf, camera, settings), fine, 5e-3);
+    const test::Difference d = test::compare(test::render_image(volume, tf, camera, settings), fine, 5e-3);
     EXPECT_LT(d.max_abs, 1e-2) << "step " << step << ": " << d.describe();
     EXPECT_LT(d.mean_abs, 5e-4) << "step " << step << ": " << d.describe();
   }
@@ -176,7 +168,7 @@ TEST(ManyIsosurfaces, ConvergeToTheConstantTransferFunctionLikeOneOverN) {
   settings.field_evaluation = FieldEvaluation::Analytic;
   settings.table_size = 2048;
   settings.termination_opacity = 1.0;
-  const Image target = render(volume, box, camera, settings);
+  const Image target = test::render_image(volume, box, camera, settings);
   ASSERT_GT(test::max_alpha(target), 0.5);
   std::vector<double> errors;
   for (int n : {4, 8, 16, 32, 64}) {
@@ -185,7 +177,7 @@ TEST(ManyIsosurfaces, ConvergeToTheConstantTransferFunctionLikeOneOverN) {
       const double x = a + (b - a) * (i + 0.5) / n;  // normalised
       isos.push_back({lo + x * (hi - lo), 1.0 - std::exp(-c * (b - a) / n), {1, 1, 1}});
     }
-    const Image stack = render(volume, TransferFunction::isosurfaces_only(isos), camera, settings);
+    const Image stack = test::render_image(volume, TransferFunction::isosurfaces_only(isos), camera, settings);
     errors.push_back(test::compare(stack, target).mean_abs);
   }
   for (std::size_t i = 1; i < errors.size(); ++i) {

@@ -12,18 +12,6 @@
 
 using namespace clrender;
 
-namespace {
-
-Image render(const Volume &volume, const TransferFunction &tf,
-             const Camera &camera, const RenderSettings &settings) {
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  return renderer.render(camera, settings);
-}
-
-} // namespace
-
 class ScaleInvariance : public ::testing::TestWithParam<
                             std::tuple<FieldEvaluation, Classification>> {};
 
@@ -44,10 +32,10 @@ TEST_P(ScaleInvariance, SpacingScaleLeavesScaleInvariantImageUnchanged) {
   settings.width = settings.height = 64;
   settings.field_evaluation = std::get<0>(GetParam());
   settings.classification = std::get<1>(GetParam());
-  const Image base = render(volume, tf, camera, settings);
+  const Image base = test::render_image(volume, tf, camera, settings);
   ASSERT_GT(test::max_alpha(base), 0.3);
   for (double k : {0.1, 10.0}) {
-    const Image scaled = render(volume.scaled(k), tf, camera, settings);
+    const Image scaled = test::render_image(volume.scaled(k), tf, camera, settings);
     // Equal up to float rounding. On the grid, the gradient is the derivative
     // of the trilinear interpolant, which jumps across cell faces; a sample
     // that lands on a face within rounding may take either side, so a few
@@ -70,9 +58,9 @@ TEST_P(ScaleInvariance, SpacingScaleChangesStandardImage) {
   settings.integral = Integral::Standard;
   settings.field_evaluation = std::get<0>(GetParam());
   settings.classification = std::get<1>(GetParam());
-  const Image base = render(volume, tf, camera, settings);
+  const Image base = test::render_image(volume, tf, camera, settings);
   for (double k : {0.1, 10.0}) {
-    const Image scaled = render(volume.scaled(k), tf, camera, settings);
+    const Image scaled = test::render_image(volume.scaled(k), tf, camera, settings);
     EXPECT_GT(test::compare(base, scaled).max_abs, 0.1) << "k = " << k;
   }
 }
@@ -100,7 +88,7 @@ TEST(ConstantTransferFunction, OpacityIsOneMinusExpOfTotalVariationOnARamp) {
        {Classification::Post, Classification::Preintegrated}) {
     settings.classification = cl;
     const Image img =
-        render(volume, TransferFunction::constant({1, 0.5, 0.25}, c), camera,
+        test::render_image(volume, TransferFunction::constant({1, 0.5, 0.25}, c), camera,
                settings);
     const RayFrame f =
         make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
@@ -141,7 +129,7 @@ TEST(ConstantTransferFunction, OpacityFollowsTotalVariationOnMarschnerLobb) {
   settings.termination_opacity = 1.0;
   settings.field_evaluation = FieldEvaluation::Analytic;
   settings.step_voxels = 0.1;
-  const Image img = render(volume, TransferFunction::constant({1, 1, 1}, c),
+  const Image img = test::render_image(volume, TransferFunction::constant({1, 1, 1}, c),
                            camera, settings);
   const RayFrame f =
       make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);

@@ -12,18 +12,6 @@
 
 using namespace clrender;
 
-namespace {
-
-Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
-             const RenderSettings& settings) {
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  return renderer.render(camera, settings);
-}
-
-}  // namespace
-
 TEST(SilhouetteIdentity, ExactSilhouettesEqualGradientModulatedStandardRendering) {
   // math.md §6: 1 - exp(-tau_d |grad s . u| d)^g = 1 - exp(-tau_d |grad s| d),
   // i.e. standard rendering with tau_p = tau_d |grad s|. On the ramp
@@ -40,16 +28,16 @@ TEST(SilhouetteIdentity, ExactSilhouettesEqualGradientModulatedStandardRendering
   settings.classification = Classification::Post;
   settings.termination_opacity = 1.0;
   settings.silhouette = Silhouette::Exact;
-  const Image si = render(volume, tau_d, camera, settings);
+  const Image si = test::render_image(volume, tau_d, camera, settings);
   settings.silhouette = Silhouette::Off;
   settings.integral = Integral::Standard;
-  const Image standard = render(volume, tau_p, camera, settings);
+  const Image standard = test::render_image(volume, tau_p, camera, settings);
   ASSERT_GT(test::max_alpha(si), 0.3);
   const test::Difference d = test::compare(si, standard);
   EXPECT_LT(d.max_abs, 1e-5) << d.describe();
   // And without silhouettes they differ (the identity is not vacuous).
   settings.integral = Integral::ScaleInvariant;
-  EXPECT_GT(test::compare(render(volume, tau_d, camera, settings), standard).max_abs, 0.05);
+  EXPECT_GT(test::compare(test::render_image(volume, tau_d, camera, settings), standard).max_abs, 0.05);
 }
 
 namespace {
@@ -74,7 +62,7 @@ Disc disc_profile(Silhouette mode, Classification classification, double opacity
   settings.field_evaluation = FieldEvaluation::Analytic;
   settings.step_voxels = 0.25;
   settings.termination_opacity = 1.0;
-  const Image img = render(volume, tf, camera, settings);
+  const Image img = test::render_image(volume, tf, camera, settings);
   const RayFrame f = make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
   Disc out;
   for (int y = 0; y < 64; ++y) {
@@ -149,7 +137,7 @@ struct PlaneScene {
     settings.classification = c;
     settings.lights = {{light_dir, {1, 1, 1}, 1.0, false}};
     const Image img =
-        render(volume, TransferFunction::isosurfaces_only({{0.5, opacity, colour}}), camera, settings);
+        test::render_image(volume, TransferFunction::isosurfaces_only({{0.5, opacity, colour}}), camera, settings);
     const glm::vec4 p = img.at(4, 4);
     EXPECT_NEAR(p.a, opacity, 1e-6);
     return {p.r, p.g, p.b};
@@ -223,8 +211,8 @@ TEST(NormalOrientation, NegatingTheFieldLeavesShadedImagesUnchanged) {
         settings.classification = c;
         settings.shading = sh;
         settings.silhouette = si;
-        const Image a = render(volume, tf, camera, settings);
-        const Image b = render(flipped, mirrored, camera, settings);
+        const Image a = test::render_image(volume, tf, camera, settings);
+        const Image b = test::render_image(flipped, mirrored, camera, settings);
         ASSERT_GT(test::max_alpha(a), 0.3);
         const test::Difference d = test::compare(a, b, 1e-4);
         EXPECT_LT(d.max_abs, 2e-4) << to_string(c) << " " << to_string(sh) << " " << to_string(si)

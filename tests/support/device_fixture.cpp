@@ -9,4 +9,12 @@ Device& shared_device() {
   return device;
 }
 
+Image render_image(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                   const RenderSettings& settings) {
+  Renderer renderer(shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(tf);
+  return renderer.render(camera, settings);
+}
+
 }  // namespace clrender::test

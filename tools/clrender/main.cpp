@@ -84,24 +84,31 @@ void parse_size(const std::string& text, int& w, int& h) {
 
 glm::dvec3 vec3_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
 
+// The whole of `item` as a finite number, or nothing.
+std::optional<double> to_number(const std::string& item) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(item, &used);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (used != item.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
 std::optional<glm::dvec4> parse_background(const std::string& text) {
   if (text.empty()) return std::nullopt;
   std::vector<double> c;
   std::size_t start = 0;
   while (start <= text.size()) {
     std::size_t comma = text.find(',', start);
-    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    std::size_t used = 0;
-    double value = 0.0;
-    try {
-      value = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !(value >= 0.0 && value <= 1.0)) {
+    const std::optional<double> value =
+        to_number(text.substr(start, comma == std::string::npos ? comma : comma - start));
+    if (!value || !(*value >= 0.0 && *value <= 1.0)) {
       throw InputError("--background: '" + text + "' is not R,G,B[,A] with values in [0, 1]");
     }
-    c.push_back(value);
+    c.push_back(*value);
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -119,18 +126,12 @@ Isosurface parse_isosurface(const std::string& text) {
     throw InputError("--iso: '" + text + "' is not VALUE:OPACITY:COLOR");
   }
   auto number = [&](const std::string& item, const char* what) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(v)) {
+    const std::optional<double> v = to_number(item);
+    if (!v) {
       throw InputError("--iso: " + std::string(what) + " '" + item + "' in '" + text +
                        "' is not a number");
     }
-    return v;
+    return *v;
   };
   Isosurface iso;
   iso.value = number(text.substr(0, c1), "value");
@@ -170,14 +171,10 @@ Light parse_light(const std::string& text) {
       light.camera_relative = p == "camera";
     } else if (p.find(',') != std::string::npos || (!p.empty() && p[0] == '#')) {
       light.rgb = parse_color(p, "--light " + text);
+    } else if (const std::optional<double> v = to_number(p)) {
+      light.intensity = *v;
     } else {
-      std::size_t n = 0;
-      try {
-        light.intensity = std::stod(p, &n);
-      } catch (const std::exception&) {
-        n = 0;
-      }
-      if (n == 0 || n != p.size()) throw InputError(usage);
+      throw InputError(usage);
     }
   }
   return light;
