@@ -64,7 +64,7 @@ CLR_INLINE int clip_to_box(float3 o, float3 u, int4 dims, float* x_near, float* 
 
 /* Isosurfaces: iso[2i] = (normalised value, opacity, 0, 0), iso[2i + 1] =
  * (r, g, b, 0), sorted by value. */
-#define ISO_ARGS __global const float4* restrict iso, const int iso_count
+#define ISO_ARGS __global const float4 *restrict iso, const int iso_count
 
 /* What every part of one segment shares: its ends' values and world
  * gradients, its length, the ray direction, and the sign of v . grad s,
@@ -198,11 +198,11 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
 #else
       /* Full steps read the 2D slice of length d; the exit's partial step
        * needs the third dimension. */
-      const float4 c = xa + d <= x_far
-                           ? table_lookup_2d(table + (size_t)(P.table_depth - 1) * n * n, n,
-                                             S.s_f, S.s_b)
-                           : table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b,
-                                             S.len / d * (float)(P.table_depth - 1));
+      const float4 c =
+          xa + d <= x_far
+              ? table_lookup_2d(table + (size_t)(P.table_depth - 1) * n * n, n, S.s_f, S.s_b)
+              : table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b,
+                                S.len / d * (float)(P.table_depth - 1));
 #endif
 #if NEED_SHAPE
       const float3 g = 0.5f * (S.g_f + S.g_b);
@@ -251,8 +251,7 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
 #endif
       const float alpha = 1.0f - exp(-depth);
 #if NEED_SHAPE
-      shade_composite(&acc, c.xyz * alpha, alpha, factor, g, -sign(dot(g, dir)), -dir, &P,
-                      lights);
+      shade_composite(&acc, c.xyz * alpha, alpha, factor, g, -sign(dot(g, dir)), -dir, &P, lights);
 #else
       composite(&acc, c.xyz * alpha, alpha);
 #endif

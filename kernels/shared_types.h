@@ -72,12 +72,12 @@ typedef struct {
   CLR_INT width;
   CLR_INT height;
   CLR_INT projection;
-  CLR_INT tf_size;        /* entries of the 1D transfer-function table */
-  CLR_INT table_size;     /* n of the n x n pre-integration table(s) */
-  CLR_INT table_depth;    /* slices of the standard 3D table (length 0 .. d) */
-  CLR_INT light_count;    /* lights in the light buffer (shading) */
-  CLR_FLOAT ambient;      /* ambient intensity I_amb */
-  CLR_FLOAT4 specular;    /* rgb: specular colour C_spec, w: exponent p */
+  CLR_INT tf_size;     /* entries of the 1D transfer-function table */
+  CLR_INT table_size;  /* n of the n x n pre-integration table(s) */
+  CLR_INT table_depth; /* slices of the standard 3D table (length 0 .. d) */
+  CLR_INT light_count; /* lights in the light buffer (shading) */
+  CLR_FLOAT ambient;   /* ambient intensity I_amb */
+  CLR_FLOAT4 specular; /* rgb: specular colour C_spec, w: exponent p */
 } RenderParams;
 
 #ifndef __OPENCL_C_VERSION__

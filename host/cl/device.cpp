@@ -1,8 +1,7 @@
-#include <clrender/device.hpp>
-#include <clrender/error.hpp>
-
 #include <algorithm>
 #include <cctype>
+#include <clrender/device.hpp>
+#include <clrender/error.hpp>
 #include <cstdlib>
 #include <sstream>
 
@@ -103,8 +102,8 @@ Device::Device(const DeviceSelector& selector) {
   for (const Found& f : all) {
     if (!type.empty() && f.info.type != type) continue;
     if (!name.empty() && lower(describe(f.info)).find(name) == std::string::npos) continue;
-    if (!chosen || (name.empty() && type.empty() && f.info.type == "gpu" &&
-                    chosen->info.type != "gpu")) {
+    if (!chosen ||
+        (name.empty() && type.empty() && f.info.type == "gpu" && chosen->info.type != "gpu")) {
       chosen = &f;
     }
   }

@@ -1,6 +1,6 @@
-#include "cl/opencl.hpp"
-
 #include <clrender/error.hpp>
+
+#include "cl/opencl.hpp"
 
 namespace clrender::detail {
 

@@ -1,7 +1,6 @@
 #include "cl/program_cache.hpp"
 
 #include <clrender/error.hpp>
-
 #include <cstdlib>
 #include <fstream>
 #include <set>
@@ -66,11 +65,12 @@ const cl::Program& ProgramCache::get(const std::string& file, const std::string&
   if (auto it = programs_.find(key); it != programs_.end()) return it->second;
 
   const std::string source = flattened_source(file);
-  cl::Program program = cl_call("clCreateProgramWithSource",
-                                [&] { return cl::Program(context_, source); });
+  cl::Program program =
+      cl_call("clCreateProgramWithSource", [&] { return cl::Program(context_, source); });
   std::string full_options = "-cl-std=CL1.2 " + options;
   // For kernel experiments: extra options for every program.
-  if (const char* extra = std::getenv("CLRENDER_CL_OPTIONS")) full_options += std::string(" ") + extra;
+  if (const char* extra = std::getenv("CLRENDER_CL_OPTIONS"))
+    full_options += std::string(" ") + extra;
   try {
     program.build({device_}, full_options.c_str());
   } catch (const cl::Error& e) {

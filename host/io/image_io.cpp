@@ -4,22 +4,20 @@
 // it only after OIIO has closed it successfully, so neither a failed write nor
 // a crash mid-write leaves a truncated image or clobbers a good one.
 
-#include <clrender/error.hpp>
-#include <clrender/io.hpp>
-
+#include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <sstream>
 #include <vector>
-
-#include <OpenImageIO/imageio.h>
 
 namespace clrender {
 namespace {

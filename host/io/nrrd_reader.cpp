@@ -1,13 +1,13 @@
 // Volume readers: NRRD through teem's nrrd library, and the extension
 // dispatch of read_volume.
-#include <clrender/error.hpp>
-#include <clrender/io.hpp>
-
+#include <sys/stat.h>
 #include <teem/nrrd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -22,8 +22,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <sys/stat.h>
 
 namespace clrender {
 namespace {
@@ -177,11 +175,21 @@ struct Layout {
 // approximation for 32/64-bit integers and doubles, exact for int8).
 bool voxel_type_for(int teem_type, VoxelType* out) {
   switch (teem_type) {
-    case nrrdTypeUChar: *out = VoxelType::UInt8; return true;
-    case nrrdTypeShort: *out = VoxelType::Int16; return true;
-    case nrrdTypeUShort: *out = VoxelType::UInt16; return true;
-    case nrrdTypeFloat: *out = VoxelType::Float32; return true;
-    default: *out = VoxelType::Float32; return false;
+    case nrrdTypeUChar:
+      *out = VoxelType::UInt8;
+      return true;
+    case nrrdTypeShort:
+      *out = VoxelType::Int16;
+      return true;
+    case nrrdTypeUShort:
+      *out = VoxelType::UInt16;
+      return true;
+    case nrrdTypeFloat:
+      *out = VoxelType::Float32;
+      return true;
+    default:
+      *out = VoxelType::Float32;
+      return false;
   }
 }
 

@@ -4,23 +4,21 @@
 // types are errors that name the file and the field, because a silently
 // ignored typo ("colours", "tua") renders a plausible but wrong image.
 
-#include <clrender/error.hpp>
-#include <clrender/io.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace clrender {
 namespace {

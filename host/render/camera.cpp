@@ -1,8 +1,6 @@
 #include <clrender/camera.hpp>
 #include <clrender/error.hpp>
-
 #include <cmath>
-
 #include <glm/geometric.hpp>
 
 namespace clrender {

@@ -3,9 +3,7 @@
 // the two, so a change here must be made there too.
 #include <clrender/error.hpp>
 #include <clrender/field.hpp>
-
 #include <cmath>
-
 #include <glm/geometric.hpp>
 
 namespace clrender {
@@ -21,9 +19,8 @@ struct Charge {
   double lambda;
 };
 constexpr double kCoulombEps = 0.05;
-const Charge kCharges[3] = {{{-0.35, -0.2, 0.0}, 1.0},
-                            {{0.45, -0.3, 0.0}, 0.5},
-                            {{0.3, 0.45, 0.0}, 0.25}};
+const Charge kCharges[3] = {
+    {{-0.35, -0.2, 0.0}, 1.0}, {{0.45, -0.3, 0.0}, 0.5}, {{0.3, 0.45, 0.0}, 0.25}};
 
 // Marschner–Lobb parameters.
 constexpr double kMlFm = 6.0;
@@ -94,8 +91,8 @@ glm::dvec3 ProceduralField::gradient(glm::dvec3 p) const {
       double r = std::sqrt(p.x * p.x + p.y * p.y);
       double gz = -(kPi / 2.0) * std::cos(kPi * p.z / 2.0) * norm;
       if (r < 1e-12) return {0.0, 0.0, gz};
-      double drho_dr = std::sin(2.0 * kPi * kMlFm * std::cos(kPi * r / 2.0)) * 2.0 * kPi *
-                       kMlFm * std::sin(kPi * r / 2.0) * (kPi / 2.0);
+      double drho_dr = std::sin(2.0 * kPi * kMlFm * std::cos(kPi * r / 2.0)) * 2.0 * kPi * kMlFm *
+                       std::sin(kPi * r / 2.0) * (kPi / 2.0);
       double gr = kMlA * drho_dr * norm / r;
       return {gr * p.x, gr * p.y, gz};
     }
@@ -121,11 +118,16 @@ glm::dvec3 ProceduralField::gradient(glm::dvec3 p) const {
 
 const char* ProceduralField::name() const {
   switch (kind) {
-    case FieldKind::Coulomb: return "coulomb";
-    case FieldKind::MarschnerLobb: return "marschner-lobb";
-    case FieldKind::Hydrogen: return "hydrogen";
-    case FieldKind::Sphere: return "sphere";
-    case FieldKind::Ramp: return "ramp";
+    case FieldKind::Coulomb:
+      return "coulomb";
+    case FieldKind::MarschnerLobb:
+      return "marschner-lobb";
+    case FieldKind::Hydrogen:
+      return "hydrogen";
+    case FieldKind::Sphere:
+      return "sphere";
+    case FieldKind::Ramp:
+      return "ramp";
   }
   return "?";
 }

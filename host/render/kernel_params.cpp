@@ -1,24 +1,24 @@
 #include "render/kernel_params.hpp"
 
-#include <clrender/error.hpp>
-
 #include <algorithm>
-
+#include <clrender/error.hpp>
 #include <glm/geometric.hpp>
 
 namespace clrender::detail {
 namespace {
 
-Float4 f4(glm::dvec3 v, double w = 0.0) {
-  return {float(v.x), float(v.y), float(v.z), float(w)};
-}
+Float4 f4(glm::dvec3 v, double w = 0.0) { return {float(v.x), float(v.y), float(v.z), float(w)}; }
 
 const char* voxel_c_type(VoxelType t) {
   switch (t) {
-    case VoxelType::UInt8: return "uchar";
-    case VoxelType::Int16: return "short";
-    case VoxelType::UInt16: return "ushort";
-    case VoxelType::Float32: return "float";
+    case VoxelType::UInt8:
+      return "uchar";
+    case VoxelType::Int16:
+      return "short";
+    case VoxelType::UInt16:
+      return "ushort";
+    case VoxelType::Float32:
+      return "float";
   }
   return "float";
 }
@@ -33,15 +33,21 @@ double step_world(const Volume& volume, const RenderSettings& settings) {
 int field_option(const Volume& volume, const RenderSettings& settings) {
   if (settings.field_evaluation == FieldEvaluation::Grid) return CLR_FIELD_GRID;
   if (!volume.field()) {
-    throw InputError("analytic field evaluation needs a built-in procedural volume "
-                     "(builtin:NAME); this volume is a voxel grid");
+    throw InputError(
+        "analytic field evaluation needs a built-in procedural volume "
+        "(builtin:NAME); this volume is a voxel grid");
   }
   switch (volume.field()->kind) {
-    case FieldKind::Coulomb: return CLR_FIELD_COULOMB;
-    case FieldKind::MarschnerLobb: return CLR_FIELD_MARSCHNER_LOBB;
-    case FieldKind::Hydrogen: return CLR_FIELD_HYDROGEN;
-    case FieldKind::Sphere: return CLR_FIELD_SPHERE;
-    case FieldKind::Ramp: return CLR_FIELD_RAMP;
+    case FieldKind::Coulomb:
+      return CLR_FIELD_COULOMB;
+    case FieldKind::MarschnerLobb:
+      return CLR_FIELD_MARSCHNER_LOBB;
+    case FieldKind::Hydrogen:
+      return CLR_FIELD_HYDROGEN;
+    case FieldKind::Sphere:
+      return CLR_FIELD_SPHERE;
+    case FieldKind::Ramp:
+      return CLR_FIELD_RAMP;
   }
   return CLR_FIELD_GRID;
 }
@@ -57,8 +63,9 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
     o += " -DSTANDARD_ALWAYS_3D=1";
   }
   if (settings.shading != Shading::None) {
-    o += " -DSHADING=" + std::to_string(settings.shading == Shading::Phong ? CLR_SHADING_PHONG
-                                                                           : CLR_SHADING_TRANSMISSIVE);
+    o += " -DSHADING=" + std::to_string(settings.shading == Shading::Phong
+                                            ? CLR_SHADING_PHONG
+                                            : CLR_SHADING_TRANSMISSIVE);
   }
   if (settings.silhouette != Silhouette::Off) {
     o += " -DSILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact

@@ -4,7 +4,6 @@
 #include <clrender/settings.hpp>
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
-
 #include <cstddef>
 #include <string>
 #include <vector>

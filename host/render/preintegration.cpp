@@ -1,8 +1,7 @@
 #include "render/preintegration.hpp"
 
-#include <clrender/error.hpp>
-
 #include <algorithm>
+#include <clrender/error.hpp>
 #include <cmath>
 
 #include "render/kernel_params.hpp"
@@ -21,8 +20,7 @@ glm::dvec4 integrand(const TransferFunction& tf, double x) {
 // point inside: c and tau are linear there, c tau quadratic, and Simpson's
 // rule is exact.
 glm::dvec4 integrate_piece(const TransferFunction& tf, double a, double b) {
-  return (b - a) / 6.0 *
-         (integrand(tf, a) + 4.0 * integrand(tf, 0.5 * (a + b)) + integrand(tf, b));
+  return (b - a) / 6.0 * (integrand(tf, a) + 4.0 * integrand(tf, 0.5 * (a + b)) + integrand(tf, b));
 }
 
 std::vector<double> breakpoints(const TransferFunction& tf) {
@@ -107,8 +105,7 @@ void check_allocation(const DeviceImpl& dev, std::size_t bytes, const char* what
   }
 }
 
-PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFunction& tf,
-                                               int n) {
+PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFunction& tf, int n) {
   const int substeps = kPreintegrationSubsteps;
   check_allocation(dev, si_table_entries(n) * sizeof(Float4), "pre-integration table");
   // Cells 0 .. n span [-h, 1 + h]: one cell beyond each end of the domain.
@@ -137,8 +134,8 @@ PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFu
     rows.setArg(1, up);
     rows.setArg(2, down);
     rows.setArg(3, t.buffer);
-    dev.queue.enqueueNDRangeKernel(rows, cl::NullRange, cl::NDRange(std::size_t(n)),
-                                   cl::NullRange, nullptr, &e2);
+    dev.queue.enqueueNDRangeKernel(rows, cl::NullRange, cl::NDRange(std::size_t(n)), cl::NullRange,
+                                   nullptr, &e2);
     return e2.wait();
   });
   t.kernel_ms = event_ms(e1) + event_ms(e2);
@@ -172,9 +169,9 @@ PreintegratedTable build_standard_table(DeviceImpl& dev, const TransferFunction&
     k.setArg(6, tf_buf);
     k.setArg(7, fine);
     k.setArg(8, t.buffer);
-    dev.queue.enqueueNDRangeKernel(
-        k, cl::NullRange, cl::NDRange(std::size_t(n), std::size_t(n), std::size_t(depth)),
-        cl::NullRange, nullptr, &e);
+    dev.queue.enqueueNDRangeKernel(k, cl::NullRange,
+                                   cl::NDRange(std::size_t(n), std::size_t(n), std::size_t(depth)),
+                                   cl::NullRange, nullptr, &e);
     return e.wait();
   });
   t.kernel_ms = event_ms(e);

@@ -5,9 +5,7 @@
 // transfer-function domain; table entry (f, b) holds s_f = f / (n - 1),
 // s_b = b / (n - 1) as premultiplied (r, g, b, alpha).
 #include <clrender/transfer_function.hpp>
-
 #include <glm/vec4.hpp>
-
 #include <vector>
 
 #include "cl/device_impl.hpp"
@@ -38,8 +36,7 @@ struct PreintegratedTable {
 };
 
 /// The scale-invariant table: O(n * substeps) cells, then O(n^2) rows.
-PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFunction& tf,
-                                               int n);
+PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFunction& tf, int n);
 /// The standard 3D table for segment lengths d_max k / (depth - 1); its last
 /// slice is the 2D table of the step d_max.
 PreintegratedTable build_standard_table(DeviceImpl& dev, const TransferFunction& tf, int n,
@@ -74,7 +71,7 @@ void composite_reference(glm::dvec4& acc, glm::dvec3 assoc, double alpha);
 glm::dvec4 reference_scale_invariant_entry(const TransferFunction& tf, double s_f, double s_b,
                                            int steps = 4000);
 /// Standard: s linear from s_f to s_b over a physical length d.
-glm::dvec4 reference_standard_entry(const TransferFunction& tf, double s_f, double s_b,
-                                    double d, int steps = 4000);
+glm::dvec4 reference_standard_entry(const TransferFunction& tf, double s_f, double s_b, double d,
+                                    int steps = 4000);
 
 }  // namespace clrender::detail

@@ -3,14 +3,12 @@
 // only the camera frame, which unit tests check on their own). The tests use
 // it as the oracle for the OpenCL kernels and check it against analytic
 // answers.
+#include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
-
-#include <algorithm>
 #include <cmath>
-#include <limits>
-
 #include <glm/geometric.hpp>
+#include <limits>
 
 #include "render/kernel_params.hpp"
 #include "render/preintegration.hpp"
@@ -47,8 +45,7 @@ class ReferenceSampler {
     for (int c = 0; c < 8; ++c) {
       const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
       const double s = v_.voxel(i0.x + dx, i0.y + dy, i0.z + dz);
-      const double wx = dx ? t.x : 1.0 - t.x, wy = dy ? t.y : 1.0 - t.y,
-                   wz = dz ? t.z : 1.0 - t.z;
+      const double wx = dx ? t.x : 1.0 - t.x, wy = dy ? t.y : 1.0 - t.y, wz = dz ? t.z : 1.0 - t.z;
       value += s * wx * wy * wz;
       grad_idx.x += s * (dx ? 1.0 : -1.0) * wy * wz;
       grad_idx.y += s * wx * (dy ? 1.0 : -1.0) * wz;
@@ -63,8 +60,7 @@ class ReferenceSampler {
 };
 
 // Slab test against the volume's box in world space.
-bool clip(glm::dvec3 o, glm::dvec3 u, glm::dvec3 lo, glm::dvec3 hi, double& x_near,
-          double& x_far) {
+bool clip(glm::dvec3 o, glm::dvec3 u, glm::dvec3 lo, glm::dvec3 hi, double& x_near, double& x_far) {
   x_near = 0.0;
   x_far = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {

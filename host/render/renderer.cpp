@@ -1,6 +1,5 @@
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
-
 #include <functional>
 #include <optional>
 #include <tuple>
@@ -130,8 +129,8 @@ void Renderer::set_volume(const Volume& volume) {
   }
   const std::size_t bytes = volume.bytes().size();
   r.check_alloc(bytes, "volume");
-  r.volume_buffer = detail::make_buffer(r.dev->context, volume.bytes().data(), bytes,
-                                        "clCreateBuffer (volume)");
+  r.volume_buffer =
+      detail::make_buffer(r.dev->context, volume.bytes().data(), bytes, "clCreateBuffer (volume)");
   r.volume = volume;
 }
 
@@ -168,12 +167,12 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
 
   const cl::Program& program =
       r.dev->programs.get("raymarch.cl", detail::raymarch_options(*r.volume, settings));
-  cl::Kernel kernel = detail::cl_call("clCreateKernel (raymarch)",
-                                      [&] { return cl::Kernel(program, "raymarch"); });
+  cl::Kernel kernel =
+      detail::cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
   const std::vector<detail::Float4> lights = detail::world_lights(camera, *r.volume, settings);
-  cl::Buffer light_buffer = detail::make_buffer(r.dev->context, lights.data(),
-                                                lights.size() * sizeof(detail::Float4),
-                                                "clCreateBuffer (lights)");
+  cl::Buffer light_buffer =
+      detail::make_buffer(r.dev->context, lights.data(), lights.size() * sizeof(detail::Float4),
+                          "clCreateBuffer (lights)");
   cl::Event done;
   detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
     kernel.setArg(0, sizeof(params), &params);
@@ -186,8 +185,9 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     kernel.setArg(7, r.image_buffer);
     kernel.setArg(8, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
-        kernel, cl::NullRange, cl::NDRange(std::size_t(settings.width), std::size_t(settings.height)),
-        cl::NullRange, nullptr, &done);
+        kernel, cl::NullRange,
+        cl::NDRange(std::size_t(settings.width), std::size_t(settings.height)), cl::NullRange,
+        nullptr, &done);
   });
   Image image(settings.width, settings.height);
   std::vector<cl_uint> counts(pixels);

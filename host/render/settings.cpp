@@ -1,6 +1,5 @@
 #include <clrender/error.hpp>
 #include <clrender/settings.hpp>
-
 #include <cmath>
 
 namespace clrender {
@@ -35,15 +34,18 @@ void RenderSettings::validate() const {
     const std::string where = "settings: light " + std::to_string(i);
     const double len2 = l.direction.x * l.direction.x + l.direction.y * l.direction.y +
                         l.direction.z * l.direction.z;
-    if (!(std::isfinite(len2) && len2 > 0.0)) throw InputError(where + ": direction must be non-zero");
+    if (!(std::isfinite(len2) && len2 > 0.0))
+      throw InputError(where + ": direction must be non-zero");
     if (!(std::isfinite(l.intensity) && l.intensity >= 0.0)) {
       throw InputError(where + ": intensity must be >= 0");
     }
     for (int k = 0; k < 3; ++k) {
-      if (!(l.rgb[k] >= 0.0 && l.rgb[k] <= 1.0)) throw InputError(where + ": colour outside [0, 1]");
+      if (!(l.rgb[k] >= 0.0 && l.rgb[k] <= 1.0))
+        throw InputError(where + ": colour outside [0, 1]");
     }
   }
-  if (!(std::isfinite(ambient) && ambient >= 0.0)) throw InputError("settings: ambient must be >= 0");
+  if (!(std::isfinite(ambient) && ambient >= 0.0))
+    throw InputError("settings: ambient must be >= 0");
   for (int k = 0; k < 3; ++k) {
     if (!(specular[k] >= 0.0 && specular[k] <= 1.0)) {
       throw InputError("settings: specular colour outside [0, 1]");
@@ -69,17 +71,23 @@ const char* to_string(FieldEvaluation v) {
 
 const char* to_string(Silhouette v) {
   switch (v) {
-    case Silhouette::Off: return "off";
-    case Silhouette::Exact: return "exact";
-    case Silhouette::Approx: return "approx";
+    case Silhouette::Off:
+      return "off";
+    case Silhouette::Exact:
+      return "exact";
+    case Silhouette::Approx:
+      return "approx";
   }
   return "?";
 }
 const char* to_string(Shading v) {
   switch (v) {
-    case Shading::None: return "none";
-    case Shading::Phong: return "phong";
-    case Shading::Transmissive: return "transmissive";
+    case Shading::None:
+      return "none";
+    case Shading::Phong:
+      return "phong";
+    case Shading::Transmissive:
+      return "transmissive";
   }
   return "?";
 }

@@ -1,7 +1,6 @@
+#include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/transfer_function.hpp>
-
-#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -18,8 +17,9 @@ void validate_positions(const std::vector<Point>& points, const std::string& sou
     m << source << ": " << field << "[" << i << "].x = " << x;
     if (!std::isfinite(x) || x < 0.0 || x > 1.0) throw InputError(m.str() + " is outside [0, 1]");
     if (i > 0 && !(x > points[i - 1].x)) {
-      throw InputError(m.str() + " is not greater than the previous point's (points must be "
-                                 "strictly increasing)");
+      throw InputError(m.str() +
+                       " is not greater than the previous point's (points must be "
+                       "strictly increasing)");
     }
   }
 }
@@ -40,8 +40,8 @@ template <typename Point, typename Get>
 auto piecewise_linear(const std::vector<Point>& p, double x, Get get) {
   if (x <= p.front().x) return get(p.front());
   if (x >= p.back().x) return get(p.back());
-  auto it = std::upper_bound(p.begin(), p.end(), x,
-                             [](double v, const Point& q) { return v < q.x; });
+  auto it =
+      std::upper_bound(p.begin(), p.end(), x, [](double v, const Point& q) { return v < q.x; });
   const Point& b = *it;
   const Point& a = *(it - 1);
   const double t = (x - a.x) / (b.x - a.x);
@@ -97,15 +97,15 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> colors,
 TransferFunction TransferFunction::default_for_volume() {
   // Cool-to-warm colours; attenuation rising over the upper two thirds of the
   // domain so low (background) values stay clear.
-  std::vector<ColorPoint> colors = {{0.0, {0.23, 0.30, 0.75}},
-                                    {0.5, {0.87, 0.87, 0.87}},
-                                    {1.0, {0.71, 0.02, 0.15}}};
+  std::vector<ColorPoint> colors = {
+      {0.0, {0.23, 0.30, 0.75}}, {0.5, {0.87, 0.87, 0.87}}, {1.0, {0.71, 0.02, 0.15}}};
   std::vector<AttenuationPoint> tau = {{0.0, 0.0}, {0.3, 0.0}, {1.0, 8.0}};
   return TransferFunction(colors, tau, {}, std::nullopt, "default transfer function");
 }
 
 TransferFunction TransferFunction::constant(glm::dvec3 rgb, double tau) {
-  return TransferFunction({{0.0, rgb}}, {{0.0, tau}}, {}, std::nullopt, "constant transfer function");
+  return TransferFunction({{0.0, rgb}}, {{0.0, tau}}, {}, std::nullopt,
+                          "constant transfer function");
 }
 
 TransferFunction TransferFunction::isosurfaces_only(std::vector<Isosurface> isos) {

@@ -1,6 +1,5 @@
 #include <clrender/error.hpp>
 #include <clrender/volume.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -18,10 +17,14 @@ double load(const std::byte* data, std::size_t index) {
 
 double load_voxel(VoxelType type, const std::byte* data, std::size_t index) {
   switch (type) {
-    case VoxelType::UInt8: return load<std::uint8_t>(data, index);
-    case VoxelType::Int16: return load<std::int16_t>(data, index);
-    case VoxelType::UInt16: return load<std::uint16_t>(data, index);
-    case VoxelType::Float32: return load<float>(data, index);
+    case VoxelType::UInt8:
+      return load<std::uint8_t>(data, index);
+    case VoxelType::Int16:
+      return load<std::int16_t>(data, index);
+    case VoxelType::UInt16:
+      return load<std::uint16_t>(data, index);
+    case VoxelType::Float32:
+      return load<float>(data, index);
   }
   return 0.0;
 }
@@ -30,20 +33,27 @@ double load_voxel(VoxelType type, const std::byte* data, std::size_t index) {
 
 std::size_t voxel_size(VoxelType type) {
   switch (type) {
-    case VoxelType::UInt8: return 1;
+    case VoxelType::UInt8:
+      return 1;
     case VoxelType::Int16:
-    case VoxelType::UInt16: return 2;
-    case VoxelType::Float32: return 4;
+    case VoxelType::UInt16:
+      return 2;
+    case VoxelType::Float32:
+      return 4;
   }
   return 0;
 }
 
 const char* to_string(VoxelType type) {
   switch (type) {
-    case VoxelType::UInt8: return "uint8";
-    case VoxelType::Int16: return "int16";
-    case VoxelType::UInt16: return "uint16";
-    case VoxelType::Float32: return "float32";
+    case VoxelType::UInt8:
+      return "uint8";
+    case VoxelType::Int16:
+      return "int16";
+    case VoxelType::UInt16:
+      return "uint16";
+    case VoxelType::Float32:
+      return "float32";
   }
   return "?";
 }

@@ -41,13 +41,12 @@ struct RayFrame {
   glm::dvec3 eye, forward, right, up;
 
   /// The ray through pixel (px, py) of a width x height image.
-  void ray(int px, int py, int width, int height, glm::dvec3& origin,
-           glm::dvec3& direction) const;
+  void ray(int px, int py, int width, int height, glm::dvec3& origin, glm::dvec3& direction) const;
 };
 
 /// The frame of `camera` for a volume with box [box_min, box_max] and an
 /// image of the given aspect ratio (width / height).
-RayFrame make_ray_frame(const Camera& camera, glm::dvec3 box_min,
-                        glm::dvec3 box_max, double aspect);
+RayFrame make_ray_frame(const Camera& camera, glm::dvec3 box_min, glm::dvec3 box_max,
+                        double aspect);
 
 }  // namespace clrender

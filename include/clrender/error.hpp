@@ -25,8 +25,7 @@ class InputError : public Error {
 /// code and a hint.
 class DeviceError : public Error {
  public:
-  DeviceError(const std::string& message, int cl_code)
-      : Error(message), cl_code_(cl_code) {}
+  DeviceError(const std::string& message, int cl_code) : Error(message), cl_code_(cl_code) {}
   int cl_code() const { return cl_code_; }
 
  private:

@@ -3,10 +3,9 @@
 /// Built-in procedural scalar fields with closed-form values and gradients
 /// (math.md §9). They are the analytic truth the tests hold the renderer to.
 
+#include <glm/vec3.hpp>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 namespace clrender {
 

@@ -3,9 +3,8 @@
 /// Linear, premultiplied RGBA float images.
 
 #include <cstddef>
-#include <vector>
-
 #include <glm/vec4.hpp>
+#include <vector>
 
 namespace clrender {
 

@@ -6,11 +6,9 @@
 #include <clrender/image.hpp>
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
-
+#include <glm/vec4.hpp>
 #include <optional>
 #include <string>
-
-#include <glm/vec4.hpp>
 
 namespace clrender {
 
@@ -27,8 +25,7 @@ Volume read_nrrd(const std::string& path);
 /// Transfer function from a JSON file (format in README.md).
 TransferFunction read_transfer_function(const std::string& path);
 /// The same from JSON text; `source` names it in error messages.
-TransferFunction parse_transfer_function(const std::string& json_text,
-                                         const std::string& source);
+TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source);
 
 /// Parses "#rrggbb" or "r,g,b" (each in [0, 1]).
 glm::dvec3 parse_color(const std::string& text, const std::string& what);

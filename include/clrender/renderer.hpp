@@ -8,7 +8,6 @@
 #include <clrender/settings.hpp>
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
-
 #include <cstdint>
 #include <memory>
 
@@ -16,10 +15,10 @@ namespace clrender {
 
 /// What one render cost.
 struct RenderStats {
-  double kernel_ms = 0.0;     ///< ray-march kernel time from profiling events
-  std::uint64_t samples = 0;  ///< volume samples taken by all rays
-  double table_ms = 0.0;      ///< pre-integration kernels' time, when rebuilt
-  bool table_rebuilt = false; ///< whether this render rebuilt its table
+  double kernel_ms = 0.0;      ///< ray-march kernel time from profiling events
+  std::uint64_t samples = 0;   ///< volume samples taken by all rays
+  double table_ms = 0.0;       ///< pre-integration kernels' time, when rebuilt
+  bool table_rebuilt = false;  ///< whether this render rebuilt its table
 };
 
 namespace detail {
@@ -49,7 +48,7 @@ class Renderer {
 
 /// The CPU reference: the same mathematics in double precision, written
 /// independently of the kernels; the oracle the tests trust.
-Image render_reference(const Volume& volume, const TransferFunction& tf,
-                       const Camera& camera, const RenderSettings& settings);
+Image render_reference(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                       const RenderSettings& settings);
 
 }  // namespace clrender

@@ -2,10 +2,9 @@
 /// \file settings.hpp
 /// Render settings: which integral, which classification, sampling.
 
+#include <glm/vec3.hpp>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 namespace clrender {
 

@@ -9,18 +9,17 @@
 /// world length for the standard one (tau_p). Outside the first and last
 /// control point both functions hold their end values.
 
+#include <glm/vec3.hpp>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include <glm/vec3.hpp>
-
 namespace clrender {
 
 struct ColorPoint {
-  double x;         ///< normalised position in [0, 1]
-  glm::dvec3 rgb;   ///< non-associated colour, each channel in [0, 1]
+  double x;        ///< normalised position in [0, 1]
+  glm::dvec3 rgb;  ///< non-associated colour, each channel in [0, 1]
 };
 
 struct AttenuationPoint {
@@ -31,9 +30,9 @@ struct AttenuationPoint {
 /// An isosurface: a delta peak in tau_d of weight -ln(1 - opacity), so every
 /// crossing contributes exactly `opacity` (math.md §5).
 struct Isosurface {
-  double value;     ///< isovalue in the volume's own data units
-  double opacity;   ///< in [0, 1]; 1 is an opaque surface, 0 a no-op
-  glm::dvec3 rgb;   ///< colour, each channel in [0, 1]
+  double value;    ///< isovalue in the volume's own data units
+  double opacity;  ///< in [0, 1]; 1 is an opaque surface, 0 a no-op
+  glm::dvec3 rgb;  ///< colour, each channel in [0, 1]
 };
 
 class TransferFunction {
@@ -42,8 +41,7 @@ class TransferFunction {
   /// and strictly increasing, attenuation finite and >= 0, colours in [0, 1],
   /// a domain (if given) with lo < hi, isosurface opacity in [0, 1].
   /// `source` names the file (or "built-in") in error messages.
-  TransferFunction(std::vector<ColorPoint> colors,
-                   std::vector<AttenuationPoint> attenuation,
+  TransferFunction(std::vector<ColorPoint> colors, std::vector<AttenuationPoint> attenuation,
                    std::vector<Isosurface> isosurfaces = {},
                    std::optional<std::pair<double, double>> domain = std::nullopt,
                    const std::string& source = "transfer function");
@@ -59,8 +57,8 @@ class TransferFunction {
   /// Isosurfaces only, no continuous part (zero attenuation everywhere).
   static TransferFunction isosurfaces_only(std::vector<Isosurface> isos);
 
-  glm::dvec3 color(double x) const;     ///< piecewise-linear colour at x
-  double attenuation(double x) const;   ///< piecewise-linear attenuation at x
+  glm::dvec3 color(double x) const;    ///< piecewise-linear colour at x
+  double attenuation(double x) const;  ///< piecewise-linear attenuation at x
 
   const std::vector<ColorPoint>& color_points() const { return colors_; }
   const std::vector<AttenuationPoint>& attenuation_points() const { return attenuation_; }

@@ -3,14 +3,12 @@
 /// Host-side scalar volumes and the built-in procedural fields.
 
 #include <clrender/field.hpp>
-
 #include <cstddef>
 #include <cstdint>
+#include <glm/vec3.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 namespace clrender {
 
@@ -27,12 +25,12 @@ const char* to_string(VoxelType type);
 /// finite spacing, data of the right size, finite values).
 class Volume {
  public:
-  Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin,
-         VoxelType type, std::vector<std::byte> data);
+  Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
+         std::vector<std::byte> data);
 
   /// Convenience: a float32 volume from values (x fastest).
-  static Volume from_floats(glm::ivec3 dims, glm::dvec3 spacing,
-                            glm::dvec3 origin, const std::vector<float>& values);
+  static Volume from_floats(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin,
+                            const std::vector<float>& values);
 
   /// A procedural field sampled onto an n^3 grid spanning its domain. The
   /// field stays attached, so renderers may evaluate it analytically.

@@ -1,11 +1,11 @@
 // The parameter block must have the same layout on the host and the device.
-#include <clrender/error.hpp>
-
 #include <gtest/gtest.h>
 
+#include <clrender/error.hpp>
+
 #include "cl/device_impl.hpp"
-#include "render/kernel_params.hpp"
 #include "device_fixture.hpp"
+#include "render/kernel_params.hpp"
 
 using namespace clrender;
 

@@ -1,11 +1,10 @@
 // Device pre-integration tables against brute-force quadrature of their
 // definitions in double (render/preintegration.cpp's reference_* functions).
-#include <clrender/renderer.hpp>
+#include <gtest/gtest.h>
 
+#include <clrender/renderer.hpp>
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "device_fixture.hpp"
 #include "render/preintegration.hpp"
@@ -22,28 +21,35 @@ struct NamedTf {
 
 std::vector<NamedTf> test_tfs() {
   std::vector<NamedTf> v;
-  v.push_back({"smooth",
-               TransferFunction({{0.0, {0.1, 0.2, 0.9}}, {0.5, {0.9, 0.9, 0.1}}, {1.0, {0.9, 0.1, 0.1}}},
-                                {{0.0, 0.0}, {0.3, 2.0}, {0.7, 5.0}, {1.0, 0.5}})});
+  v.push_back(
+      {"smooth",
+       TransferFunction({{0.0, {0.1, 0.2, 0.9}}, {0.5, {0.9, 0.9, 0.1}}, {1.0, {0.9, 0.1, 0.1}}},
+                        {{0.0, 0.0}, {0.3, 2.0}, {0.7, 5.0}, {1.0, 0.5}})});
   // Total optical depth 50 over the domain: entries saturate, nothing overflows.
-  v.push_back({"depth50", TransferFunction({{0.0, {1.0, 0.0, 0.0}}, {1.0, {0.0, 0.0, 1.0}}},
-                                           {{0.0, 50.0}})});
+  v.push_back({"depth50",
+               TransferFunction({{0.0, {1.0, 0.0, 0.0}}, {1.0, {0.0, 0.0, 1.0}}}, {{0.0, 50.0}})});
   // Narrow peaks, narrower than a table cell (1/255), with colour jumps.
-  v.push_back({"narrow",
-               TransferFunction({{0.0, {0.0, 0.0, 1.0}}, {0.3, {0.0, 1.0, 0.0}}, {0.302, {1.0, 0.0, 0.0}},
-                                 {1.0, {1.0, 1.0, 0.0}}},
-                                {{0.0, 0.0}, {0.299, 0.0}, {0.3005, 800.0}, {0.302, 0.0}, {0.6, 0.0},
-                                 {0.601, 300.0}, {0.6015, 0.0}, {1.0, 0.0}})});
+  v.push_back({"narrow", TransferFunction({{0.0, {0.0, 0.0, 1.0}},
+                                           {0.3, {0.0, 1.0, 0.0}},
+                                           {0.302, {1.0, 0.0, 0.0}},
+                                           {1.0, {1.0, 1.0, 0.0}}},
+                                          {{0.0, 0.0},
+                                           {0.299, 0.0},
+                                           {0.3005, 800.0},
+                                           {0.302, 0.0},
+                                           {0.6, 0.0},
+                                           {0.601, 300.0},
+                                           {0.6015, 0.0},
+                                           {1.0, 0.0}})});
   return v;
 }
 
 double max_channel_error(const glm::dvec4& a, const glm::dvec4& b) {
-  return std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b),
-                   std::abs(a.a - b.a)});
+  return std::max(
+      {std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b), std::abs(a.a - b.a)});
 }
 
 glm::dvec4 as_dvec4(const Float4& e) { return {e.x, e.y, e.z, e.w}; }
-
 
 }  // namespace
 
@@ -61,8 +67,7 @@ TEST(Preintegration, ScaleInvariantTableMatchesBruteForceWithin1e4) {
       const double sf = double(f) / (n - 1), sb = double(b) / (n - 1);
       const glm::dvec4 ref =
           reference_scale_invariant_entry(c.tf, sf, sb, 20 + int(100000 * std::abs(sb - sf)));
-      worst = std::max(
-          worst, max_channel_error(as_dvec4(table[si_table_index(n, f, b)]), ref));
+      worst = std::max(worst, max_channel_error(as_dvec4(table[si_table_index(n, f, b)]), ref));
       ++checked;
     };
     for (int i = 0; i < 300; ++i) check(index(rng), index(rng));
@@ -124,9 +129,10 @@ TEST(Preintegration, StandardTableMatchesBruteForce) {
     for (int i = 0; i < 300; ++i) {
       const int f = index(rng), b = i % 10 == 0 ? f : index(rng), k = slice(rng);
       const double dk = d * k / (depth - 1);
-      const glm::dvec4 ref = reference_standard_entry(c.tf, double(f) / (n - 1),
-                                                      double(b) / (n - 1), dk, 20000);
-      worst = std::max(worst, max_channel_error(as_dvec4(t[(std::size_t(k) * n + f) * n + b]), ref));
+      const glm::dvec4 ref =
+          reference_standard_entry(c.tf, double(f) / (n - 1), double(b) / (n - 1), dk, 20000);
+      worst =
+          std::max(worst, max_channel_error(as_dvec4(t[(std::size_t(k) * n + f) * n + b]), ref));
     }
     // Opacity is exact (prefix sums); colour takes each of the 32 sub-steps'
     // tau-weighted mean and so misses self-attenuation inside a sub-step,

@@ -1,11 +1,10 @@
 // OpenCL ray marching against the double-precision CPU reference (rung 3 of
 // the oracle ladder), for every field, storage, integral and projection.
-#include <clrender/renderer.hpp>
+#include <gtest/gtest.h>
 
+#include <clrender/renderer.hpp>
 #include <cstring>
 #include <tuple>
-
-#include <gtest/gtest.h>
 
 #include "device_fixture.hpp"
 #include "image_compare.hpp"
@@ -16,8 +15,8 @@ namespace {
 
 TransferFunction test_tf(FieldKind kind, Integral integral = Integral::ScaleInvariant) {
   // Narrow-ish features so the comparison is not only of smooth haze.
-  std::vector<ColorPoint> colors = {{0.0, {0.1, 0.2, 0.9}}, {0.5, {0.9, 0.9, 0.2}},
-                                    {1.0, {0.9, 0.1, 0.1}}};
+  std::vector<ColorPoint> colors = {
+      {0.0, {0.1, 0.2, 0.9}}, {0.5, {0.9, 0.9, 0.2}}, {1.0, {0.9, 0.1, 0.1}}};
   if (kind == FieldKind::Coulomb || kind == FieldKind::Hydrogen) {
     // Values of interest are near the low end of these fields' ranges.
     // tau_p is per world unit and the hydrogen box is 40 units wide.

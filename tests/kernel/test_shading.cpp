@@ -1,10 +1,9 @@
 // Shading and silhouettes: kernels against the CPU reference for every
 // shading x silhouette x classification combination.
-#include <clrender/renderer.hpp>
-
-#include <tuple>
-
 #include <gtest/gtest.h>
+
+#include <clrender/renderer.hpp>
+#include <tuple>
 
 #include "device_fixture.hpp"
 #include "image_compare.hpp"

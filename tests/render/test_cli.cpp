@@ -1,14 +1,14 @@
 // The clrender command: bad input gets one clear line and a non-zero exit,
 // and never leaves an output file behind.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -20,8 +20,10 @@ struct Result {
 };
 
 Result run_cli(const std::string& args) {
-  const fs::path err = fs::temp_directory_path() / ("clrender_cli_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(CLRENDER_CLI_PATH) + " " + args + " >/dev/null 2>" + err.string();
+  const fs::path err =
+      fs::temp_directory_path() / ("clrender_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd =
+      std::string(CLRENDER_CLI_PATH) + " " + args + " >/dev/null 2>" + err.string();
   const int status = std::system(cmd.c_str());
   std::ifstream in(err);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -113,7 +115,8 @@ TEST_F(Cli, ListDevicesNamesAtLeastOneDevice) {
 }
 
 TEST_F(Cli, IsosurfacesFromFlags) {
-  const Result ok = run_cli("--size 16x16 --iso 5:0.5:#ff0000 --iso 2.4:1:0.1,0.2,1 -o " + out("i.png"));
+  const Result ok =
+      run_cli("--size 16x16 --iso 5:0.5:#ff0000 --iso 2.4:1:0.1,0.2,1 -o " + out("i.png"));
   EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
   EXPECT_TRUE(fs::exists(out("i.png")));
   const Result std_ok =
@@ -142,9 +145,11 @@ TEST_F(Cli, IsosurfacesFromTheTransferFunctionFile) {
 }
 
 TEST_F(Cli, ShadingSilhouettesAndLights) {
-  const Result ok = run_cli("--size 16x16 --shading transmissive --silhouette exact --light "
-                            "0,0,1 --light -1,0.5,-1:#ffddaa:0.7:world --ambient 0.1 --specular "
-                            "1,1,1 --shininess 16 -o " + out("s.png"));
+  const Result ok = run_cli(
+      "--size 16x16 --shading transmissive --silhouette exact --light "
+      "0,0,1 --light -1,0.5,-1:#ffddaa:0.7:world --ambient 0.1 --specular "
+      "1,1,1 --shininess 16 -o " +
+      out("s.png"));
   EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
   expect_one_line_error(run_cli("--shading gouraud -o " + out("x.png")), "gouraud");
   expect_one_line_error(run_cli("--silhouette on -o " + out("x.png")), "'on'");

@@ -1,12 +1,11 @@
 // Isosurfaces as delta peaks (math.md §5, §8.2, §8.4, §8.5) through the
 // OpenCL renderer, against analytic answers.
-#include <clrender/renderer.hpp>
+#include <gtest/gtest.h>
 
+#include <clrender/renderer.hpp>
 #include <cmath>
 #include <cstdio>
 #include <tuple>
-
-#include <gtest/gtest.h>
 
 #include "device_fixture.hpp"
 #include "image_compare.hpp"
@@ -68,7 +67,8 @@ TEST_P(UniformOpacity, EveryPixelCrossingTheSphereTwiceHasOneMinusSquare) {
 
 INSTANTIATE_TEST_SUITE_P(
     ClassificationStorageStepScale, UniformOpacity,
-    ::testing::Values(UniformCase{Classification::Preintegrated, FieldEvaluation::Analytic, 0.5, 1.0},
+    ::testing::Values(UniformCase{Classification::Preintegrated, FieldEvaluation::Analytic, 0.5,
+                                  1.0},
                       UniformCase{Classification::Preintegrated, FieldEvaluation::Grid, 0.5, 1.0},
                       UniformCase{Classification::Preintegrated, FieldEvaluation::Grid, 1.0, 0.1},
                       UniformCase{Classification::Preintegrated, FieldEvaluation::Grid, 0.25, 10.0},
@@ -100,13 +100,14 @@ TEST(UniformOpacity, OpacityOneIsOpaqueAndZeroIsANoOp) {
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Sphere}, 32);
   RenderSettings settings;
   settings.width = settings.height = 32;
-  const Image opaque = test::render_image(
-      volume, TransferFunction::isosurfaces_only({{0.5, 1.0, {0.2, 0.4, 0.6}}}), ortho_down_z(),
-      settings);
+  const Image opaque =
+      test::render_image(volume, TransferFunction::isosurfaces_only({{0.5, 1.0, {0.2, 0.4, 0.6}}}),
+                         ortho_down_z(), settings);
   for (double a : alphas_inside_disc(opaque, ortho_down_z(), volume)) ASSERT_NEAR(a, 1.0, 1e-6);
   EXPECT_NEAR(opaque.at(16, 16).b, 0.6, 1e-6);  // the first crossing's colour alone
-  const Image none = test::render_image(
-      volume, TransferFunction::isosurfaces_only({{0.5, 0.0, {1, 1, 1}}}), ortho_down_z(), settings);
+  const Image none =
+      test::render_image(volume, TransferFunction::isosurfaces_only({{0.5, 0.0, {1, 1, 1}}}),
+                         ortho_down_z(), settings);
   EXPECT_EQ(test::max_alpha(none), 0.0);
 }
 
@@ -146,7 +147,8 @@ TEST(Additivity, PreintegratedImagesAgreeAcrossSteps) {
   ASSERT_GT(test::max_alpha(fine), 0.3);
   for (double step : {0.5, 1.0}) {
     settings.step_voxels = step;
-    const test::Difference d = test::compare(test::render_image(volume, tf, camera, settings), fine, 5e-3);
+    const test::Difference d =
+        test::compare(test::render_image(volume, tf, camera, settings), fine, 5e-3);
     EXPECT_LT(d.max_abs, 1e-2) << "step " << step << ": " << d.describe();
     EXPECT_LT(d.mean_abs, 5e-4) << "step " << step << ": " << d.describe();
   }
@@ -177,12 +179,14 @@ TEST(ManyIsosurfaces, ConvergeToTheConstantTransferFunctionLikeOneOverN) {
       const double x = a + (b - a) * (i + 0.5) / n;  // normalised
       isos.push_back({lo + x * (hi - lo), 1.0 - std::exp(-c * (b - a) / n), {1, 1, 1}});
     }
-    const Image stack = test::render_image(volume, TransferFunction::isosurfaces_only(isos), camera, settings);
+    const Image stack =
+        test::render_image(volume, TransferFunction::isosurfaces_only(isos), camera, settings);
     errors.push_back(test::compare(stack, target).mean_abs);
   }
   for (std::size_t i = 1; i < errors.size(); ++i) {
     const double ratio = errors[i - 1] / errors[i];
-    EXPECT_GT(ratio, 1.5) << "N = " << (4 << i) << ", errors " << errors[i - 1] << " -> " << errors[i];
+    EXPECT_GT(ratio, 1.5) << "N = " << (4 << i) << ", errors " << errors[i - 1] << " -> "
+                          << errors[i];
     EXPECT_LT(ratio, 3.0) << "N = " << (4 << i);
   }
   EXPECT_LT(errors.back(), 5e-3);

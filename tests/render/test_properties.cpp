@@ -1,10 +1,9 @@
 // Whole-image properties of math.md §8, held by the OpenCL renderer.
-#include <clrender/renderer.hpp>
+#include <gtest/gtest.h>
 
+#include <clrender/renderer.hpp>
 #include <cmath>
 #include <tuple>
-
-#include <gtest/gtest.h>
 
 #include "analytic.hpp"
 #include "device_fixture.hpp"
@@ -12,19 +11,14 @@
 
 using namespace clrender;
 
-class ScaleInvariance : public ::testing::TestWithParam<
-                            std::tuple<FieldEvaluation, Classification>> {};
+class ScaleInvariance
+    : public ::testing::TestWithParam<std::tuple<FieldEvaluation, Classification>> {};
 
 TEST_P(ScaleInvariance, SpacingScaleLeavesScaleInvariantImageUnchanged) {
-  const Volume volume =
-      Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
-  const TransferFunction tf({{0.0, {0.2, 0.3, 1.0}}, {0.3, {1.0, 0.2, 0.1}}},
-                            {{0.0, 0.0},
-                             {0.06, 0.0},
-                             {0.1, 8.0},
-                             {0.2, 1.0},
-                             {0.3, 12.0},
-                             {0.4, 0.0}});
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
+  const TransferFunction tf(
+      {{0.0, {0.2, 0.3, 1.0}}, {0.3, {1.0, 0.2, 0.1}}},
+      {{0.0, 0.0}, {0.06, 0.0}, {0.1, 8.0}, {0.2, 1.0}, {0.3, 12.0}, {0.4, 0.0}});
   Camera camera;
   camera.azimuth_deg = 20.0;
   camera.elevation_deg = 30.0;
@@ -48,10 +42,8 @@ TEST_P(ScaleInvariance, SpacingScaleLeavesScaleInvariantImageUnchanged) {
 }
 
 TEST_P(ScaleInvariance, SpacingScaleChangesStandardImage) {
-  const Volume volume =
-      Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
-  const TransferFunction tf({{0.0, {1, 1, 1}}},
-                            {{0.0, 0.0}, {0.06, 0.0}, {0.1, 3.0}, {0.4, 0.0}});
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 48);
+  const TransferFunction tf({{0.0, {1, 1, 1}}}, {{0.0, 0.0}, {0.06, 0.0}, {0.1, 3.0}, {0.4, 0.0}});
   Camera camera;
   RenderSettings settings;
   settings.width = settings.height = 64;
@@ -67,16 +59,13 @@ TEST_P(ScaleInvariance, SpacingScaleChangesStandardImage) {
 
 INSTANTIATE_TEST_SUITE_P(
     StorageAndClassification, ScaleInvariance,
-    ::testing::Combine(::testing::Values(FieldEvaluation::Grid,
-                                         FieldEvaluation::Analytic),
-                       ::testing::Values(Classification::Post,
-                                         Classification::Preintegrated)));
+    ::testing::Combine(::testing::Values(FieldEvaluation::Grid, FieldEvaluation::Analytic),
+                       ::testing::Values(Classification::Post, Classification::Preintegrated)));
 
 TEST(ConstantTransferFunction, OpacityIsOneMinusExpOfTotalVariationOnARamp) {
   // math.md §8.3 through the kernels: the ramp s = (x + 1) / 2 varies by
   // |x_exit - x_entry| / 2 along a ray.
-  const Volume volume =
-      Volume::from_field(ProceduralField{FieldKind::Ramp}, 33);
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 33);
   const double c = 2.5;
   Camera camera;
   camera.azimuth_deg = 50.0;
@@ -84,14 +73,11 @@ TEST(ConstantTransferFunction, OpacityIsOneMinusExpOfTotalVariationOnARamp) {
   RenderSettings settings;
   settings.width = settings.height = 48;
   settings.termination_opacity = 1.0;
-  for (Classification cl :
-       {Classification::Post, Classification::Preintegrated}) {
+  for (Classification cl : {Classification::Post, Classification::Preintegrated}) {
     settings.classification = cl;
     const Image img =
-        test::render_image(volume, TransferFunction::constant({1, 0.5, 0.25}, c), camera,
-               settings);
-    const RayFrame f =
-        make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
+        test::render_image(volume, TransferFunction::constant({1, 0.5, 0.25}, c), camera, settings);
+    const RayFrame f = make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
     double worst = 0.0;
     int hits = 0;
     for (int y = 0; y < 48; ++y) {
@@ -110,9 +96,9 @@ TEST(ConstantTransferFunction, OpacityIsOneMinusExpOfTotalVariationOnARamp) {
     }
     EXPECT_GT(hits, 1000);
     // Post-classification is exact here (midpoint rule on a linear field).
-  // Pre-integration interpolates 1 - exp(-c ds) linearly over sub-cell
-  // segments; measured 1.6e-4 at n = 256 over a full-domain ramp.
-  EXPECT_LT(worst, cl == Classification::Post ? 1e-4 : 4e-4) << to_string(cl);
+    // Pre-integration interpolates 1 - exp(-c ds) linearly over sub-cell
+    // segments; measured 1.6e-4 at n = 256 over a full-domain ramp.
+    EXPECT_LT(worst, cl == Classification::Post ? 1e-4 : 4e-4) << to_string(cl);
   }
 }
 
@@ -129,24 +115,20 @@ TEST(ConstantTransferFunction, OpacityFollowsTotalVariationOnMarschnerLobb) {
   settings.termination_opacity = 1.0;
   settings.field_evaluation = FieldEvaluation::Analytic;
   settings.step_voxels = 0.1;
-  const Image img = test::render_image(volume, TransferFunction::constant({1, 1, 1}, c),
-                           camera, settings);
-  const RayFrame f =
-      make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
+  const Image img =
+      test::render_image(volume, TransferFunction::constant({1, 1, 1}, c), camera, settings);
+  const RayFrame f = make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
   const double range = volume.value_max() - volume.value_min();
   for (int y = 0; y < 16; ++y) {
     for (int x = 0; x < 16; ++x) {
       glm::dvec3 o, u;
       f.ray(x, y, 16, 16, o, u);
       double x0, x1;
-      if (!test::ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1))
-        continue;
+      if (!test::ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) continue;
       const double v =
-          test::total_variation([&](glm::dvec3 p) { return field.value(p); }, o,
-                                u, x0, x1, 20000) /
+          test::total_variation([&](glm::dvec3 p) { return field.value(p); }, o, u, x0, x1, 20000) /
           range;
-      EXPECT_NEAR(img.at(x, y).a, 1.0 - std::exp(-c * v), 3e-3)
-          << x << "," << y;
+      EXPECT_NEAR(img.at(x, y).a, 1.0 - std::exp(-c * v), 3e-3) << x << "," << y;
     }
   }
 }

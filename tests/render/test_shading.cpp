@@ -1,11 +1,10 @@
 // Silhouettes and illumination (math.md §6, §7) against analytic answers.
-#include <clrender/renderer.hpp>
+#include <gtest/gtest.h>
 
+#include <clrender/renderer.hpp>
 #include <cmath>
 #include <cstdio>
-
 #include <glm/geometric.hpp>
-#include <gtest/gtest.h>
 
 #include "device_fixture.hpp"
 #include "image_compare.hpp"
@@ -37,7 +36,8 @@ TEST(SilhouetteIdentity, ExactSilhouettesEqualGradientModulatedStandardRendering
   EXPECT_LT(d.max_abs, 1e-5) << d.describe();
   // And without silhouettes they differ (the identity is not vacuous).
   settings.integral = Integral::ScaleInvariant;
-  EXPECT_GT(test::compare(test::render_image(volume, tau_d, camera, settings), standard).max_abs, 0.05);
+  EXPECT_GT(test::compare(test::render_image(volume, tau_d, camera, settings), standard).max_abs,
+            0.05);
 }
 
 namespace {
@@ -136,8 +136,8 @@ struct PlaneScene {
     settings.shading = shading;
     settings.classification = c;
     settings.lights = {{light_dir, {1, 1, 1}, 1.0, false}};
-    const Image img =
-        test::render_image(volume, TransferFunction::isosurfaces_only({{0.5, opacity, colour}}), camera, settings);
+    const Image img = test::render_image(
+        volume, TransferFunction::isosurfaces_only({{0.5, opacity, colour}}), camera, settings);
     const glm::vec4 p = img.at(4, 4);
     EXPECT_NEAR(p.a, opacity, 1e-6);
     return {p.r, p.g, p.b};
@@ -192,18 +192,21 @@ TEST(NormalOrientation, NegatingTheFieldLeavesShadedImagesUnchanged) {
   const Volume flipped =
       Volume::from_floats(volume.dims(), volume.spacing(), volume.origin(), negated);
   const double lo = volume.value_min(), hi = volume.value_max();
-  const TransferFunction tf({{0.0, {0.2, 0.4, 0.9}}, {0.6, {0.9, 0.9, 0.3}}, {1.0, {0.9, 0.3, 0.1}}},
-                            {{0.0, 0.0}, {0.55, 0.0}, {0.7, 3.0}, {1.0, 0.5}},
-                            {{lo + 0.4 * (hi - lo), 0.5, {1.0, 0.3, 0.2}}});
+  const TransferFunction tf(
+      {{0.0, {0.2, 0.4, 0.9}}, {0.6, {0.9, 0.9, 0.3}}, {1.0, {0.9, 0.3, 0.1}}},
+      {{0.0, 0.0}, {0.55, 0.0}, {0.7, 3.0}, {1.0, 0.5}},
+      {{lo + 0.4 * (hi - lo), 0.5, {1.0, 0.3, 0.2}}});
   const TransferFunction mirrored(
       {{0.0, {0.9, 0.3, 0.1}}, {0.4, {0.9, 0.9, 0.3}}, {1.0, {0.2, 0.4, 0.9}}},
-      {{0.0, 0.5}, {0.3, 3.0}, {0.45, 0.0}, {1.0, 0.0}}, {{-(lo + 0.4 * (hi - lo)), 0.5, {1.0, 0.3, 0.2}}});
+      {{0.0, 0.5}, {0.3, 3.0}, {0.45, 0.0}, {1.0, 0.0}},
+      {{-(lo + 0.4 * (hi - lo)), 0.5, {1.0, 0.3, 0.2}}});
   Camera camera;
   camera.azimuth_deg = 30.0;
   camera.elevation_deg = 20.0;
   RenderSettings settings;
   settings.width = settings.height = 32;
-  settings.lights = {{{0.5, 0.5, 1.0}, {1, 1, 1}, 1.0, true}, {{-0.4, 0.1, -1.0}, {1, 1, 1}, 0.7, true}};
+  settings.lights = {{{0.5, 0.5, 1.0}, {1, 1, 1}, 1.0, true},
+                     {{-0.4, 0.1, -1.0}, {1, 1, 1}, 0.7, true}};
   settings.termination_opacity = 1.0;
   for (Classification c : {Classification::Post, Classification::Preintegrated}) {
     for (Shading sh : {Shading::Phong, Shading::Transmissive}) {
@@ -215,8 +218,8 @@ TEST(NormalOrientation, NegatingTheFieldLeavesShadedImagesUnchanged) {
         const Image b = test::render_image(flipped, mirrored, camera, settings);
         ASSERT_GT(test::max_alpha(a), 0.3);
         const test::Difference d = test::compare(a, b, 1e-4);
-        EXPECT_LT(d.max_abs, 2e-4) << to_string(c) << " " << to_string(sh) << " " << to_string(si)
-                                   << ": " << d.describe();
+        EXPECT_LT(d.max_abs, 2e-4)
+            << to_string(c) << " " << to_string(sh) << " " << to_string(si) << ": " << d.describe();
       }
     }
   }

@@ -1,12 +1,10 @@
 #pragma once
 // Closed-form answers for simple scenes, written without the renderer's code.
-#include <clrender/camera.hpp>
-
 #include <algorithm>
+#include <clrender/camera.hpp>
 #include <cmath>
-#include <limits>
-
 #include <glm/vec3.hpp>
+#include <limits>
 
 namespace clrender::test {
 

@@ -3,7 +3,6 @@
 // ImageBufAlgo::compare: the largest difference, the mean difference and the
 // share of values above a threshold.
 #include <clrender/image.hpp>
-
 #include <string>
 
 namespace clrender::test {

@@ -1,10 +1,9 @@
+#include <gtest/gtest.h>
+
 #include <clrender/camera.hpp>
 #include <clrender/error.hpp>
-
 #include <cmath>
-
 #include <glm/geometric.hpp>
-#include <gtest/gtest.h>
 
 using namespace clrender;
 

@@ -1,14 +1,13 @@
 // The procedural fields are the analytic truth of the test ladder, so their
 // gradients are checked against central differences of their values.
+#include <gtest/gtest.h>
+
 #include <clrender/error.hpp>
 #include <clrender/field.hpp>
 #include <clrender/volume.hpp>
-
 #include <cmath>
-#include <random>
-
 #include <glm/geometric.hpp>
-#include <gtest/gtest.h>
+#include <random>
 
 using namespace clrender;
 

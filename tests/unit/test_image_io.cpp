@@ -1,13 +1,13 @@
 // Image output: pixel values after the round trip through OpenImageIO, and
 // that failures leave neither partial files nor clobbered ones.
 
-#include <clrender/error.hpp>
-#include <clrender/io.hpp>
-
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -16,8 +16,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <OpenImageIO/imageio.h>
 
 namespace clrender {
 namespace {

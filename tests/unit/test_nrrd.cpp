@@ -2,16 +2,15 @@
 // test itself into a private temporary folder, by hand where the bytes
 // matter (endianness, truncation, broken headers) and through teem where a
 // real encoder is needed (gzip).
-#include <clrender/error.hpp>
-#include <clrender/io.hpp>
-
-#include <teem/nrrd.h>
-
 #include <gtest/gtest.h>
+#include <teem/nrrd.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -22,8 +21,6 @@
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #if defined(__SANITIZE_ADDRESS__)
 // teem's gzip reader returns on a decoding error without closing its gzFile

@@ -1,10 +1,9 @@
 // The CPU reference renderer against analytic answers (rung 2 of the oracle
 // ladder): if these hold, the reference can judge the kernels.
-#include <clrender/renderer.hpp>
-
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <clrender/renderer.hpp>
+#include <cmath>
 
 #include "analytic.hpp"
 
@@ -63,16 +62,17 @@ TEST_P(ReferenceConstantTf, StandardOpacityIsOneMinusExpOfPathLength) {
   sc.settings.field_evaluation = GetParam();
   sc.settings.integral = Integral::Standard;
   const double tau = 0.7;
-  const Image img =
-      render_reference(sc.volume, TransferFunction::constant({1, 1, 1}, tau), sc.camera, sc.settings);
+  const Image img = render_reference(sc.volume, TransferFunction::constant({1, 1, 1}, tau),
+                                     sc.camera, sc.settings);
   const RayFrame f = make_ray_frame(sc.camera, sc.volume.box_min(), sc.volume.box_max(), 1.0);
   for (int y = 0; y < 24; ++y) {
     for (int x = 0; x < 24; ++x) {
       glm::dvec3 o, u;
       f.ray(x, y, 24, 24, o, u);
       double x0, x1;
-      const double expected =
-          ray_box(o, u, sc.volume.box_min(), sc.volume.box_max(), x0, x1) ? 1.0 - std::exp(-tau * (x1 - x0)) : 0.0;
+      const double expected = ray_box(o, u, sc.volume.box_min(), sc.volume.box_max(), x0, x1)
+                                  ? 1.0 - std::exp(-tau * (x1 - x0))
+                                  : 0.0;
       EXPECT_NEAR(img.at(x, y).a, expected, 1e-6);  // stored as float
     }
   }
@@ -122,8 +122,8 @@ TEST(Reference, MarschnerLobbConstantTfMatchesTotalVariationOfTheField) {
       f.ray(x, y, 8, 8, o, u);
       double x0, x1;
       if (!ray_box(o, u, sc.volume.box_min(), sc.volume.box_max(), x0, x1)) continue;
-      const double v = clrender::test::total_variation(
-                           [&](glm::dvec3 p) { return field.value(p); }, o, u, x0, x1, 20000) /
+      const double v = clrender::test::total_variation([&](glm::dvec3 p) { return field.value(p); },
+                                                       o, u, x0, x1, 20000) /
                        (hi - lo);
       EXPECT_NEAR(img.at(x, y).a, 1.0 - std::exp(-c * v), 2e-3) << x << "," << y;
     }

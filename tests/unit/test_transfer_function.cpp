@@ -1,13 +1,12 @@
+#include <gtest/gtest.h>
+
 #include <clrender/error.hpp>
 #include <clrender/transfer_function.hpp>
-
-#include <gtest/gtest.h>
 
 using namespace clrender;
 
 TEST(TransferFunction, EvaluatesPiecewiseLinearlyAndClampsAtTheEnds) {
-  TransferFunction tf({{0.2, {0, 0, 0}}, {0.6, {1, 0.5, 0}}},
-                      {{0.0, 1.0}, {0.5, 3.0}, {1.0, 0.0}});
+  TransferFunction tf({{0.2, {0, 0, 0}}, {0.6, {1, 0.5, 0}}}, {{0.0, 1.0}, {0.5, 3.0}, {1.0, 0.0}});
   EXPECT_DOUBLE_EQ(tf.attenuation(0.25), 2.0);
   EXPECT_DOUBLE_EQ(tf.attenuation(0.75), 1.5);
   EXPECT_DOUBLE_EQ(tf.attenuation(-3.0), 1.0);

@@ -1,12 +1,11 @@
 // Transfer-function JSON: what parses, and that every fault is reported on one
 // line naming the file and the field.
 
-#include <clrender/error.hpp>
-#include <clrender/io.hpp>
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>

@@ -1,11 +1,10 @@
+#include <gtest/gtest.h>
+
 #include <clrender/error.hpp>
 #include <clrender/volume.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <limits>
-
-#include <gtest/gtest.h>
 
 using namespace clrender;
 

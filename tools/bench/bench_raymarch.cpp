@@ -2,16 +2,15 @@
 // (the renderer's RenderStats) after a warm-up, rates in samples per second.
 //   clrender_bench --benchmark_out=bench.json --benchmark_out_format=json
 // CLRENDER_BENCH_SIZE=WxH overrides the image size (default 512x512).
-#include <clrender/renderer.hpp>
+#include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <clrender/renderer.hpp>
 #include <cstdio>
 #include <cstdlib>
-#include <algorithm>
 #include <cstring>
 #include <map>
 #include <memory>
-
-#include <benchmark/benchmark.h>
 
 using namespace clrender;
 
@@ -54,7 +53,8 @@ const Volume& volume(int n, VoxelType type) {
 
 void image_size(RenderSettings& s) {
   s.width = s.height = 512;
-  if (const char* e = std::getenv("CLRENDER_BENCH_SIZE")) std::sscanf(e, "%dx%d", &s.width, &s.height);
+  if (const char* e = std::getenv("CLRENDER_BENCH_SIZE"))
+    std::sscanf(e, "%dx%d", &s.width, &s.height);
 }
 
 // A narrow shell around the isovalue 0.5 with a soft tail: the scene of the
@@ -141,24 +141,32 @@ constexpr auto STD = Integral::Standard;
 constexpr auto POST = Classification::Post;
 constexpr auto PRE = Classification::Preintegrated;
 
-#define CLR_RAYMARCH(name, ...)                                                 \
-  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__})                    \
-      ->ArgNames({"n", "table"})->Args({128, 0})->Args({256, 0})->UseManualTime() \
-      ->Unit(benchmark::kMillisecond)->MinTime(1.0)
+#define CLR_RAYMARCH(name, ...)                              \
+  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
+      ->ArgNames({"n", "table"})                             \
+      ->Args({128, 0})                                       \
+      ->Args({256, 0})                                       \
+      ->UseManualTime()                                      \
+      ->Unit(benchmark::kMillisecond)                        \
+      ->MinTime(1.0)
 
 CLR_RAYMARCH(post_scale_invariant_float32, SI, POST, VoxelType::Float32);
 CLR_RAYMARCH(post_scale_invariant_uint16, SI, POST, VoxelType::UInt16);
 CLR_RAYMARCH(post_scale_invariant_uint8, SI, POST, VoxelType::UInt8);
 CLR_RAYMARCH(post_standard_uint16, STD, POST, VoxelType::UInt16);
-CLR_RAYMARCH(post_scale_invariant_analytic, SI, POST, VoxelType::Float32, FieldEvaluation::Analytic);
+CLR_RAYMARCH(post_scale_invariant_analytic, SI, POST, VoxelType::Float32,
+             FieldEvaluation::Analytic);
 CLR_RAYMARCH(pre_scale_invariant_uint16, SI, PRE, VoxelType::UInt16);
 CLR_RAYMARCH(pre_standard_2d_uint16, STD, PRE, VoxelType::UInt16);
 CLR_RAYMARCH(pre_standard_3d_uint16, STD, PRE, VoxelType::UInt16, FieldEvaluation::Grid, true);
 // The cost of shading and silhouettes relative to unshaded pre-integration.
-#define CLR_SHADED(name, ...)                                              \
-  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__})               \
-      ->ArgNames({"n", "table"})->Args({256, 0})->UseManualTime()          \
-      ->Unit(benchmark::kMillisecond)->MinTime(1.0)
+#define CLR_SHADED(name, ...)                                \
+  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
+      ->ArgNames({"n", "table"})                             \
+      ->Args({256, 0})                                       \
+      ->UseManualTime()                                      \
+      ->Unit(benchmark::kMillisecond)                        \
+      ->MinTime(1.0)
 constexpr auto GRID = FieldEvaluation::Grid;
 CLR_SHADED(pre_scale_invariant_uint16_phong, SI, PRE, VoxelType::UInt16, GRID, false,
            Shading::Phong);
@@ -170,19 +178,34 @@ CLR_SHADED(pre_scale_invariant_uint16_silhouette_approx, SI, PRE, VoxelType::UIn
            Shading::None, Silhouette::Approx);
 CLR_SHADED(pre_scale_invariant_uint16_transmissive_exact, SI, PRE, VoxelType::UInt16, GRID, false,
            Shading::Transmissive, Silhouette::Exact);
-CLR_SHADED(post_scale_invariant_uint16_transmissive_exact, SI, POST, VoxelType::UInt16, GRID,
-           false, Shading::Transmissive, Silhouette::Exact);
+CLR_SHADED(post_scale_invariant_uint16_transmissive_exact, SI, POST, VoxelType::UInt16, GRID, false,
+           Shading::Transmissive, Silhouette::Exact);
 
 BENCHMARK_CAPTURE(BM_Raymarch, pre_scale_invariant_uint16_table1024,
                   Variant{SI, PRE, VoxelType::UInt16})
-    ->ArgNames({"n", "table"})->Args({256, 1024})->UseManualTime()
-    ->Unit(benchmark::kMillisecond)->MinTime(1.0);
+    ->ArgNames({"n", "table"})
+    ->Args({256, 1024})
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0);
 
 BENCHMARK_CAPTURE(BM_Table, scale_invariant, SI, 1)
-    ->ArgName("n")->Arg(256)->Arg(1024)->Arg(4096)->UseManualTime()->Unit(benchmark::kMillisecond);
+    ->ArgName("n")
+    ->Arg(256)
+    ->Arg(1024)
+    ->Arg(4096)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Table, standard_2d, STD, 1)
-    ->ArgName("n")->Arg(256)->Arg(1024)->UseManualTime()->Unit(benchmark::kMillisecond);
+    ->ArgName("n")
+    ->Arg(256)
+    ->Arg(1024)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Table, standard_3d_depth16, STD, 16)
-    ->ArgName("n")->Arg(256)->UseManualTime()->Unit(benchmark::kMillisecond);
+    ->ArgName("n")
+    ->Arg(256)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -1,20 +1,18 @@
 // clrender: render a volume with the scale-invariant or the standard volume
 // rendering integral. `clrender --help` lists the flags.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <clrender/renderer.hpp>
-
-#include <algorithm>
 #include <cmath>
-#include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 using namespace clrender;
 
@@ -156,7 +154,8 @@ Light parse_light(const std::string& text) {
     if (colon == std::string::npos) break;
     start = colon + 1;
   }
-  const std::string usage = "--light: '" + text + "' is not DX,DY,DZ[:COLOR][:INTENSITY][:camera|world]";
+  const std::string usage =
+      "--light: '" + text + "' is not DX,DY,DZ[:COLOR][:INTENSITY][:camera|world]";
   Light light;
   double xyz[3];
   int used = 0;
@@ -205,9 +204,8 @@ int run(const Options& o) {
     if (devices.empty()) std::cout << "no OpenCL platform found\n";
     for (const DeviceInfo& d : devices) {
       std::cout << d.platform_index << "." << d.device_index << "  " << d.platform_name << " / "
-                << d.device_name << "  (" << d.type << ", " << d.version << ", "
-                << d.compute_units << " compute units, " << (d.global_mem_bytes >> 20)
-                << " MiB)\n";
+                << d.device_name << "  (" << d.type << ", " << d.version << ", " << d.compute_units
+                << " compute units, " << (d.global_mem_bytes >> 20) << " MiB)\n";
     }
     return 0;
   }
@@ -235,7 +233,8 @@ int run(const Options& o) {
   } else if (o.projection == "orthographic") {
     camera.projection = Projection::Orthographic;
   } else {
-    throw InputError("--projection: '" + o.projection + "' is not one of perspective, orthographic");
+    throw InputError("--projection: '" + o.projection +
+                     "' is not one of perspective, orthographic");
   }
   camera.azimuth_deg = o.azimuth;
   camera.elevation_deg = o.elevation;
@@ -307,8 +306,9 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL"};
-  app.add_option("--volume", o.volume, "volume file (.nrrd, .nhdr) or builtin:NAME[:N] (" +
-                                           std::string("coulomb, marschner-lobb, hydrogen, sphere, ramp)"))
+  app.add_option("--volume", o.volume,
+                 "volume file (.nrrd, .nhdr) or builtin:NAME[:N] (" +
+                     std::string("coulomb, marschner-lobb, hydrogen, sphere, ramp)"))
       ->capture_default_str();
   app.add_option("--tf", o.tf_path, "transfer-function JSON file");
   app.add_option("--integral", o.integral, "scale-invariant | standard")->capture_default_str();
@@ -352,10 +352,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--background", o.background, "composite PNG output over R,G,B[,A]");
   app.add_option("--device", o.device, "OpenCL device name substring (env CLRENDER_DEVICE)");
-  app.add_option("--device-type", o.device_type, "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)");
+  app.add_option("--device-type", o.device_type,
+                 "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)");
   app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit");
-  CLI::Option* output =
-      app.add_option("-o,--output", o.output, "output image (.png, .exr, .tif)")->capture_default_str();
+  CLI::Option* output = app.add_option("-o,--output", o.output, "output image (.png, .exr, .tif)")
+                            ->capture_default_str();
   app.add_option("--frames", o.frames, "render N timed frames and print a JSON line")
       ->check(CLI::NonNegativeNumber);
   try {
