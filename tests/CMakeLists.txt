@@ -14,7 +14,8 @@ target_compile_definitions(clrender_test_support PUBLIC
 foreach(suite unit kernel render)
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*.cpp)
   add_executable(clrender_${suite}_tests ${_sources})
-  target_link_libraries(clrender_${suite}_tests PRIVATE clrender_test_support GTest::gtest_main)
+  target_link_libraries(clrender_${suite}_tests PRIVATE clrender_test_support GTest::gtest_main
+                        nlohmann_json::nlohmann_json)
   target_include_directories(clrender_${suite}_tests PRIVATE ${PROJECT_SOURCE_DIR}/host
                              ${PROJECT_SOURCE_DIR}/kernels)
   add_dependencies(clrender_${suite}_tests clrender_cli)

@@ -1,6 +1,7 @@
 // The clrender command: bad input gets one clear line and a non-zero exit,
 // and never leaves an output file behind.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -159,5 +160,57 @@ TEST_F(Cli, ShadingSilhouettesAndLights) {
   expect_one_line_error(run_cli("--silhouette exact --integral standard -o " + out("x.png")),
                         "scale-invariant");
   expect_one_line_error(run_cli("--specular 2,0,0 -o " + out("x.png")), "specular");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+namespace {
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+}  // namespace
+
+TEST_F(Cli, SceneFileEqualsItsFlagsAndFlagsOverrideIt) {
+  std::ofstream(out("tf.json")) << R"({"colors": [[0, 0.2, 0.4, 1]], "attenuation": [[0, 0], [0.5, 2], [1, 0]]})";
+  std::ofstream(out("scene.json")) << R"({
+    "volume": "builtin:marschner-lobb:24", "tf": "tf.json", "size": "12x10",
+    "iso": ["0.5:0.3:#ff8800"], "shading": "transmissive", "silhouette": "exact",
+    "light": ["0.3,0.4,1", "-0.2,0.1,-1:0.8:camera"], "azimuth": 30, "ambient": 0.1})";
+  // Relative paths in the scene are relative to the scene file, not to the
+  // working directory of the command.
+  ASSERT_EQ(run_cli("--scene " + out("scene.json") + " -o " + out("a.png")).exit_code, 0);
+  const Result flags = run_cli("--volume builtin:marschner-lobb:24 --tf " + out("tf.json") +
+                               " --size 12x10 --iso 0.5:0.3:#ff8800 --shading transmissive "
+                               "--silhouette exact --light 0.3,0.4,1 --light -0.2,0.1,-1:0.8:camera "
+                               "--azimuth 30 --ambient 0.1 -o " + out("b.png"));
+  ASSERT_EQ(flags.exit_code, 0) << flags.stderr_text;
+  EXPECT_EQ(slurp(out("a.png")), slurp(out("b.png")));
+
+  // A flag overrides the file; --save-scene writes everything back.
+  ASSERT_EQ(run_cli("--scene " + out("scene.json") + " --azimuth 60 --save-scene " +
+                    out("saved.json") + " -o " + out("c.png"))
+                .exit_code,
+            0);
+  const nlohmann::json saved = nlohmann::json::parse(slurp(out("saved.json")));
+  EXPECT_EQ(saved.at("azimuth"), 60.0);
+  EXPECT_EQ(saved.at("size"), "12x10");
+  EXPECT_EQ(saved.at("light").size(), 2u);
+  EXPECT_EQ(saved.at("iso").at(0), "0.5:0.3:#ff8800");
+  // The saved scene alone reproduces the render.
+  ASSERT_EQ(run_cli("--scene " + out("saved.json") + " -o " + out("d.png")).exit_code, 0);
+  EXPECT_EQ(slurp(out("c.png")), slurp(out("d.png")));
+  EXPECT_NE(slurp(out("a.png")), slurp(out("c.png")));
+}
+
+TEST_F(Cli, BadSceneFiles) {
+  std::ofstream(out("broken.json")) << R"({"volume": "builtin:ramp", )";
+  expect_one_line_error(run_cli("--scene " + out("broken.json") + " -o " + out("x.png")),
+                        "broken.json");
+  std::ofstream(out("typo.json")) << R"({"azimut": 30})";
+  expect_one_line_error(run_cli("--scene " + out("typo.json") + " -o " + out("x.png")), "azimut");
+  std::ofstream(out("nested.json")) << R"({"camera": {"azimuth": 30}})";
+  expect_one_line_error(run_cli("--scene " + out("nested.json") + " -o " + out("x.png")), "camera");
+  expect_one_line_error(run_cli("--scene " + out("missing.json") + " -o " + out("x.png")),
+                        "missing.json");
   EXPECT_FALSE(fs::exists(out("x.png")));
 }

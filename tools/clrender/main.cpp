@@ -8,11 +8,15 @@
 #include <clrender/renderer.hpp>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "scene_config.hpp"
 
 using namespace clrender;
 
@@ -354,18 +358,43 @@ int main(int argc, char** argv) {
   app.add_option("--device", o.device, "OpenCL device name substring (env CLRENDER_DEVICE)");
   app.add_option("--device-type", o.device_type,
                  "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)");
-  app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit");
+  app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit")->configurable(false);
   CLI::Option* output = app.add_option("-o,--output", o.output, "output image (.png, .exr, .tif)")
                             ->capture_default_str();
   app.add_option("--frames", o.frames, "render N timed frames and print a JSON line")
       ->check(CLI::NonNegativeNumber);
+  const std::string scene = clrender::cli::find_scene_argument(argc, argv);
+  app.config_formatter(std::make_shared<clrender::cli::JsonSceneConfig>(
+      std::filesystem::path(scene).parent_path()));
+  app.set_config("--scene", "", "read flags from a JSON scene file (flags given here override it)");
+  app.allow_config_extras(CLI::config_extras_mode::error);  // a typo is an error
+  std::string save_scene;
+  app.add_option("--save-scene", save_scene, "write this render's flags as a JSON scene file")
+      ->configurable(false);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "clrender: " << e.what() << " (see --help)" << std::endl;
+    std::string what = e.what();
+    if (!scene.empty() && (dynamic_cast<const CLI::FileError*>(&e) ||
+                           dynamic_cast<const CLI::ConversionError*>(&e) ||
+                           dynamic_cast<const CLI::ConfigError*>(&e))) {
+      const std::string extra = "INI was not able to parse ";  // CLI11's words for it
+      if (what.rfind(extra, 0) == 0) what = "unknown key '" + what.substr(extra.size()) + "'";
+      what = scene + ": " + what;
+    }
+    std::cerr << "clrender: " << what << " (see --help)" << std::endl;
     return 2;
+  }
+  if (!save_scene.empty()) {
+    // Every flag, defaults included, so the file alone reproduces the render.
+    std::ofstream out(save_scene);
+    out << app.config_to_str(true, false);
+    if (!out) {
+      std::cerr << "clrender: --save-scene: cannot write " << save_scene << std::endl;
+      return 1;
+    }
   }
   o.output_given = output->count() > 0;
   try {
