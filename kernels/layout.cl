@@ -16,4 +16,5 @@ __kernel void render_params_layout(__global int* out) {
   out[8] = CLR_OFFSET(RenderParams, table_depth);
   out[9] = CLR_OFFSET(RenderParams, light_count);
   out[10] = CLR_OFFSET(RenderParams, specular);
+  out[11] = CLR_OFFSET(RenderParams, macro_dims);
 }

@@ -8,6 +8,8 @@
  *   STANDARD_ALWAYS_3D           1: standard lookups always in the 3D table
  *                                (for comparisons), 0: 2D for full steps
  *   SHADING, SILHOUETTE          see shade.clh
+ *   EMPTY_SPACE_SKIP             1: skip whole segments inside macro-cells
+ *                                that cannot contribute (grid only)
  *
  * The ray is cut into segments of length d from where it enters the box;
  * the last one ends where the ray leaves it, so the lengths sum to the exact
@@ -138,6 +140,36 @@ CLR_INLINE void composite_segment(float4* acc, __global const float4* restrict t
   composite_span(acc, table, n, S, from, s_b, t_from, 1.0f, P, lights);
 }
 
+#ifndef EMPTY_SPACE_SKIP
+#define EMPTY_SPACE_SKIP 0
+#endif
+
+/* Empty-space skipping. skip[c] is 1 when macro-cell c (CLR_MACRO_CELL
+ * voxels per axis, sharing its faces' voxels with its neighbours) holds
+ * values only where the transfer function has zero attenuation, with a
+ * margin for table interpolation, and no isosurface: every segment inside
+ * it contributes exactly nothing, in either integral. Returns the index of
+ * the first segment boundary the march may resume at: the last boundary
+ * inside the cell that contains point x_i = x_near + i d, or i itself. */
+CLR_INLINE int skip_empty(__global const uchar* restrict skip, const RenderParams* P, float3 o,
+                          float3 u, float x_near, float d, int i) {
+#if EMPTY_SPACE_SKIP
+  const float3 p = o + (x_near + (float)i * d) * u;
+  const int3 c =
+      clamp(convert_int3(p * (1.0f / (float)CLR_MACRO_CELL)), (int3)(0), P->macro_dims.xyz - 1);
+  if (!skip[(c.z * P->macro_dims.y + c.y) * P->macro_dims.x + c.x]) return i;
+  /* Exit distance from the cell's box along the ray. */
+  const float3 lo = convert_float3(c * CLR_MACRO_CELL);
+  const float3 hi = lo + (float)CLR_MACRO_CELL;
+  const float3 safe_u = select(u, copysign((float3)(1e-30f), u), fabs(u) < 1e-30f);
+  const float3 t = (select(lo, hi, u > 0.0f) - o) / safe_u;
+  const float x_exit = fmin(fmin(t.x, t.y), t.z);
+  return max(i, (int)floor((x_exit - x_near) / d));
+#else
+  return i;
+#endif
+}
+
 /* Value normalised to the transfer-function domain, and the world gradient
  * of the raw value (when NEED_GRADIENT), at index-space point `idx`. */
 CLR_INLINE float sample_normalised(VOLUME_ARG, const RenderParams* P, float3 idx, float3* grad) {
@@ -149,7 +181,8 @@ CLR_INLINE float sample_normalised(VOLUME_ARG, const RenderParams* P, float3 idx
 
 __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* restrict tf,
                        __global const float4* restrict table, ISO_ARGS, LIGHT_ARGS,
-                       __global float4* restrict image, __global uint* restrict sample_counts) {
+                       __global const uchar* restrict skip, __global float4* restrict image,
+                       __global uint* restrict sample_counts) {
   const int px = get_global_id(0), py = get_global_id(1);
   if (px >= P.width || py >= P.height) return;
   const size_t pixel = (size_t)py * (size_t)P.width + (size_t)px;
@@ -181,6 +214,17 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
     S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + x_near * u_idx, &S.g_b);
     ++count;
     for (int i = 0; i < segments; ++i) {
+#if EMPTY_SPACE_SKIP
+      const int resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
+      if (resume > i) {
+        /* Segments i .. resume - 1 add nothing; restart at boundary
+         * `resume` (pre-integration is additive, math.md §8.5). */
+        i = resume;
+        if (i >= segments) break;
+        S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + (x_near + (float)i * d) * u_idx, &S.g_b);
+        ++count;
+      }
+#endif
       const float xa = x_near + (float)i * d;
       const float xb = fmin(xa + d, x_far);
       S.s_f = S.s_b;
@@ -222,6 +266,19 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
       ++count;
     }
     for (int i = 0; i < segments; ++i) {
+#if EMPTY_SPACE_SKIP
+      const int resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
+      if (resume > i) {
+        i = resume;
+        if (i >= segments) break;
+        if (iso_count > 0) {
+          /* The value isosurface crossings are measured from. */
+          S.s_b =
+              sample_normalised(VOLUME_PASS, &P, o_idx + (x_near + (float)i * d) * u_idx, &S.g_b);
+          ++count;
+        }
+      }
+#endif
       const float xa = x_near + (float)i * d;
       const float len = fmin(xa + d, x_far) - xa;
       float3 g;

@@ -46,6 +46,9 @@ struct alignas(16) Int4 {
 #define CLR_SILHOUETTE_EXACT 1
 #define CLR_SILHOUETTE_APPROX 2
 
+/* Empty-space skipping: a macro-cell spans this many voxels per axis. */
+#define CLR_MACRO_CELL 8
+
 /* Largest silhouette factor g (clrender::kMaxSilhouetteFactor). */
 #define CLR_MAX_SILHOUETTE_FACTOR 64.0f
 
@@ -78,6 +81,7 @@ typedef struct {
   CLR_INT light_count; /* lights in the light buffer (shading) */
   CLR_FLOAT ambient;   /* ambient intensity I_amb */
   CLR_FLOAT4 specular; /* rgb: specular colour C_spec, w: exponent p */
+  CLR_INT4 macro_dims; /* empty-space skipping: macro-cells per axis */
 } RenderParams;
 
 #ifndef __OPENCL_C_VERSION__

@@ -4,6 +4,8 @@
 #include <clrender/error.hpp>
 #include <glm/geometric.hpp>
 
+#include "render/empty_space.hpp"
+
 namespace clrender::detail {
 namespace {
 
@@ -62,6 +64,7 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   if (settings.integral == Integral::Standard && settings.standard_always_3d) {
     o += " -DSTANDARD_ALWAYS_3D=1";
   }
+  if (uses_empty_space_skipping(volume, settings)) o += " -DEMPTY_SPACE_SKIP=1";
   if (settings.shading != Shading::None) {
     o += " -DSHADING=" + std::to_string(settings.shading == Shading::Phong
                                             ? CLR_SHADING_PHONG
@@ -108,6 +111,8 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   p.light_count = int(world_lights(camera, volume, settings).size() / 2);
   p.ambient = float(settings.ambient);
   p.specular = f4(settings.specular, settings.shininess);
+  const glm::ivec3 m = macro_dims(volume);
+  p.macro_dims = {m.x, m.y, m.z, 0};
   return p;
 }
 
@@ -118,6 +123,16 @@ std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n
     table[std::size_t(i)] = f4(tf.color(x), tf.attenuation(x));
   }
   return table;
+}
+
+bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings) {
+  return settings.empty_space_skipping && field_option(volume, settings) == CLR_FIELD_GRID;
+}
+
+double skip_margin(const RenderSettings& settings) {
+  // Lookups interpolate between neighbouring entries: a cell's range must
+  // stay clear of attenuation by two entries of whichever table is read.
+  return 2.0 / (settings.table_size - 1) + 2.0 / (settings.tf_table_size - 1);
 }
 
 std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,

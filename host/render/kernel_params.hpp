@@ -23,7 +23,8 @@ static_assert(offsetof(RenderParams, table_size) == 176);
 static_assert(offsetof(RenderParams, table_depth) == 180);
 static_assert(offsetof(RenderParams, light_count) == 184);
 static_assert(offsetof(RenderParams, specular) == 192);
-static_assert(sizeof(RenderParams) == 208);
+static_assert(offsetof(RenderParams, macro_dims) == 208);
+static_assert(sizeof(RenderParams) == 224);
 
 /// Fills the kernel parameters for one render.
 RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,
@@ -41,6 +42,12 @@ TransferFunction effective_transfer_function(const TransferFunction& tf, const V
 /// Isosurfaces for the kernel, sorted by value, opacity-0 ones dropped:
 /// (normalised value, opacity, 0, 0), (r, g, b, 0) per isosurface.
 std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume);
+
+/// Whether the kernel skips empty macro-cells (voxel grids, when enabled).
+bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings);
+/// How far (normalised) a skipped cell's value range must stay from any
+/// attenuation: the reach of table interpolation.
+double skip_margin(const RenderSettings& settings);
 
 /// The lights in world space, (direction towards the light, colour times
 /// intensity) per light; the default headlight when none are set.

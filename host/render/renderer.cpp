@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "cl/device_impl.hpp"
+#include "render/empty_space.hpp"
 #include "render/kernel_params.hpp"
 #include "render/preintegration.hpp"
 
@@ -32,7 +33,9 @@ struct RendererImpl {
   std::uint64_t tf_version = 0;
   cl::Buffer volume_buffer;
   cl::Buffer tf_buffer, iso_buffer, table_buffer, dummy_buffer;
-  TableKey tf_key, iso_key, table_key;  // what each buffer holds
+  TableKey tf_key, iso_key, table_key, skip_key;  // what each buffer holds
+  MacroGrid macro;                                // per volume
+  cl::Buffer skip_buffer;                         // per transfer function and table sizes
   int iso_count = 0;
   cl::Buffer image_buffer, count_buffer;
   std::size_t pixel_capacity = 0;
@@ -85,6 +88,27 @@ struct RendererImpl {
     iso_key = key;
   }
 
+  // The empty macro-cells for the current transfer function; rebuilt only
+  // when the transfer function, its domain or the table sizes change.
+  void ensure_skip_flags(const std::function<const TransferFunction&()>& effective,
+                         const RenderSettings& s, TableKey key) {
+    if (!uses_empty_space_skipping(*volume, s)) return;
+    key.n = s.table_size * 65536 + s.tf_table_size;
+    key.depth = 0;
+    key.step = 0.0;
+    if (skip_buffer() && skip_key == key) return;
+    std::vector<double> isos;
+    if (s.integral == Integral::ScaleInvariant) {
+      for (const Isosurface& iso : tf->isosurfaces()) {
+        if (iso.opacity > 0.0) isos.push_back((iso.value - key.lo) / (key.hi - key.lo));
+      }
+    }
+    const std::vector<std::uint8_t> flags =
+        empty_cells(macro, effective(), isos, key.lo, 1.0 / (key.hi - key.lo), skip_margin(s));
+    skip_buffer = make_buffer(dev->context, flags.data(), flags.size(), "clCreateBuffer (skip)");
+    skip_key = key;
+  }
+
   void check_alloc(std::size_t bytes, const char* what) const {
     check_allocation(*dev, bytes, what);
   }
@@ -132,6 +156,8 @@ void Renderer::set_volume(const Volume& volume) {
   r.volume_buffer =
       detail::make_buffer(r.dev->context, volume.bytes().data(), bytes, "clCreateBuffer (volume)");
   r.volume = volume;
+  r.macro = detail::build_macro_grid(volume);
+  r.skip_buffer = cl::Buffer();
 }
 
 void Renderer::set_transfer_function(const TransferFunction& tf) {
@@ -156,6 +182,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   };
   r.ensure_tf_table(get_effective, settings, key);
   r.ensure_isosurfaces(settings, key);
+  r.ensure_skip_flags(get_effective, settings, key);
   r.stats.table_ms = 0.0;
   r.stats.table_rebuilt = false;
   if (preintegrated && !(r.table_buffer() && r.table_key == key)) {
@@ -182,8 +209,10 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     kernel.setArg(4, r.iso_buffer);
     kernel.setArg(5, r.iso_count);
     kernel.setArg(6, light_buffer);
-    kernel.setArg(7, r.image_buffer);
-    kernel.setArg(8, r.count_buffer);
+    kernel.setArg(
+        7, detail::uses_empty_space_skipping(*r.volume, settings) ? r.skip_buffer : r.dummy_buffer);
+    kernel.setArg(8, r.image_buffer);
+    kernel.setArg(9, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
         kernel, cl::NullRange,
         cl::NDRange(std::size_t(settings.width), std::size_t(settings.height)), cl::NullRange,

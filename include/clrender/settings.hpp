@@ -49,6 +49,9 @@ struct RenderSettings {
   /// Early ray termination: a ray stops once its opacity reaches this.
   /// 1 disables it.
   double termination_opacity = 0.99;
+  /// Skip macro-cells that cannot contribute (voxel grids only). Changes no
+  /// pixel beyond float rounding; off only for comparisons.
+  bool empty_space_skipping = true;
   /// Entries of the resampled 1D transfer-function table (post-classification).
   int tf_table_size = 4096;
   /// n of the n x n pre-integration tables (2 .. 4096).

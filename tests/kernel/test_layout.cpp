@@ -13,10 +13,10 @@ TEST(KernelLayout, RenderParamsMatchesTheHost) {
   auto& dev = test::shared_device().impl();
   const cl::Program& program = dev.programs.get("layout.cl", "");
   cl::Kernel kernel(program, "render_params_layout");
-  cl::Buffer out(dev.context, CL_MEM_WRITE_ONLY, 11 * sizeof(cl_int));
+  cl::Buffer out(dev.context, CL_MEM_WRITE_ONLY, 12 * sizeof(cl_int));
   kernel.setArg(0, out);
   dev.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(1));
-  std::vector<cl_int> v(11);
+  std::vector<cl_int> v(12);
   dev.queue.enqueueReadBuffer(out, CL_TRUE, 0, v.size() * sizeof(cl_int), v.data());
   using detail::RenderParams;
   EXPECT_EQ(v[0], int(sizeof(RenderParams)));
@@ -30,6 +30,7 @@ TEST(KernelLayout, RenderParamsMatchesTheHost) {
   EXPECT_EQ(v[8], int(offsetof(RenderParams, table_depth)));
   EXPECT_EQ(v[9], int(offsetof(RenderParams, light_count)));
   EXPECT_EQ(v[10], int(offsetof(RenderParams, specular)));
+  EXPECT_EQ(v[11], int(offsetof(RenderParams, macro_dims)));
 }
 
 TEST(KernelBuild, FailureCarriesProgramOptionsAndLog) {

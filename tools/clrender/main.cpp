@@ -51,6 +51,7 @@ struct Options {
   bool output_given = false;
   int frames = 0;
   double termination = 0.99;
+  bool no_skipping = false;
 };
 
 constexpr int kDefaultBuiltinGrid = 128;
@@ -229,6 +230,7 @@ int run(const Options& o) {
   settings.field_evaluation = parse_field_evaluation(o.field);
   settings.step_voxels = o.step;
   settings.termination_opacity = o.termination;
+  settings.empty_space_skipping = !o.no_skipping;
   settings.validate();
 
   Camera camera;
@@ -343,6 +345,8 @@ int main(int argc, char** argv) {
   app.add_option("--size", o.size, "image size WxH")->capture_default_str();
   app.add_option("--termination", o.termination, "early ray termination opacity (1 = off)")
       ->capture_default_str();
+  app.add_flag("--no-empty-space-skipping", o.no_skipping,
+               "march every segment (skipping empty macro-cells changes no pixel)");
   app.add_option("--projection", o.projection, "perspective | orthographic")->capture_default_str();
   app.add_option("--azimuth", o.azimuth, "orbit azimuth, degrees")->capture_default_str();
   app.add_option("--elevation", o.elevation, "orbit elevation, degrees")->capture_default_str();
@@ -358,14 +362,15 @@ int main(int argc, char** argv) {
   app.add_option("--device", o.device, "OpenCL device name substring (env CLRENDER_DEVICE)");
   app.add_option("--device-type", o.device_type,
                  "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)");
-  app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit")->configurable(false);
+  app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit")
+      ->configurable(false);
   CLI::Option* output = app.add_option("-o,--output", o.output, "output image (.png, .exr, .tif)")
                             ->capture_default_str();
   app.add_option("--frames", o.frames, "render N timed frames and print a JSON line")
       ->check(CLI::NonNegativeNumber);
   const std::string scene = clrender::cli::find_scene_argument(argc, argv);
-  app.config_formatter(std::make_shared<clrender::cli::JsonSceneConfig>(
-      std::filesystem::path(scene).parent_path()));
+  app.config_formatter(
+      std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(scene).parent_path()));
   app.set_config("--scene", "", "read flags from a JSON scene file (flags given here override it)");
   app.allow_config_extras(CLI::config_extras_mode::error);  // a typo is an error
   std::string save_scene;
@@ -377,9 +382,9 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::string what = e.what();
-    if (!scene.empty() && (dynamic_cast<const CLI::FileError*>(&e) ||
-                           dynamic_cast<const CLI::ConversionError*>(&e) ||
-                           dynamic_cast<const CLI::ConfigError*>(&e))) {
+    if (!scene.empty() &&
+        (dynamic_cast<const CLI::FileError*>(&e) || dynamic_cast<const CLI::ConversionError*>(&e) ||
+         dynamic_cast<const CLI::ConfigError*>(&e))) {
       const std::string extra = "INI was not able to parse ";  // CLI11's words for it
       if (what.rfind(extra, 0) == 0) what = "unknown key '" + what.substr(extra.size()) + "'";
       what = scene + ": " + what;

@@ -9,13 +9,12 @@
 //    "eye": [3, 0, 0], "size": "512x512"}
 //
 // Relative file paths (volume, tf) are taken relative to the scene file.
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 namespace clrender::cli {
 
