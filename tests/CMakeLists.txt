@@ -7,6 +7,7 @@ target_include_directories(clrender_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(clrender_test_support PUBLIC clrender GTest::gtest)
 target_compile_definitions(clrender_test_support PUBLIC
   CLRENDER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  CLRENDER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   CLRENDER_CLI_PATH="$<TARGET_FILE:clrender_cli>")
 
 # One executable per folder: unit (no device), kernel (OpenCL vs CPU

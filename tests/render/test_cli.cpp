@@ -1,7 +1,6 @@
 // The clrender command: bad input gets one clear line and a non-zero exit,
 // and never leaves an output file behind.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -171,7 +171,8 @@ std::string slurp(const std::string& path) {
 }  // namespace
 
 TEST_F(Cli, SceneFileEqualsItsFlagsAndFlagsOverrideIt) {
-  std::ofstream(out("tf.json")) << R"({"colors": [[0, 0.2, 0.4, 1]], "attenuation": [[0, 0], [0.5, 2], [1, 0]]})";
+  std::ofstream(out("tf.json"))
+      << R"({"colors": [[0, 0.2, 0.4, 1]], "attenuation": [[0, 0], [0.5, 2], [1, 0]]})";
   std::ofstream(out("scene.json")) << R"({
     "volume": "builtin:marschner-lobb:24", "tf": "tf.json", "size": "12x10",
     "iso": ["0.5:0.3:#ff8800"], "shading": "transmissive", "silhouette": "exact",
@@ -179,10 +180,12 @@ TEST_F(Cli, SceneFileEqualsItsFlagsAndFlagsOverrideIt) {
   // Relative paths in the scene are relative to the scene file, not to the
   // working directory of the command.
   ASSERT_EQ(run_cli("--scene " + out("scene.json") + " -o " + out("a.png")).exit_code, 0);
-  const Result flags = run_cli("--volume builtin:marschner-lobb:24 --tf " + out("tf.json") +
-                               " --size 12x10 --iso 0.5:0.3:#ff8800 --shading transmissive "
-                               "--silhouette exact --light 0.3,0.4,1 --light -0.2,0.1,-1:0.8:camera "
-                               "--azimuth 30 --ambient 0.1 -o " + out("b.png"));
+  const Result flags =
+      run_cli("--volume builtin:marschner-lobb:24 --tf " + out("tf.json") +
+              " --size 12x10 --iso 0.5:0.3:#ff8800 --shading transmissive "
+              "--silhouette exact --light 0.3,0.4,1 --light -0.2,0.1,-1:0.8:camera "
+              "--azimuth 30 --ambient 0.1 -o " +
+              out("b.png"));
   ASSERT_EQ(flags.exit_code, 0) << flags.stderr_text;
   EXPECT_EQ(slurp(out("a.png")), slurp(out("b.png")));
 
@@ -213,4 +216,18 @@ TEST_F(Cli, BadSceneFiles) {
   expect_one_line_error(run_cli("--scene " + out("missing.json") + " -o " + out("x.png")),
                         "missing.json");
   EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, EveryGalleryScenePasses) {
+  // The figures' scene files must keep rendering as the flags evolve.
+  int scenes = 0;
+  for (const auto& entry :
+       fs::directory_iterator(fs::path(CLRENDER_SOURCE_DIR) / "tools/gallery/scenes")) {
+    if (entry.path().filename().string().rfind("fig", 0) != 0) continue;
+    const Result r =
+        run_cli("--scene " + entry.path().string() + " --size 12x12 -o " + out("g.png"));
+    EXPECT_EQ(r.exit_code, 0) << entry.path() << ": " << r.stderr_text;
+    ++scenes;
+  }
+  EXPECT_GE(scenes, 16);
 }

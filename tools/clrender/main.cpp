@@ -52,6 +52,7 @@ struct Options {
   int frames = 0;
   double termination = 0.99;
   bool no_skipping = false;
+  std::string title;
 };
 
 constexpr int kDefaultBuiltinGrid = 128;
@@ -345,6 +346,8 @@ int main(int argc, char** argv) {
   app.add_option("--size", o.size, "image size WxH")->capture_default_str();
   app.add_option("--termination", o.termination, "early ray termination opacity (1 = off)")
       ->capture_default_str();
+  app.add_option("--title", o.title,
+                 "a label for the scene (kept in scene files; used by the gallery)");
   app.add_flag("--no-empty-space-skipping", o.no_skipping,
                "march every segment (skipping empty macro-cells changes no pixel)");
   app.add_option("--projection", o.projection, "perspective | orthographic")->capture_default_str();

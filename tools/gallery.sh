@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Renders the paper's figures from the scene files in tools/gallery/scenes
+# into a folder, with a labelled contact sheet of all of them.
+#   bash tools/gallery.sh [OUT_DIR] [--update-readme]
+# --update-readme also writes the small contact sheet shown in README.md.
+# Needs a build (see README) and oiiotool (openimageio-tools).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT=${1:-gallery}
+CLI=${CLRENDER_CLI:-build/tools/clrender}
+FONT=/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
+[ -x "$CLI" ] || { echo "gallery: $CLI not found; build first (see README)" >&2; exit 1; }
+mkdir -p "$OUT"
+tiles=()
+for scene in tools/gallery/scenes/fig*.json; do
+  name=$(basename "$scene" .json)
+  title=$(sed -n 's/.*"title": "\(.*\)".*/\1/p' "$scene")
+  echo "gallery: $name"
+  "$CLI" --scene "$scene" -o "$OUT/$name.png"
+  oiiotool "$OUT/$name.png" --resize 256x256 --ch R,G,B \
+    --text:x=8:y=248:size=15:color=0,0,0:font="$FONT" "$title" -o "$OUT/.tile_$name.png"
+  tiles+=("$OUT/.tile_$name.png")
+done
+oiiotool "${tiles[@]}" --mosaic:pad=4 4x$(( (${#tiles[@]} + 3) / 4 )) -o "$OUT/contact_sheet.png"
+rm -f "${tiles[@]}"
+echo "gallery: $OUT/contact_sheet.png"
+if [ "${2:-}" = "--update-readme" ]; then
+  oiiotool "$OUT/contact_sheet.png" --resize 50% -o docs/images/gallery.png
+  echo "gallery: docs/images/gallery.png"
+fi
