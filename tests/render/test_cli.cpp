@@ -229,5 +229,14 @@ TEST_F(Cli, EveryGalleryScenePasses) {
     EXPECT_EQ(r.exit_code, 0) << entry.path() << ": " << r.stderr_text;
     ++scenes;
   }
-  EXPECT_GE(scenes, 16);
+  EXPECT_GE(scenes, 17);
+}
+
+TEST_F(Cli, SliceView) {
+  const Result ok = run_cli("--slice y:0.3 --isolines 8 --size 32x24 -o " + out("s.png"));
+  EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
+  EXPECT_TRUE(fs::exists(out("s.png")));
+  expect_one_line_error(run_cli("--slice w:0.5 -o " + out("x.png")), "AXIS");
+  expect_one_line_error(run_cli("--slice z:2 -o " + out("x.png")), "position");
+  EXPECT_FALSE(fs::exists(out("x.png")));
 }

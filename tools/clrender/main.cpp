@@ -6,6 +6,7 @@
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <clrender/renderer.hpp>
+#include <clrender/slice.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -53,6 +54,8 @@ struct Options {
   double termination = 0.99;
   bool no_skipping = false;
   std::string title;
+  std::string slice;
+  int isolines = 16;
 };
 
 constexpr int kDefaultBuiltinGrid = 128;
@@ -273,6 +276,26 @@ int run(const Options& o) {
   const bool write_output = o.frames == 0 || o.output_given;
   if (write_output) check_image_path(o.output);
 
+  if (!o.slice.empty()) {
+    // A slice view with isolines, drawn on the CPU; no device needed.
+    SliceSettings ss;
+    const auto colon = o.slice.find(':');
+    const std::string axis = o.slice.substr(0, colon);
+    const std::optional<double> pos =
+        colon == std::string::npos ? std::optional<double>(0.5) : to_number(o.slice.substr(colon + 1));
+    if ((axis != "x" && axis != "y" && axis != "z") || !pos) {
+      throw InputError("--slice: '" + o.slice + "' is not AXIS[:POSITION] (x, y or z; position in [0, 1])");
+    }
+    ss.axis = axis[0] - 'x';
+    ss.position = *pos;
+    ss.isolines = o.isolines;
+    ss.width = settings.width;
+    ss.height = settings.height;
+    ss.field_evaluation = settings.field_evaluation;
+    write_image(o.output, render_slice(volume, tf, ss));
+    return 0;
+  }
+
   Device device(DeviceSelector{o.device, o.device_type});
   Renderer renderer(device);
   renderer.set_volume(volume);
@@ -345,6 +368,11 @@ int main(int argc, char** argv) {
   app.add_option("--step", o.step, "sampling distance in voxels")->capture_default_str();
   app.add_option("--size", o.size, "image size WxH")->capture_default_str();
   app.add_option("--termination", o.termination, "early ray termination opacity (1 = off)")
+      ->capture_default_str();
+  app.add_option("--slice", o.slice,
+                 "draw the slice AXIS[:POSITION] (x|y|z, fraction of the box, default 0.5) with "
+                 "isolines instead of rendering");
+  app.add_option("--isolines", o.isolines, "slice view: equidistant isolines over the domain")
       ->capture_default_str();
   app.add_option("--title", o.title,
                  "a label for the scene (kept in scene files; used by the gallery)");
