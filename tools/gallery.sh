@@ -21,6 +21,11 @@ for scene in tools/gallery/scenes/fig*.json; do
     --text:x=8:y=248:size=15:color=0,0,0:font="$FONT" "$title" -o "$OUT/.tile_$name.png"
   tiles+=("$OUT/.tile_$name.png")
 done
+while (( ${#tiles[@]} % 4 )); do  # white tiles complete the last row
+  blank="$OUT/.tile_blank_${#tiles[@]}.png"
+  oiiotool --create 256x256 3 --fill:color=1,1,1 256x256 -o "$blank"
+  tiles+=("$blank")
+done
 oiiotool "${tiles[@]}" --mosaic:pad=4 4x$(( (${#tiles[@]} + 3) / 4 )) -o "$OUT/contact_sheet.png"
 rm -f "${tiles[@]}"
 echo "gallery: $OUT/contact_sheet.png"
