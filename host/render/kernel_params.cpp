@@ -66,9 +66,10 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   }
   if (uses_empty_space_skipping(volume, settings)) o += " -DEMPTY_SPACE_SKIP=1";
   if (settings.shading != Shading::None) {
-    o += " -DSHADING=" + std::to_string(settings.shading == Shading::Phong
-                                            ? CLR_SHADING_PHONG
-                                            : CLR_SHADING_TRANSMISSIVE);
+    const int mode = settings.shading == Shading::Phong          ? CLR_SHADING_PHONG
+                     : settings.shading == Shading::Transmissive ? CLR_SHADING_TRANSMISSIVE
+                                                                 : CLR_SHADING_TRANSMISSIVE_DIFFUSE;
+    o += " -DSHADING=" + std::to_string(mode);
   }
   if (settings.silhouette != Silhouette::Off) {
     o += " -DSILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact

@@ -99,8 +99,9 @@ class Shader {
       if (ln * vn > 0.0) {  // light and viewer on the same side: reflection
         const glm::dvec3 r = 2.0 * ln * n - l;
         out += intensity * (assoc * std::abs(ln) + alpha * power(glm::dot(r, v)) * s_.specular);
-      } else if (ln * vn < 0.0 && s_.shading == Shading::Transmissive) {
-        out += intensity * (1.0 - alpha) * (std::abs(ln) + power(-glm::dot(l, v))) * assoc;
+      } else if (ln * vn < 0.0 && s_.shading != Shading::Phong) {  // transmission
+        const double spec = s_.shading == Shading::Transmissive ? power(-glm::dot(l, v)) : 0.0;
+        out += intensity * (1.0 - alpha) * (std::abs(ln) + spec) * assoc;
       }
     }
     return out;

@@ -88,6 +88,8 @@ const char* to_string(Shading v) {
       return "phong";
     case Shading::Transmissive:
       return "transmissive";
+    case Shading::TransmissiveDiffuse:
+      return "transmissive-diffuse";
   }
   return "?";
 }
@@ -101,7 +103,9 @@ Shading parse_shading(const std::string& s) {
   if (s == "none") return Shading::None;
   if (s == "phong") return Shading::Phong;
   if (s == "transmissive") return Shading::Transmissive;
-  throw InputError("--shading: '" + s + "' is not one of none, phong, transmissive");
+  if (s == "transmissive-diffuse") return Shading::TransmissiveDiffuse;
+  throw InputError("--shading: '" + s +
+                   "' is not one of none, phong, transmissive, transmissive-diffuse");
 }
 
 Integral parse_integral(const std::string& s) {

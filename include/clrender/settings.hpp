@@ -16,9 +16,10 @@ enum class Classification { Post, Preintegrated };
 /// |grad s . u| clamped to kMaxSilhouetteFactor. Scale-invariant only.
 enum class Silhouette { Off, Exact, Approx };
 
-/// Local illumination (math.md §7): none, Phong (reflection only), or
-/// Kraus' model with diffuse and specular transmission (K 19).
-enum class Shading { None, Phong, Transmissive };
+/// Local illumination (math.md §7): none, Phong (reflection only), Kraus'
+/// model with diffuse and specular transmission (K 19), or with diffuse
+/// transmission only (the paper's Figure 6(c)).
+enum class Shading { None, Phong, Transmissive, TransmissiveDiffuse };
 
 /// Largest silhouette factor g: grazing rays (|grad s . u| -> 0) are
 /// clamped here, which bounds alpha' below 1 - (1 - alpha)^64.

@@ -53,7 +53,8 @@ TEST_P(ShadingVsReference, AgreesWithinTolerance) {
 
 INSTANTIATE_TEST_SUITE_P(
     Combinations, ShadingVsReference,
-    ::testing::Combine(::testing::Values(Shading::None, Shading::Phong, Shading::Transmissive),
+    ::testing::Combine(::testing::Values(Shading::None, Shading::Phong, Shading::Transmissive,
+                                         Shading::TransmissiveDiffuse),
                        ::testing::Values(Silhouette::Off, Silhouette::Exact, Silhouette::Approx),
                        ::testing::Values(Classification::Post, Classification::Preintegrated)));
 

@@ -171,6 +171,9 @@ TEST_P(PlanarIllumination, LightBehindPhongGivesAmbientTransmissiveTransmits) {
     // + a (1 - a) C (|l.n| + max(0, -l.v)^p), with -l.v = 1/sqrt(2).
     const glm::dvec3 want = a * sc.colour * (0.2 + (1.0 - a) * (s + std::pow(s, 8.0)));
     expect_colour(sc.centre(a, l, Shading::Transmissive, GetParam()), want, "transmissive");
+    // Diffuse transmission alone: a (1 - a) C |l.n|.
+    expect_colour(sc.centre(a, l, Shading::TransmissiveDiffuse, GetParam()),
+                  a * sc.colour * (0.2 + (1.0 - a) * s), "transmissive-diffuse");
   }
   // Opaque and invisible surfaces transmit nothing.
   expect_colour(sc.centre(1.0, l, Shading::Transmissive, GetParam()), 0.2 * sc.colour, "opaque");
