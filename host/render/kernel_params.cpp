@@ -54,7 +54,8 @@ int field_option(const Volume& volume, const RenderSettings& settings) {
   return CLR_FIELD_GRID;
 }
 
-std::string raymarch_options(const Volume& volume, const RenderSettings& settings) {
+std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
+                             bool skip_empty) {
   std::string o = "-DFIELD=" + std::to_string(field_option(volume, settings));
   o += std::string(" -DVOXEL_T=") + voxel_c_type(volume.type());
   o += std::string(" -DINTEGRAL_SCALE_INVARIANT=") +
@@ -64,7 +65,7 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   if (settings.integral == Integral::Standard && settings.standard_always_3d) {
     o += " -DSTANDARD_ALWAYS_3D=1";
   }
-  if (uses_empty_space_skipping(volume, settings)) o += " -DEMPTY_SPACE_SKIP=1";
+  if (skip_empty) o += " -DEMPTY_SPACE_SKIP=1";
   if (settings.shading != Shading::None) {
     const int mode = settings.shading == Shading::Phong          ? CLR_SHADING_PHONG
                      : settings.shading == Shading::Transmissive ? CLR_SHADING_TRANSMISSIVE

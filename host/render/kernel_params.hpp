@@ -43,7 +43,7 @@ TransferFunction effective_transfer_function(const TransferFunction& tf, const V
 /// (normalised value, opacity, 0, 0), (r, g, b, 0) per isosurface.
 std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume);
 
-/// Whether the kernel skips empty macro-cells (voxel grids, when enabled).
+/// Whether empty macro-cells may be skipped (voxel grids, when enabled).
 bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings);
 /// How far (normalised) a skipped cell's value range must stay from any
 /// attenuation: the reach of table interpolation.
@@ -57,8 +57,10 @@ std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,
 /// The FIELD build option for a volume under the given settings.
 int field_option(const Volume& volume, const RenderSettings& settings);
 
-/// The kernel's build options for a volume and settings.
-std::string raymarch_options(const Volume& volume, const RenderSettings& settings);
+/// The kernel's build options for a volume and settings; `skip_empty`
+/// compiles empty-space skipping in.
+std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
+                             bool skip_empty = false);
 
 /// World-space sampling distance: step_voxels times the smallest spacing.
 double step_world(const Volume& volume, const RenderSettings& settings);

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
 #include <functional>
@@ -36,6 +37,7 @@ struct RendererImpl {
   TableKey tf_key, iso_key, table_key, skip_key;  // what each buffer holds
   MacroGrid macro;                                // per volume
   cl::Buffer skip_buffer;                         // per transfer function and table sizes
+  double empty_fraction = 0.0;                    // of the macro-cells, for skip_buffer
   int iso_count = 0;
   cl::Buffer image_buffer, count_buffer;
   std::size_t pixel_capacity = 0;
@@ -106,6 +108,7 @@ struct RendererImpl {
     const std::vector<std::uint8_t> flags =
         empty_cells(macro, effective(), isos, key.lo, 1.0 / (key.hi - key.lo), skip_margin(s));
     skip_buffer = make_buffer(dev->context, flags.data(), flags.size(), "clCreateBuffer (skip)");
+    empty_fraction = double(std::count(flags.begin(), flags.end(), 1)) / double(flags.size());
     skip_key = key;
   }
 
@@ -192,8 +195,13 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   const std::size_t pixels = std::size_t(settings.width) * settings.height;
   r.ensure_pixels(pixels);
 
+  // The check costs about 15 % per segment on PoCL where nothing is empty
+  // (measured on the Coulomb scene), so it is compiled in only when at least
+  // a tenth of the macro-cells can be skipped.
+  const bool skipping =
+      detail::uses_empty_space_skipping(*r.volume, settings) && r.empty_fraction >= 0.1;
   const cl::Program& program =
-      r.dev->programs.get("raymarch.cl", detail::raymarch_options(*r.volume, settings));
+      r.dev->programs.get("raymarch.cl", detail::raymarch_options(*r.volume, settings, skipping));
   cl::Kernel kernel =
       detail::cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
   const std::vector<detail::Float4> lights = detail::world_lights(camera, *r.volume, settings);
@@ -209,8 +217,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     kernel.setArg(4, r.iso_buffer);
     kernel.setArg(5, r.iso_count);
     kernel.setArg(6, light_buffer);
-    kernel.setArg(
-        7, detail::uses_empty_space_skipping(*r.volume, settings) ? r.skip_buffer : r.dummy_buffer);
+    kernel.setArg(7, skipping ? r.skip_buffer : r.dummy_buffer);
     kernel.setArg(8, r.image_buffer);
     kernel.setArg(9, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
