@@ -110,7 +110,7 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   p.tf_size = settings.tf_table_size;
   p.table_size = settings.table_size;
   p.table_depth = settings.table_depth;
-  p.light_count = int(world_lights(camera, volume, settings).size() / 2);
+  p.light_count = settings.lights.empty() ? 1 : int(settings.lights.size());  // or the headlight
   p.ambient = float(settings.ambient);
   p.specular = f4(settings.specular, settings.shininess);
   const glm::ivec3 m = macro_dims(volume);
