@@ -24,6 +24,13 @@ find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem REQUIRED)
+# NIfTI-1 through niftilib (libnifti2-dev), MetaImage through ITK's MetaIO
+# (libinsighttoolkit5-dev; the MetaIO library alone, which needs only zlib).
+find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI_IO_LIBRARY niftiio REQUIRED)
+find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+find_path(METAIO_INCLUDE_DIR metaImage.h PATH_SUFFIXES ITK-5.2 ITK-5.3 ITK-5.1 REQUIRED)
+find_library(METAIO_LIBRARY NAMES ITKMetaIO-5.2 ITKMetaIO-5.3 ITKMetaIO-5.1 ITKMetaIO REQUIRED)
 
 add_compile_options(-Wall -Wextra)
 if(CLRENDER_SANITIZE)

@@ -7,10 +7,12 @@ add_library(clrender::clrender ALIAS clrender)
 add_dependencies(clrender clrender_kernels)
 target_include_directories(clrender
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/kernels ${TEEM_INCLUDE_DIR})
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/kernels ${TEEM_INCLUDE_DIR}
+          ${NIFTI_INCLUDE_DIR} ${METAIO_INCLUDE_DIR})
 target_compile_definitions(clrender PRIVATE
   CLRENDER_SOURCE_KERNEL_DIR="${PROJECT_SOURCE_DIR}/kernels")
 target_link_libraries(clrender
   PUBLIC glm::glm
   PRIVATE OpenCL::OpenCL PkgConfig::OIIO nlohmann_json::nlohmann_json
-          ${TEEM_LIBRARY} ZLIB::ZLIB)
+          ${TEEM_LIBRARY} ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ${METAIO_LIBRARY}
+          ZLIB::ZLIB)

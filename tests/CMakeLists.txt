@@ -25,3 +25,7 @@ endforeach()
 # The image tests read files back with OpenImageIO; the NRRD tests write with teem.
 target_link_libraries(clrender_unit_tests PRIVATE PkgConfig::OIIO ${TEEM_LIBRARY})
 target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
+# The NIfTI and MetaImage tests write their files with niftilib and MetaIO.
+target_include_directories(clrender_unit_tests PRIVATE ${NIFTI_INCLUDE_DIR} ${METAIO_INCLUDE_DIR})
+target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
+                      ${METAIO_LIBRARY})

@@ -1,5 +1,4 @@
-// Volume readers: NRRD through teem's nrrd library, and the extension
-// dispatch of read_volume.
+// NRRD volumes through teem's nrrd library.
 #include <sys/stat.h>
 #include <teem/nrrd.h>
 
@@ -23,16 +22,13 @@
 #include <string>
 #include <vector>
 
+#include "io/volume_io.hpp"
+
 namespace clrender {
 namespace {
 
-// Largest voxel payload we agree to load. Checked from the header alone, so a
-// corrupt or hostile size field fails cleanly instead of exhausting memory.
-constexpr std::uint64_t kMaxVolumeBytes = std::uint64_t(16) << 30;
-
-// An off-axis component of a space direction smaller than this fraction of its
-// length is rounding noise from the writer, not a rotation.
-constexpr double kAxisAlignedTolerance = 1e-6;
+using io::fail;
+using io::kMaxVolumeBytes;
 
 // biff keeps its messages in process-wide state, so two threads loading at
 // once would read each other's errors.
@@ -58,10 +54,6 @@ NrrdPtr new_nrrd() {
   NrrdPtr n(nrrdNew());
   if (!n) throw InputError("nrrd: out of memory");
   return n;
-}
-
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw InputError(path + ": " + what);
 }
 
 std::string trim(const std::string& s) {
@@ -121,31 +113,6 @@ std::string take_teem_error() {
   return most_specific_line(text);
 }
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-// Refuses what teem would otherwise report obscurely (a directory opens fine
-// with fopen on Linux; an empty file fails deep in the magic check).
-void check_readable_file(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st)) {
-    if (ec && ec != std::errc::no_such_file_or_directory) {
-      fail(path, "cannot read: " + ec.message());
-    }
-    fail(path, "cannot read: no such file");
-  }
-  if (fs::is_directory(st)) fail(path, "cannot read: is a directory, not a file");
-  if (!fs::is_regular_file(st)) fail(path, "cannot read: not a regular file");
-  const auto size = fs::file_size(path, ec);
-  if (ec) fail(path, "cannot read: " + ec.message());
-  if (size == 0) fail(path, "cannot read: file is empty");
-}
-
 // nrrdLoad would also accept PNM, PNG, VTK and plain-text numbers (and leaks
 // memory on some of those error paths); this reader promises NRRD only, and
 // every NRRD file, attached or detached, starts with the "NRRD000N" magic.
@@ -163,8 +130,7 @@ void check_nrrd_magic(const std::string& path) {
 // What read_nrrd needs from a header, checked before any data is read.
 struct Layout {
   glm::ivec3 dims{0};
-  glm::dvec3 spacing{1.0};
-  glm::dvec3 origin{0.0};
+  io::GridPlacement placement;  // unit spacing unless the header says otherwise
   int teem_type = nrrdTypeUnknown;
   VoxelType voxel_type = VoxelType::Float32;
   bool convert = false;     // teem_type is not stored as is
@@ -254,32 +220,30 @@ Layout check_header(const std::string& path, const Nrrd* n, bool warn) {
           << " (must be finite and > 0)";
         fail(path, m.str());
       }
-      // Aligned means parallel to world axis a (either sign). A rotated or
-      // permuted grid cannot be represented by a Volume; keep its scale.
-      bool aligned = n->spaceDim == 3;
-      for (unsigned c = 0; c < n->spaceDim && aligned; ++c) {
-        if (c != a && std::fabs(ax.spaceDirection[c]) > kAxisAlignedTolerance * len) {
-          aligned = false;
+      if (n->spaceDim == 3) {
+        // place_volume permutes and flips axis-aligned grids into world axes.
+        for (unsigned c = 0; c < 3; ++c) out.placement.axes[a][c] = ax.spaceDirection[c];
+      } else {
+        if (!warned) {
+          std::cerr << path << ": warning: space has " << n->spaceDim
+                    << " dimensions, not 3; using the space directions' lengths as spacing\n";
+          warned = true;
         }
+        out.placement.axes[a][a] = len;
       }
-      if (!aligned && !warned) {
-        std::cerr << path
-                  << ": warning: space directions are not axis-aligned; using their lengths "
-                     "as spacing\n";
-        warned = true;
-      }
-      out.spacing[a] = len;
     } else if (AIR_EXISTS(ax.spacing)) {
       if (!(ax.spacing > 0.0)) {
         std::ostringstream m;
         m << "spacings: axis " << axis << " is " << ax.spacing << " (must be finite and > 0)";
         fail(path, m.str());
       }
-      out.spacing[a] = ax.spacing;
+      out.placement.axes[a][a] = ax.spacing;
     }  // else: no spacing information; the default 1 stands.
   }
   if (n->spaceDim > 0 && nrrdSpaceVecExists(n->spaceDim, n->spaceOrigin)) {
-    for (unsigned c = 0; c < std::min(n->spaceDim, 3u); ++c) out.origin[c] = n->spaceOrigin[c];
+    for (unsigned c = 0; c < std::min(n->spaceDim, 3u); ++c) {
+      out.placement.origin[c] = n->spaceOrigin[c];
+    }
   }
   return out;
 }
@@ -341,7 +305,7 @@ class QuietTeem {
 }  // namespace
 
 Volume read_nrrd(const std::string& path) {
-  check_readable_file(path);
+  io::check_readable_file(path);
   check_nrrd_magic(path);
   std::unique_lock<std::mutex> lock(teem_mutex());
   std::optional<QuietTeem> quiet(std::in_place);
@@ -408,21 +372,8 @@ Volume read_nrrd(const std::string& path) {
   quiet.reset();
   lock.unlock();  // the Volume's own checks need no teem state
 
-  try {
-    return Volume(layout.dims, layout.spacing, layout.origin, layout.voxel_type, std::move(data));
-  } catch (const InputError& e) {
-    // The Volume names itself "volume: ..."; the user needs the file instead.
-    std::string what = e.what();
-    if (what.rfind("volume: ", 0) == 0) what = what.substr(8);
-    fail(path, what);
-  }
-}
-
-Volume read_volume(const std::string& path) {
-  const std::string ext = lower(std::filesystem::path(path).extension().string());
-  if (ext == ".nrrd" || ext == ".nhdr") return read_nrrd(path);
-  if (ext.empty()) fail(path, "unsupported volume format: no extension (supported: .nrrd, .nhdr)");
-  fail(path, "unsupported volume format '" + ext + "' (supported: .nrrd, .nhdr)");
+  return io::place_volume(path, "space directions", layout.dims, layout.placement,
+                          layout.voxel_type, std::move(data));
 }
 
 }  // namespace clrender

@@ -4,6 +4,8 @@
 // types are errors that name the file and the field, because a silently
 // ignored typo ("colours", "tua") renders a plausible but wrong image.
 
+#include "io/transfer_function_json.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -219,13 +221,12 @@ glm::dvec3 parse_color(const std::string& text, const std::string& what) {
   return rgb;
 }
 
-TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source) {
+nlohmann::json io::parse_strict_json(const std::string& json_text, const std::string& source) {
   const Parser p(source);
   if (std::all_of(json_text.begin(), json_text.end(),
                   [](unsigned char c) { return std::isspace(c) != 0; })) {
     p.fail("is empty (expected a JSON object)");
   }
-
   // nlohmann keeps the last of duplicate keys without a word; a callback that
   // tracks the keys of every open object turns that into an error.
   std::vector<std::set<std::string>> open_objects;
@@ -263,6 +264,19 @@ TransferFunction parse_transfer_function(const std::string& json_text, const std
     p.fail("invalid JSON: " + one_line(message));
   }
 
+  return doc;
+}
+
+TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source,
+                                         const std::string& preset_name) {
+  const Parser p(source);
+  const json doc = io::parse_strict_json(json_text, source);
+  // ParaView presets are recognised by content: a list, or RGBPoints/Points.
+  if (io::is_paraview_preset(doc)) return io::paraview_preset_from_json(doc, source, preset_name);
+  if (!preset_name.empty()) {
+    p.fail("is a clrender transfer function, not a list of ParaView presets; '#" + preset_name +
+           "' does not apply");
+  }
   if (!doc.is_object()) p.fail("the top level must be a JSON object");
   p.check_keys(doc, {"domain", "positions", "colors", "attenuation", "isosurfaces"},
                "at top level");
@@ -312,10 +326,19 @@ TransferFunction parse_transfer_function(const std::string& json_text, const std
                           source);
 }
 
-TransferFunction read_transfer_function(const std::string& path) {
+TransferFunction read_transfer_function(const std::string& spec) {
   namespace fs = std::filesystem;
-  if (path.empty()) throw InputError("transfer function: empty file name");
+  if (spec.empty()) throw InputError("transfer function: empty file name");
   std::error_code ec;  // a failed status() reads as "not found" below
+  // FILE.json#Name picks a preset from a ParaView list (a file of that very
+  // name, '#' included, wins).
+  std::string path = spec, preset_name;
+  if (const auto hash = spec.rfind('#');
+      hash != std::string::npos && hash > 0 && !fs::exists(fs::status(spec, ec))) {
+    path = spec.substr(0, hash);
+    preset_name = spec.substr(hash + 1);
+    if (preset_name.empty()) throw InputError(spec + ": empty preset name after '#'");
+  }
   const fs::file_status status = fs::status(path, ec);
   if (!fs::exists(status)) throw InputError(path + ": no such file");
   if (fs::is_directory(status)) {
@@ -328,7 +351,7 @@ TransferFunction read_transfer_function(const std::string& path) {
   // rdbuf extraction of an empty file sets failbit; that case is reported as
   // "empty" by the parser, so only a bad stream is a read error here.
   if (in.bad()) throw InputError(path + ": read error");
-  return parse_transfer_function(text.str(), path);
+  return parse_transfer_function(text.str(), path, preset_name);
 }
 
 }  // namespace clrender

@@ -9,11 +9,61 @@
 #include <glm/vec4.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace clrender {
 
-/// Reads a volume file, choosing the reader by extension (.nrrd, .nhdr).
+/// Reads a volume file, choosing the reader by extension: .nrrd, .nhdr
+/// (NRRD), .nii, .nii.gz (NIfTI-1), .mhd, .mha (MetaImage). Raw files need
+/// their layout: read_raw.
 Volume read_volume(const std::string& path);
+
+/// Sample types of raw files.
+enum class SampleType {
+  Int8,
+  UInt8,
+  Int16,
+  UInt16,
+  Int32,
+  UInt32,
+  Int64,
+  UInt64,
+  Float32,
+  Float64
+};
+enum class ByteOrder { Little, Big };
+
+/// Parses "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64",
+/// "uint64", "float32" (or "float"), "float64" (or "double"); `what` names the
+/// flag or field in the error.
+SampleType parse_sample_type(const std::string& text, const std::string& what);
+const char* to_string(SampleType type);
+
+/// What a headerless raw file holds: dims.x * dims.y * dims.z samples, x
+/// varying fastest.
+struct RawLayout {
+  glm::ivec3 dims{0};
+  SampleType type = SampleType::UInt8;
+  ByteOrder byte_order = ByteOrder::Little;
+  glm::dvec3 spacing{1.0};
+  glm::dvec3 origin{0.0};
+};
+
+/// A raw file whose size must equal the layout's exactly. Types are kept or
+/// converted as for NRRD.
+Volume read_raw(const std::string& path, const RawLayout& layout);
+
+/// NIfTI-1 (.nii, .nii.gz) through niftilib: uint8, int16, uint16, float32
+/// kept, other real types converted to float32; scl_slope/scl_inter applied
+/// (then float32); sform (else qform, else pixdim) gives the placement:
+/// axis-aligned grids are permuted and flipped into world (RAS) axes, others
+/// keep their voxel sizes with a warning.
+Volume read_nifti(const std::string& path);
+
+/// MetaImage (.mhd with its data file, or .mha), raw or zlib-compressed,
+/// through ITK's MetaIO; types as for NRRD; ElementSpacing, Offset and an
+/// axis-aligned TransformMatrix as for NIfTI.
+Volume read_metaimage(const std::string& path);
 
 /// NRRD through teem: attached (.nrrd) and detached (.nhdr) headers, raw and
 /// gzip encodings, both endiannesses, `spacings` or axis-aligned
@@ -22,10 +72,25 @@ Volume read_volume(const std::string& path);
 /// converted to float32 (exact up to 2^24).
 Volume read_nrrd(const std::string& path);
 
-/// Transfer function from a JSON file (format in README.md).
+/// Transfer function from a JSON file, recognised by content: clrender's own
+/// format or a ParaView colour-map preset (one object, or a list of them;
+/// `FILE.json#Name` picks one by Name). Both in
+/// docs/transfer_function_format.md.
 TransferFunction read_transfer_function(const std::string& path);
-/// The same from JSON text; `source` names it in error messages.
-TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source);
+/// The same from JSON text; `source` names it in error messages,
+/// `preset_name` picks a preset from a ParaView list.
+TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source,
+                                         const std::string& preset_name = "");
+
+/// A built-in preset (ParaView JSON embedded in the library).
+struct PresetInfo {
+  std::string name;
+  std::string description;
+};
+/// The built-in presets, in a fixed order.
+std::vector<PresetInfo> builtin_presets();
+/// The built-in preset `name`; InputError listing the names if unknown.
+TransferFunction builtin_preset(const std::string& name);
 
 /// Parses "#rrggbb" or "r,g,b" (each in [0, 1]).
 glm::dvec3 parse_color(const std::string& text, const std::string& what);

@@ -22,6 +22,8 @@
 #include <string>
 #include <vector>
 
+#include "volume_test_util.hpp"
+
 #if defined(__SANITIZE_ADDRESS__)
 // teem's gzip reader returns on a decoding error without closing its gzFile
 // (about 35 KB each time, inside libteem); the truncated and corrupt gzip
@@ -34,63 +36,13 @@ using clrender::InputError;
 using clrender::Volume;
 using clrender::VoxelType;
 
+using clrender::test::bytes_of;
+using clrender::test::expect_input_error;
+using clrender::test::read_file;
+using clrender::test::TempDir;
+using clrender::test::write_file;
+
 namespace {
-
-// A fresh folder per test, removed afterwards, so tests can run in parallel
-// (ctest -j) without seeing each other's files.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = fs::temp_directory_path() / ("clrender_nrrd_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(stamp) + "_" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-void write_file(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), std::streamsize(bytes.size()));
-  ASSERT_TRUE(out.good()) << path;
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-bool host_is_little_endian() {
-  const std::uint16_t one = 1;
-  unsigned char first;
-  std::memcpy(&first, &one, 1);
-  return first == 1;
-}
-
-// The bytes of `values` in the requested byte order, whatever the host's.
-template <typename T>
-std::string bytes_of(const std::vector<T>& values, bool big_endian) {
-  std::string out;
-  for (const T& v : values) {
-    char b[sizeof(T)];
-    std::memcpy(b, &v, sizeof(T));
-    if (big_endian == host_is_little_endian()) std::reverse(b, b + sizeof(T));
-    out.append(b, sizeof(T));
-  }
-  return out;
-}
 
 // A NRRD0004 header for a 3x2x2 volume; `extra` lines go before the blank
 // line that ends the header.
@@ -101,24 +53,6 @@ std::string header(const std::string& type, const std::string& extra = "",
 }
 
 const glm::ivec3 kDims(3, 2, 2);
-
-// Expects `read` to throw one InputError whose single-line message contains
-// every one of `parts`.
-void expect_input_error(const std::function<void()>& read,
-                        std::initializer_list<std::string> parts) {
-  try {
-    read();
-    ADD_FAILURE() << "no exception thrown";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << "message is not one line: " << msg;
-    for (const std::string& p : parts) {
-      EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' missing from: " << msg;
-    }
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type: " << e.what();
-  }
-}
 
 template <typename T>
 void expect_values(const Volume& v, const std::vector<T>& values) {
@@ -298,7 +232,7 @@ TEST(Nrrd, UsesSpacings) {
   EXPECT_EQ(v.origin(), glm::dvec3(0.0));
 }
 
-TEST(Nrrd, UsesSpaceDirectionLengthsAndSpaceOrigin) {
+TEST(Nrrd, FlipsNegativeSpaceDirectionsIntoWorldAxes) {
   TempDir dir;
   const std::string path = dir.file("vol.nrrd");
   // Negative directions (as in LPS scans) are still axis-aligned: no warning.
@@ -312,7 +246,13 @@ TEST(Nrrd, UsesSpaceDirectionLengthsAndSpaceOrigin) {
   const Volume v = clrender::read_nrrd(path);
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
   EXPECT_EQ(v.spacing(), glm::dvec3(0.75, 0.5, 2.5));
-  EXPECT_EQ(v.origin(), glm::dvec3(10.0, -20.5, 30.0));
+  // Voxel (i, j, k) of the file sits at (10 - 0.75 i, -20.5 + 0.5 j, 30 - 2.5 k):
+  // the volume starts at the file's last voxel along x and z.
+  EXPECT_EQ(v.origin(), glm::dvec3(10.0 - 0.75 * 2, -20.5, 30.0 - 2.5 * 1));
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 3; ++i)
+        EXPECT_EQ(v.voxel(i, j, k), kUint16Values[(2 - i) + 3 * j + 6 * (1 - k)]);
 }
 
 TEST(Nrrd, WarnsOnceAndUsesLengthsForRotatedSpaceDirections) {
@@ -327,7 +267,7 @@ TEST(Nrrd, WarnsOnceAndUsesLengthsForRotatedSpaceDirections) {
   const Volume v = clrender::read_nrrd(path);
   const std::string err = testing::internal::GetCapturedStderr();
   EXPECT_EQ(err, path +
-                     ": warning: space directions are not axis-aligned; using their lengths as "
+                     ": warning: space directions: not axis-aligned; using the axes' lengths as "
                      "spacing\n");
   EXPECT_NEAR(v.spacing().x, 1.0, 1e-12);
   EXPECT_NEAR(v.spacing().y, 1.0, 1e-12);
@@ -569,8 +509,9 @@ TEST(Nrrd, ReadVolumeRefusesUnsupportedExtension) {
   TempDir dir;
   const std::string path = dir.file("vol.vtk");
   write_file(path, "# vtk DataFile Version 3.0\n");
-  expect_input_error([&] { clrender::read_volume(path); },
-                     {path + ": unsupported volume format '.vtk' (supported: .nrrd, .nhdr)"});
+  expect_input_error(
+      [&] { clrender::read_volume(path); },
+      {path + ": unsupported volume format '.vtk' (supported: .nrrd, .nhdr, .nii, .nii.gz"});
   const std::string bare = dir.file("volume");
   write_file(bare, "NRRD0004\n");
   expect_input_error([&] { clrender::read_volume(bare); }, {bare, "no extension"});

@@ -56,6 +56,12 @@ struct Options {
   std::string title;
   std::string slice;
   int isolines = 16;
+  // Raw volumes and transfer-function presets (add_format_options).
+  std::vector<int> raw_dims;
+  std::string raw_type = "uint8", raw_endian = "little";
+  std::vector<double> raw_spacing;
+  std::string tf_preset;
+  bool list_presets = false;
 };
 
 constexpr int kDefaultBuiltinGrid = 128;
@@ -79,6 +85,51 @@ Volume load_volume(const std::string& spec) {
     rest = rest.substr(0, colon);
   }
   return Volume::from_field(ProceduralField::from_name(rest), n);
+}
+
+// A headerless file when --raw-dims is given, otherwise by name.
+Volume load_volume(const Options& o) {
+  if (o.raw_dims.empty()) {
+    if (!o.raw_spacing.empty()) throw InputError("--raw-spacing needs --raw-dims");
+    return load_volume(o.volume);
+  }
+  RawLayout layout;
+  layout.dims = {o.raw_dims[0], o.raw_dims[1], o.raw_dims[2]};
+  layout.type = parse_sample_type(o.raw_type, "--raw-type");
+  if (o.raw_endian != "little" && o.raw_endian != "big") {
+    throw InputError("--raw-endian: '" + o.raw_endian + "' is not little or big");
+  }
+  layout.byte_order = o.raw_endian == "big" ? ByteOrder::Big : ByteOrder::Little;
+  if (!o.raw_spacing.empty())
+    layout.spacing = {o.raw_spacing[0], o.raw_spacing[1], o.raw_spacing[2]};
+  return read_raw(o.volume, layout);
+}
+
+// --tf FILE[#Name] or --tf-preset NAME, if either.
+std::optional<TransferFunction> chosen_transfer_function(const Options& o) {
+  if (!o.tf_path.empty() && !o.tf_preset.empty()) {
+    throw InputError("--tf and --tf-preset: give one, not both");
+  }
+  if (!o.tf_preset.empty()) return builtin_preset(o.tf_preset);
+  if (!o.tf_path.empty()) return read_transfer_function(o.tf_path);
+  return std::nullopt;
+}
+
+void add_format_options(CLI::App& app, Options& o) {
+  app.add_option("--raw-dims", o.raw_dims, "raw volume: X,Y,Z samples (x fastest)")
+      ->delimiter(',')
+      ->expected(3);
+  app.add_option("--raw-type", o.raw_type,
+                 "raw volume: int8 | uint8 | int16 | uint16 | int32 | uint32 | int64 | uint64 | "
+                 "float32 | float64")
+      ->capture_default_str();
+  app.add_option("--raw-endian", o.raw_endian, "raw volume: little | big")->capture_default_str();
+  app.add_option("--raw-spacing", o.raw_spacing, "raw volume: spacing SX,SY,SZ (1,1,1)")
+      ->delimiter(',')
+      ->expected(3);
+  app.add_option("--tf-preset", o.tf_preset, "built-in transfer function (see --list-presets)");
+  app.add_flag("--list-presets", o.list_presets, "list the built-in presets and exit")
+      ->configurable(false);
 }
 
 void parse_size(const std::string& text, int& w, int& h) {
@@ -218,6 +269,11 @@ int run(const Options& o) {
     }
     return 0;
   }
+  if (o.list_presets) {
+    for (const PresetInfo& p : builtin_presets())
+      std::cout << p.name << "  " << p.description << "\n";
+    return 0;
+  }
 
   RenderSettings settings;
   parse_size(o.size, settings.width, settings.height);
@@ -262,15 +318,15 @@ int run(const Options& o) {
   camera.validate();
   const std::optional<glm::dvec4> background = parse_background(o.background);
 
-  Volume volume = load_volume(o.volume);
+  Volume volume = load_volume(o);
   if (o.spacing_scale != 1.0) volume = volume.scaled(o.spacing_scale);
-  TransferFunction tf = default_transfer_function(volume, o.isos.empty());
-  if (!o.tf_path.empty()) tf = read_transfer_function(o.tf_path);
+  const std::optional<TransferFunction> chosen = chosen_transfer_function(o);
+  TransferFunction tf = chosen ? *chosen : default_transfer_function(volume, o.isos.empty());
   if (!o.isos.empty()) {
     // --iso adds to the file's isosurfaces; without --tf only they render.
-    std::vector<Isosurface> all = o.tf_path.empty() ? std::vector<Isosurface>{} : tf.isosurfaces();
+    std::vector<Isosurface> all = chosen ? tf.isosurfaces() : std::vector<Isosurface>{};
     for (const std::string& text : o.isos) all.push_back(parse_isosurface(text));
-    tf = o.tf_path.empty() ? TransferFunction::isosurfaces_only(all) : tf.with_isosurfaces(all);
+    tf = chosen ? tf.with_isosurfaces(all) : TransferFunction::isosurfaces_only(all);
   }
   // Timing runs write an image only when asked to.
   const bool write_output = o.frames == 0 || o.output_given;
@@ -337,10 +393,14 @@ int main(int argc, char** argv) {
   Options o;
   CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL"};
   app.add_option("--volume", o.volume,
-                 "volume file (.nrrd, .nhdr) or builtin:NAME[:N] (" +
+                 "volume file (.nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw with --raw-dims) or "
+                 "builtin:NAME[:N] (" +
                      std::string("coulomb, marschner-lobb, hydrogen, sphere, ramp)"))
       ->capture_default_str();
-  app.add_option("--tf", o.tf_path, "transfer-function JSON file");
+  app.add_option("--tf", o.tf_path,
+                 "transfer-function JSON file: clrender's or a ParaView preset (FILE#Name picks "
+                 "one from a list)");
+  add_format_options(app, o);
   app.add_option("--integral", o.integral, "scale-invariant | standard")->capture_default_str();
   app.add_option("--classification", o.classification, "preintegrated | post")
       ->capture_default_str();

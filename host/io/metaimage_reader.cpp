@@ -1,0 +1,209 @@
+// MetaImage volumes (.mhd + data file, .mha) through ITK's MetaIO library,
+// which handles the header, detached, listed and compressed data and byte
+// order; this reader checks what it gets before anything large is read.
+#include <metaImage.h>
+
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <sstream>
+
+#include "io/volume_io.hpp"
+
+namespace clrender {
+namespace {
+
+// MetaIO reports on std::cerr, which is process-wide.
+std::mutex& metaio_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// Collects what MetaIO prints to std::cerr while it works, so the error can
+// quote it in one line instead of spilling several onto the terminal.
+class CaptureCerr {
+ public:
+  CaptureCerr() : saved_(std::cerr.rdbuf(text_.rdbuf())) {}
+  ~CaptureCerr() { std::cerr.rdbuf(saved_); }
+  CaptureCerr(const CaptureCerr&) = delete;
+  CaptureCerr& operator=(const CaptureCerr&) = delete;
+
+  bool empty() const { return text_.str().find_first_not_of(" \t\r\n") == std::string::npos; }
+
+  // MetaIO's last non-empty line, without its "MetaImage: M_Read: " prefixes.
+  std::string last_line() const {
+    std::istringstream lines(text_.str());
+    std::string best;
+    for (std::string line; std::getline(lines, line);) {
+      for (char& c : line) {
+        if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+      }
+      if (line.find_first_not_of(' ') != std::string::npos) best = line;
+    }
+    for (std::size_t colon;
+         (colon = best.find(": ")) != std::string::npos && best.compare(0, 4, "Meta") == 0;) {
+      best = best.substr(colon + 2);
+    }
+    return best.empty() ? "MetaIO gives no reason" : best;
+  }
+
+ private:
+  std::ostringstream text_;
+  std::streambuf* saved_;
+};
+
+bool sample_type_for(MET_ValueEnumType met, SampleType* out) {
+  int size = 0;
+  if (!MET_SizeOfType(met, &size)) return false;
+  switch (met) {
+    case MET_CHAR:
+    case MET_SHORT:
+    case MET_INT:
+    case MET_LONG:
+    case MET_LONG_LONG:
+      *out = size == 1   ? SampleType::Int8
+             : size == 2 ? SampleType::Int16
+             : size == 4 ? SampleType::Int32
+                         : SampleType::Int64;
+      return size == 1 || size == 2 || size == 4 || size == 8;
+    case MET_UCHAR:
+    case MET_USHORT:
+    case MET_UINT:
+    case MET_ULONG:
+    case MET_ULONG_LONG:
+      *out = size == 1   ? SampleType::UInt8
+             : size == 2 ? SampleType::UInt16
+             : size == 4 ? SampleType::UInt32
+                         : SampleType::UInt64;
+      return size == 1 || size == 2 || size == 4 || size == 8;
+    case MET_FLOAT:
+      *out = SampleType::Float32;
+      return size == 4;
+    case MET_DOUBLE:
+      *out = SampleType::Float64;
+      return size == 8;
+    default:
+      return false;
+  }
+}
+
+std::string met_type_name(MET_ValueEnumType met) {
+  char name[80] = "";
+  if (MET_TypeToString(met, name)) return name;
+  return "unknown";
+}
+
+// MetaIO reads short or missing uncompressed data with only a note on
+// stderr, so the bytes are counted here first: LOCAL data follows the
+// ElementDataFile line, a detached file holds HeaderSize bytes and then the
+// data (lists and slice patterns are left to MetaIO).
+void check_uncompressed_size(const std::string& path, const MetaImage& header, std::uint64_t need) {
+  namespace fs = std::filesystem;
+  if (header.CompressedData()) return;
+  const std::string file = header.ElementDataFileName();
+  std::error_code ec;
+  std::uint64_t have = 0;
+  if (file == "LOCAL") {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(64 * 1024, '\0');
+    in.read(&head[0], std::streamsize(head.size()));
+    head.resize(std::size_t(in.gcount()));
+    const std::size_t key = head.find("ElementDataFile");
+    const std::size_t eol = key == std::string::npos ? key : head.find('\n', key);
+    if (eol == std::string::npos) return;
+    const std::uint64_t size = fs::file_size(path, ec);
+    have = size > eol + 1 ? size - (eol + 1) : 0;
+  } else if (file.find('%') == std::string::npos && file.rfind("LIST", 0) != 0) {
+    fs::path data = file;
+    if (data.is_relative()) data = fs::path(path).parent_path() / data;
+    if (!fs::is_regular_file(data, ec)) {
+      io::fail(path, "cannot read data: ElementDataFile '" + file + "' is not a readable file");
+    }
+    const std::uint64_t size = fs::file_size(data, ec);
+    const std::uint64_t skip = header.HeaderSize() > 0 ? std::uint64_t(header.HeaderSize()) : 0;
+    have = size > skip ? size - skip : 0;
+  } else {
+    return;
+  }
+  if (!ec && have < need) {
+    std::ostringstream m;
+    m << "cannot read data: truncated, " << have << " bytes where the header needs " << need;
+    io::fail(path, m.str());
+  }
+}
+
+}  // namespace
+
+Volume read_metaimage(const std::string& path) {
+  io::check_readable_file(path);
+  std::unique_lock<std::mutex> lock(metaio_mutex());
+  std::optional<CaptureCerr> capture(std::in_place);
+
+  // Pass 1: the header only, so sizes are checked before anything is allocated.
+  MetaImage header;
+  if (!header.Read(path.c_str(), false)) {
+    io::fail(path, "not a readable MetaImage header: " + capture->last_line());
+  }
+  if (header.NDims() != 3) {
+    io::fail(path, "NDims is " + std::to_string(header.NDims()) + " (need a 3-D volume)");
+  }
+  if (header.ElementNumberOfChannels() != 1) {
+    io::fail(path, "ElementNumberOfChannels is " +
+                       std::to_string(header.ElementNumberOfChannels()) +
+                       " (need a scalar volume)");
+  }
+  SampleType type;
+  if (!sample_type_for(header.ElementType(), &type)) {
+    io::fail(path, "ElementType " + met_type_name(header.ElementType()) +
+                       " is not supported (need a scalar type)");
+  }
+  std::uint64_t dims[3];
+  for (int a = 0; a < 3; ++a) dims[a] = std::uint64_t(std::max(header.DimSize(a), 0));
+  io::check_volume_size(path, dims, io::sample_size(type), voxel_size(io::stored_type(type)),
+                        met_type_name(header.ElementType()));
+  io::GridPlacement placement;
+  const double* matrix = header.TransformMatrix();
+  for (int a = 0; a < 3; ++a) {
+    const double s = header.ElementSpacing(a);
+    if (!(std::isfinite(s) && s > 0.0)) {
+      std::ostringstream m;
+      m << "ElementSpacing " << a << " is " << s << " (must be finite and > 0)";
+      io::fail(path, m.str());
+    }
+    // MetaIO stores axis a's direction as row a of TransformMatrix.
+    for (int c = 0; c < 3; ++c) placement.axes[a][c] = s * matrix[a * 3 + c];
+    placement.origin[a] = header.Offset(a);
+  }
+
+  check_uncompressed_size(path, header, dims[0] * dims[1] * dims[2] * io::sample_size(type));
+
+  // Pass 2: the data; MetaIO decompresses. It notes short or corrupt data on
+  // stderr only, so anything it says now is an error.
+  MetaImage image;
+  if (!image.Read(path.c_str(), true) || !image.ElementData() || !capture->empty()) {
+    io::fail(path, std::string("cannot read ") + (header.CompressedData() ? "compressed " : "") +
+                       "data: " + capture->last_line());
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (std::uint64_t(image.DimSize(a)) != dims[a] || image.ElementType() != header.ElementType()) {
+      io::fail(path, "cannot read data: file changed while reading");
+    }
+  }
+  const std::size_t count = dims[0] * dims[1] * dims[2];
+  image.ElementByteOrderFix();  // to native byte order
+  std::vector<std::byte> data = io::convert_samples(image.ElementData(), count, type);
+  image.Clear();
+  capture.reset();
+  lock.unlock();
+  const glm::ivec3 grid{int(dims[0]), int(dims[1]), int(dims[2])};
+  return io::place_volume(path, "TransformMatrix", grid, placement, io::stored_type(type),
+                          std::move(data));
+}
+
+}  // namespace clrender

@@ -1,0 +1,249 @@
+// NIfTI-1 volumes (.nii, .nii.gz) through niftilib.
+#include <nifti1_io.h>
+#include <zlib.h>
+
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <vector>
+
+#include "io/volume_io.hpp"
+
+namespace clrender {
+namespace {
+
+constexpr int kNifti1HeaderBytes = 348;
+
+// niftilib keeps its verbosity in process-wide state.
+std::mutex& nifti_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// niftilib prints its own errors to stderr; this reader reports in its own
+// words, so niftilib stays quiet while it works.
+class QuietNifti {
+ public:
+  QuietNifti() { nifti_set_debug_level(0); }
+  ~QuietNifti() { nifti_set_debug_level(1); }  // niftilib's default
+  QuietNifti(const QuietNifti&) = delete;
+  QuietNifti& operator=(const QuietNifti&) = delete;
+};
+
+struct NiftiDeleter {
+  void operator()(nifti_image* n) const { nifti_image_free(n); }
+};
+
+std::int32_t swapped(std::int32_t v) {
+  std::uint32_t u;
+  std::memcpy(&u, &v, 4);
+  u = (u >> 24) | ((u >> 8) & 0xff00u) | ((u << 8) & 0xff0000u) | (u << 24);
+  std::memcpy(&v, &u, 4);
+  return v;
+}
+
+// The voxel sizes as the file holds them: niftilib replaces bad ones.
+struct RawPixdim {
+  float v[4];
+};
+
+// niftilib's own checks end in a null pointer and nothing said; this looks at
+// the first bytes (through zlib, which reads plain files too) to say why.
+RawPixdim check_nifti1_header(const std::string& path) {
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (!f) io::fail(path, "cannot read: cannot open");
+  unsigned char header[kNifti1HeaderBytes];
+  const int got = gzread(f, header, sizeof header);
+  gzclose(f);
+  if (got < 0) io::fail(path, "cannot read: corrupt gzip stream");
+  if (got < kNifti1HeaderBytes) {
+    std::ostringstream m;
+    m << "truncated header: " << got << " bytes (a NIfTI-1 header has " << kNifti1HeaderBytes
+      << ")";
+    io::fail(path, m.str());
+  }
+  std::int32_t sizeof_hdr;
+  std::memcpy(&sizeof_hdr, header, 4);
+  if (sizeof_hdr == 540 || swapped(sizeof_hdr) == 540) {
+    io::fail(path, "is NIfTI-2 (sizeof_hdr 540); only NIfTI-1 is supported");
+  }
+  if (sizeof_hdr != kNifti1HeaderBytes && swapped(sizeof_hdr) != kNifti1HeaderBytes) {
+    io::fail(path, "not a NIfTI-1 file (sizeof_hdr is not 348)");
+  }
+  const char* magic = reinterpret_cast<const char*>(header + 344);
+  if (std::memcmp(magic, "n+1", 4) != 0 && std::memcmp(magic, "ni1", 4) != 0) {
+    io::fail(path, "not a NIfTI-1 file (magic is not \"n+1\" or \"ni1\")");
+  }
+  RawPixdim pixdim;
+  constexpr int kPixdimOffset = 76;
+  std::memcpy(pixdim.v, header + kPixdimOffset, sizeof pixdim.v);
+  if (sizeof_hdr != kNifti1HeaderBytes) {
+    for (float& f : pixdim.v) {
+      std::int32_t bits;
+      std::memcpy(&bits, &f, 4);
+      bits = swapped(bits);
+      std::memcpy(&f, &bits, 4);
+    }
+  }
+  return pixdim;
+}
+
+// niftilib reads a short gzip stream without complaint, so the bytes are
+// counted first: through zlib, which reads plain files too, and which says
+// when a gzip stream ends early or is corrupt.
+void check_data_size(const std::string& path, const char* data_file, std::uint64_t offset,
+                     std::uint64_t need) {
+  gzFile f = gzopen(data_file, "rb");
+  if (!f) io::fail(path, std::string("cannot read data file ") + data_file);
+  std::vector<char> buffer(1 << 16);
+  std::uint64_t total = 0;
+  int got;
+  while ((got = gzread(f, buffer.data(), unsigned(buffer.size()))) > 0) total += unsigned(got);
+  int code = Z_OK;
+  const std::string zlib_error = got < 0 ? gzerror(f, &code) : "";
+  gzclose(f);
+  if (got < 0) io::fail(path, "cannot read gzip data: " + zlib_error);
+  if (total < offset + need) {
+    std::ostringstream m;
+    m << "truncated data: " << (total > offset ? total - offset : 0) << " bytes after vox_offset "
+      << offset << " where the header needs " << need;
+    io::fail(path, m.str());
+  }
+}
+
+bool sample_type_for(int datatype, SampleType* out) {
+  switch (datatype) {
+    case DT_INT8:
+      *out = SampleType::Int8;
+      return true;
+    case DT_UINT8:
+      *out = SampleType::UInt8;
+      return true;
+    case DT_INT16:
+      *out = SampleType::Int16;
+      return true;
+    case DT_UINT16:
+      *out = SampleType::UInt16;
+      return true;
+    case DT_INT32:
+      *out = SampleType::Int32;
+      return true;
+    case DT_UINT32:
+      *out = SampleType::UInt32;
+      return true;
+    case DT_INT64:
+      *out = SampleType::Int64;
+      return true;
+    case DT_UINT64:
+      *out = SampleType::UInt64;
+      return true;
+    case DT_FLOAT32:
+      *out = SampleType::Float32;
+      return true;
+    case DT_FLOAT64:
+      *out = SampleType::Float64;
+      return true;
+    default:
+      return false;
+  }
+}
+
+// sform when set, else qform, else the voxel sizes alone (NIfTI's method 1).
+io::GridPlacement placement_of(const std::string& path, const nifti_image& n, const RawPixdim& raw,
+                               std::string* field) {
+  io::GridPlacement p;
+  const mat44* m = nullptr;
+  if (n.sform_code > 0) {
+    m = &n.sto_xyz;
+    *field = "sform";
+  } else {
+    // niftilib replaces bad voxel sizes when it builds the qform, so check
+    // the ones the file actually holds.
+    for (int a = 1; a <= 3; ++a) {
+      if (!(std::isfinite(raw.v[a]) && raw.v[a] > 0.0f)) {
+        std::ostringstream msg;
+        msg << "pixdim[" << a << "] is " << raw.v[a] << " (voxel size must be finite and > 0)";
+        io::fail(path, msg.str());
+      }
+    }
+    if (n.qform_code > 0) {
+      m = &n.qto_xyz;
+      *field = "qform";
+    } else {
+      *field = "pixdim";
+      p.axes = glm::dmat3(n.pixdim[1], 0, 0, 0, n.pixdim[2], 0, 0, 0, n.pixdim[3]);
+      return p;
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    for (int c = 0; c < 3; ++c) p.axes[a][c] = m->m[c][a];
+    p.origin[a] = m->m[a][3];
+  }
+  return p;
+}
+
+}  // namespace
+
+Volume read_nifti(const std::string& path) {
+  io::check_readable_file(path);
+  const RawPixdim raw_pixdim = check_nifti1_header(path);
+  std::unique_lock<std::mutex> lock(nifti_mutex());
+  std::optional<QuietNifti> quiet(std::in_place);
+  std::unique_ptr<nifti_image, NiftiDeleter> n(nifti_image_read(path.c_str(), 0));
+  if (!n) io::fail(path, "cannot read: niftilib rejects the header");
+
+  if (n->ndim < 3) {
+    io::fail(path, "is " + std::to_string(n->ndim) + "-D (need a 3-D volume)");
+  }
+  for (int a = 4; a <= n->ndim; ++a) {
+    if (n->dim[a] > 1) {
+      std::ostringstream m;
+      m << "dim[" << a << "] is " << n->dim[a] << " (need a 3-D volume, not a series)";
+      io::fail(path, m.str());
+    }
+  }
+  SampleType type;
+  if (!sample_type_for(n->datatype, &type)) {
+    io::fail(path, std::string("datatype ") + nifti_datatype_string(n->datatype) +
+                       " is not supported (need a real scalar type)");
+  }
+  // scl_slope 0 means no scaling; niftilib already turned non-finite values to 0.
+  double slope = n->scl_slope, inter = n->scl_inter;
+  if (slope == 0.0) {
+    slope = 1.0;
+    inter = 0.0;
+  }
+  const bool scaled = slope != 1.0 || inter != 0.0;
+  const VoxelType out_type = scaled ? VoxelType::Float32 : io::stored_type(type);
+  const std::uint64_t dims[3] = {std::uint64_t(std::max(n->nx, 0)),
+                                 std::uint64_t(std::max(n->ny, 0)),
+                                 std::uint64_t(std::max(n->nz, 0))};
+  io::check_volume_size(path, dims, io::sample_size(type), voxel_size(out_type),
+                        nifti_datatype_string(n->datatype));
+  std::string field;
+  const io::GridPlacement placement = placement_of(path, *n, raw_pixdim, &field);
+
+  const std::uint64_t need = dims[0] * dims[1] * dims[2] * io::sample_size(type);
+  const bool gz = nifti_is_gzfile(n->iname) != 0;
+  if (n->iname) check_data_size(path, n->iname, std::uint64_t(std::max(n->iname_offset, 0)), need);
+  if (nifti_image_load(n.get()) != 0 || !n->data) {
+    io::fail(path, gz ? "cannot read gzip data: truncated or corrupt"
+                      : "cannot read data: truncated or unreadable");
+  }
+  const std::size_t count = dims[0] * dims[1] * dims[2];
+  std::vector<std::byte> data = io::convert_samples(n->data, count, type, slope, inter);
+  const glm::ivec3 grid(n->nx, n->ny, n->nz);
+  n.reset();
+  quiet.reset();
+  lock.unlock();
+  return io::place_volume(path, field, grid, placement, out_type, std::move(data));
+}
+
+}  // namespace clrender

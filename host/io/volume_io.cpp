@@ -1,0 +1,246 @@
+// Helpers shared by the volume readers; see volume_io.hpp.
+#include "io/volume_io.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <clrender/error.hpp>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <glm/geometric.hpp>
+#include <iostream>
+#include <sstream>
+
+namespace clrender::io {
+namespace {
+
+// An off-axis component of an axis vector smaller than this fraction of its
+// length is rounding noise from the writer, not a rotation.
+constexpr double kAxisAlignedTolerance = 1e-6;
+
+template <typename T>
+void convert_as(const void* src, std::size_t count, double slope, double inter, VoxelType out_type,
+                std::vector<std::byte>& out) {
+  const auto* in = static_cast<const unsigned char*>(src);
+  if (out_type != VoxelType::Float32 ||
+      (std::is_same_v<T, float> && slope == 1.0 && inter == 0.0)) {
+    std::memcpy(out.data(), in, count * sizeof(T));  // kept as stored
+    return;
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    T v;
+    std::memcpy(&v, in + i * sizeof(T), sizeof(T));
+    const float f = static_cast<float>(slope * static_cast<double>(v) + inter);
+    std::memcpy(out.data() + i * sizeof(float), &f, sizeof(float));
+  }
+}
+
+}  // namespace
+
+void fail(const std::string& path, const std::string& what) {
+  throw InputError(path + ": " + what);
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+void check_readable_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) {
+    if (ec && ec != std::errc::no_such_file_or_directory) {
+      fail(path, "cannot read: " + ec.message());
+    }
+    fail(path, "cannot read: no such file");
+  }
+  if (fs::is_directory(st)) fail(path, "cannot read: is a directory, not a file");
+  if (!fs::is_regular_file(st)) fail(path, "cannot read: not a regular file");
+  const auto size = fs::file_size(path, ec);
+  if (ec) fail(path, "cannot read: " + ec.message());
+  if (size == 0) fail(path, "cannot read: file is empty");
+}
+
+void check_volume_size(const std::string& path, const std::uint64_t dims[3],
+                       std::uint64_t file_bytes, std::uint64_t stored_bytes,
+                       const std::string& type_name) {
+  std::ostringstream size;
+  size << dims[0] << "x" << dims[1] << "x" << dims[2] << " " << type_name;
+  for (int a = 0; a < 3; ++a) {
+    if (dims[a] < 1) fail(path, "size " + size.str() + ": every dimension must be at least 1");
+  }
+  std::uint64_t bytes = std::max(file_bytes, stored_bytes);
+  for (int a = 0; a < 3; ++a) {
+    if (bytes > kMaxVolumeBytes / dims[a]) {
+      std::ostringstream m;
+      m << "size " << size.str() << " voxels exceed the " << (kMaxVolumeBytes >> 30)
+        << " GiB limit";
+      fail(path, m.str());
+    }
+    bytes *= dims[a];
+  }
+}
+
+std::size_t sample_size(SampleType type) {
+  switch (type) {
+    case SampleType::Int8:
+    case SampleType::UInt8:
+      return 1;
+    case SampleType::Int16:
+    case SampleType::UInt16:
+      return 2;
+    case SampleType::Int32:
+    case SampleType::UInt32:
+    case SampleType::Float32:
+      return 4;
+    case SampleType::Int64:
+    case SampleType::UInt64:
+    case SampleType::Float64:
+      return 8;
+  }
+  return 0;
+}
+
+VoxelType stored_type(SampleType type) {
+  switch (type) {
+    case SampleType::UInt8:
+      return VoxelType::UInt8;
+    case SampleType::Int16:
+      return VoxelType::Int16;
+    case SampleType::UInt16:
+      return VoxelType::UInt16;
+    default:
+      return VoxelType::Float32;
+  }
+}
+
+std::vector<std::byte> convert_samples(const void* src, std::size_t count, SampleType type,
+                                       double slope, double inter) {
+  const bool scaled = slope != 1.0 || inter != 0.0;
+  const VoxelType out_type = scaled ? VoxelType::Float32 : stored_type(type);
+  std::vector<std::byte> out(count * voxel_size(out_type));
+  switch (type) {
+    case SampleType::Int8:
+      convert_as<std::int8_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::UInt8:
+      convert_as<std::uint8_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::Int16:
+      convert_as<std::int16_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::UInt16:
+      convert_as<std::uint16_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::Int32:
+      convert_as<std::int32_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::UInt32:
+      convert_as<std::uint32_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::Int64:
+      convert_as<std::int64_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::UInt64:
+      convert_as<std::uint64_t>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::Float32:
+      convert_as<float>(src, count, slope, inter, out_type, out);
+      break;
+    case SampleType::Float64:
+      convert_as<double>(src, count, slope, inter, out_type, out);
+      break;
+  }
+  return out;
+}
+
+void swap_bytes(std::byte* data, std::size_t count, std::size_t size) {
+  for (std::size_t i = 0; i < count; ++i) std::reverse(data + i * size, data + (i + 1) * size);
+}
+
+Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
+                    const GridPlacement& placement, VoxelType type, std::vector<std::byte> data) {
+  glm::dvec3 spacing(1.0), origin = placement.origin;
+  int world_of[3] = {0, 1, 2};  // voxel axis a runs along world axis world_of[a]
+  bool flip[3] = {false, false, false};
+  bool aligned = true;
+  int used = 0;
+  for (int a = 0; a < 3; ++a) {
+    const glm::dvec3 v = placement.axes[a];
+    const double len = glm::length(v);
+    if (!(std::isfinite(len) && len > 0.0)) {
+      std::ostringstream m;
+      m << field << ": axis " << a << " has length " << len << " (must be finite and > 0)";
+      fail(path, m.str());
+    }
+    spacing[a] = len;
+    int w = 0;
+    for (int c = 1; c < 3; ++c) {
+      if (std::fabs(v[c]) > std::fabs(v[w])) w = c;
+    }
+    for (int c = 0; c < 3; ++c) {
+      if (c != w && std::fabs(v[c]) > kAxisAlignedTolerance * len) aligned = false;
+    }
+    if (used & (1 << w)) aligned = false;
+    used |= 1 << w;
+    world_of[a] = w;
+    flip[a] = v[w] < 0.0;
+  }
+  if (!aligned) {
+    std::cerr << path << ": warning: " << field
+              << ": not axis-aligned; using the axes' lengths as spacing\n";
+  } else {
+    glm::ivec3 out_dims;
+    glm::dvec3 out_spacing;
+    for (int a = 0; a < 3; ++a) {
+      const int w = world_of[a];
+      out_dims[w] = dims[a];
+      out_spacing[w] = spacing[a];
+      // The first output voxel along w is the last input voxel when flipped.
+      if (flip[a]) origin += placement.axes[a] * double(dims[a] - 1);
+    }
+    const bool identity = world_of[0] == 0 && world_of[1] == 1 && world_of[2] == 2 && !flip[0] &&
+                          !flip[1] && !flip[2];
+    if (!identity && dims.x > 0 && dims.y > 0 && dims.z > 0 &&
+        data.size() == std::size_t(dims.x) * dims.y * dims.z * voxel_size(type)) {
+      const std::size_t es = voxel_size(type);
+      std::vector<std::byte> out(data.size());
+      // Output stride of each input axis, and where input index 0 lands.
+      std::size_t out_stride[3];
+      const std::size_t world_stride[3] = {1, std::size_t(out_dims.x),
+                                           std::size_t(out_dims.x) * out_dims.y};
+      std::size_t base = 0;
+      std::ptrdiff_t step[3];
+      for (int a = 0; a < 3; ++a) {
+        out_stride[a] = world_stride[world_of[a]];
+        step[a] = flip[a] ? -std::ptrdiff_t(out_stride[a]) : std::ptrdiff_t(out_stride[a]);
+        if (flip[a]) base += out_stride[a] * std::size_t(dims[a] - 1);
+      }
+      std::size_t in = 0;
+      for (int k = 0; k < dims.z; ++k) {
+        for (int j = 0; j < dims.y; ++j) {
+          std::ptrdiff_t o = std::ptrdiff_t(base) + k * step[2] + j * step[1];
+          for (int i = 0; i < dims.x; ++i, ++in, o += step[0]) {
+            std::memcpy(out.data() + std::size_t(o) * es, data.data() + in * es, es);
+          }
+        }
+      }
+      data = std::move(out);
+    }
+    dims = out_dims;
+    spacing = out_spacing;
+  }
+  try {
+    return Volume(dims, spacing, origin, type, std::move(data));
+  } catch (const InputError& e) {
+    // The Volume names itself "volume: ..."; the user needs the file instead.
+    std::string what = e.what();
+    if (what.rfind("volume: ", 0) == 0) what = what.substr(8);
+    fail(path, what);
+  }
+}
+
+}  // namespace clrender::io

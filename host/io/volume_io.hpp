@@ -1,0 +1,65 @@
+#pragma once
+// Internal helpers shared by the volume readers (NRRD, NIfTI, MetaImage,
+// raw): file checks, the size limit, sample conversion and placing a grid
+// whose axes are given as world vectors.
+#include <clrender/io.hpp>
+#include <clrender/volume.hpp>
+#include <cstddef>
+#include <cstdint>
+#include <glm/mat3x3.hpp>
+#include <glm/vec3.hpp>
+#include <string>
+#include <vector>
+
+namespace clrender::io {
+
+// Largest voxel payload a reader agrees to load. Checked from the header
+// alone, so a corrupt or hostile size field fails cleanly instead of
+// exhausting memory.
+constexpr std::uint64_t kMaxVolumeBytes = std::uint64_t(16) << 30;
+
+[[noreturn]] void fail(const std::string& path, const std::string& what);
+
+std::string lower(std::string s);
+
+// Throws InputError unless `path` is a readable, non-empty regular file.
+void check_readable_file(const std::string& path);
+
+// Throws InputError naming the size unless every dimension is >= 1 and
+// dims * max(file_bytes, stored_bytes) stays within kMaxVolumeBytes. Takes
+// 64-bit dimensions so absurd header values are caught before any cast.
+void check_volume_size(const std::string& path, const std::uint64_t dims[3],
+                       std::uint64_t file_bytes, std::uint64_t stored_bytes,
+                       const std::string& type_name);
+
+std::size_t sample_size(SampleType type);
+
+// The voxel type a sample type is stored as: uint8, int16, uint16 and float32
+// as they are, everything else float32.
+VoxelType stored_type(SampleType type);
+
+// Converts `count` native-endian samples to the stored type; with
+// `slope`/`inter` other than 1/0 the result is float32 of slope * v + inter.
+std::vector<std::byte> convert_samples(const void* src, std::size_t count, SampleType type,
+                                       double slope = 1.0, double inter = 0.0);
+
+// Reverses the bytes of every `size`-byte sample in place.
+void swap_bytes(std::byte* data, std::size_t count, std::size_t size);
+
+// A grid in world space: voxel (i, j, k) sits at origin + axes * (i, j, k);
+// column a of `axes` is voxel axis a's step.
+struct GridPlacement {
+  glm::dmat3 axes{1.0};
+  glm::dvec3 origin{0.0};
+};
+
+// Builds the Volume. When every axis is parallel to a distinct world axis,
+// voxels are permuted and flipped so the Volume's x, y, z are the world's
+// with positive spacing and the true world origin; otherwise a one-line
+// warning goes to stderr and the axes' lengths become the spacing. `field`
+// names the orientation in messages (e.g. "sform"). Errors from Volume's own
+// checks are reworded to name `path`.
+Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
+                    const GridPlacement& placement, VoxelType type, std::vector<std::byte> data);
+
+}  // namespace clrender::io

@@ -1,0 +1,491 @@
+// NIfTI-1, MetaImage and raw readers (host/io/): files are written by the
+// test itself, through niftilib and MetaIO where a real writer is needed
+// (gzip, zlib, quaternions) and by hand where the bytes matter (byte order,
+// truncation, broken headers, absurd sizes).
+#include <gtest/gtest.h>
+#include <metaImage.h>
+#include <nifti1_io.h>
+
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "volume_test_util.hpp"
+
+using clrender::ByteOrder;
+using clrender::RawLayout;
+using clrender::SampleType;
+using clrender::Volume;
+using clrender::VoxelType;
+using clrender::test::bytes_of;
+using clrender::test::expect_input_error;
+using clrender::test::read_file;
+using clrender::test::TempDir;
+using clrender::test::write_file;
+
+namespace {
+
+constexpr int kNx = 4, kNy = 3, kNz = 2;
+constexpr std::size_t kCount = kNx * kNy * kNz;
+
+// A value per file voxel that tells every voxel apart.
+double pattern(int i, int j, int k) { return i + 10 * j + 100 * k; }
+
+template <typename T>
+std::vector<T> pattern_values() {
+  std::vector<T> v;
+  for (int k = 0; k < kNz; ++k)
+    for (int j = 0; j < kNy; ++j)
+      for (int i = 0; i < kNx; ++i) v.push_back(T(pattern(i, j, k)));
+  return v;
+}
+
+// Expects the volume to hold the pattern in file order, scaled.
+void expect_pattern(const Volume& v, double slope = 1.0, double inter = 0.0) {
+  ASSERT_EQ(v.dims(), glm::ivec3(kNx, kNy, kNz));
+  for (int k = 0; k < kNz; ++k)
+    for (int j = 0; j < kNy; ++j)
+      for (int i = 0; i < kNx; ++i)
+        ASSERT_EQ(v.voxel(i, j, k), float(slope * pattern(i, j, k) + inter)) << i << j << k;
+}
+
+// File axis i runs along world +y with step 2, j along world -x with step
+// 1.5, k along world +z with step 3, from world (5, 6, 7): the volume must
+// come out in world axes with the file's first j at the largest x.
+void expect_permuted_and_flipped(const Volume& v) {
+  ASSERT_EQ(v.dims(), glm::ivec3(kNy, kNx, kNz));
+  EXPECT_EQ(v.spacing(), glm::dvec3(1.5, 2.0, 3.0));
+  EXPECT_NEAR(v.origin().x, 5.0 - 1.5 * (kNy - 1), 1e-5);
+  EXPECT_NEAR(v.origin().y, 6.0, 1e-5);
+  EXPECT_NEAR(v.origin().z, 7.0, 1e-5);
+  for (int K = 0; K < kNz; ++K)
+    for (int J = 0; J < kNx; ++J)
+      for (int I = 0; I < kNy; ++I) ASSERT_EQ(v.voxel(I, J, K), pattern(J, kNy - 1 - I, K));
+}
+
+// --- NIfTI, written through niftilib ---------------------------------------
+
+struct NiftiFree {
+  void operator()(nifti_image* n) const { nifti_image_free(n); }
+};
+using NiftiPtr = std::unique_ptr<nifti_image, NiftiFree>;
+
+template <typename T>
+NiftiPtr new_nifti(int datatype, const std::vector<T>& values,
+                   glm::vec3 pixdim = {0.5f, 1.f, 2.f}) {
+  const int dims[8] = {3, kNx, kNy, kNz, 1, 1, 1, 1};
+  NiftiPtr n(nifti_make_new_nim(dims, datatype, 1));
+  std::memcpy(n->data, values.data(), values.size() * sizeof(T));
+  n->dx = n->pixdim[1] = pixdim.x;
+  n->dy = n->pixdim[2] = pixdim.y;
+  n->dz = n->pixdim[3] = pixdim.z;
+  n->qform_code = n->sform_code = 0;
+  return n;
+}
+
+void write_nifti(nifti_image* n, const std::string& path) {
+  ASSERT_EQ(nifti_set_filenames(n, path.c_str(), 0, 1), 0);
+  nifti_image_write(n);
+  ASSERT_TRUE(std::filesystem::exists(path)) << path;
+}
+
+// Overwrites bytes of a written (uncompressed) file.
+template <typename T>
+void patch(const std::string& path, std::size_t offset, T value) {
+  std::string bytes = read_file(path);
+  std::memcpy(&bytes[offset], &value, sizeof(T));
+  write_file(path, bytes);
+}
+constexpr std::size_t kDimOffset = 40, kDatatypeOffset = 70, kPixdimOffset = 76;
+
+TEST(Nifti, ReadsInt16WithVoxelSizes) {
+  TempDir dir;
+  const std::string path = dir.file("a.nii");
+  write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), path);
+  const Volume v = clrender::read_nifti(path);
+  EXPECT_EQ(v.type(), VoxelType::Int16);
+  EXPECT_EQ(v.spacing(), glm::dvec3(0.5, 1.0, 2.0));
+  EXPECT_EQ(v.origin(), glm::dvec3(0.0));
+  expect_pattern(v);
+}
+
+TEST(Nifti, ReadsGzipAndKeepsStoredTypes) {
+  TempDir dir;
+  const std::string u8 = dir.file("u8.nii.gz"), u16 = dir.file("u16.nii.gz"),
+                    f32 = dir.file("f32.nii.gz");
+  write_nifti(new_nifti(DT_UINT8, pattern_values<std::uint8_t>()).get(), u8);
+  write_nifti(new_nifti(DT_UINT16, pattern_values<std::uint16_t>()).get(), u16);
+  write_nifti(new_nifti(DT_FLOAT32, pattern_values<float>()).get(), f32);
+  // A real gzip stream, not a plain file with a .gz name.
+  EXPECT_EQ(read_file(u8).substr(0, 2), "\x1f\x8b");
+  EXPECT_EQ(clrender::read_volume(u8).type(), VoxelType::UInt8);
+  EXPECT_EQ(clrender::read_volume(u16).type(), VoxelType::UInt16);
+  EXPECT_EQ(clrender::read_volume(f32).type(), VoxelType::Float32);
+  expect_pattern(clrender::read_volume(u8));
+  expect_pattern(clrender::read_volume(u16));
+  expect_pattern(clrender::read_volume(f32));
+}
+
+TEST(Nifti, ConvertsOtherTypesToFloat32) {
+  TempDir dir;
+  const std::string d = dir.file("d.nii"), i32 = dir.file("i32.nii"), i8 = dir.file("i8.nii");
+  write_nifti(new_nifti(DT_FLOAT64, pattern_values<double>()).get(), d);
+  write_nifti(new_nifti(DT_INT32, pattern_values<std::int32_t>()).get(), i32);
+  std::vector<std::int8_t> small(kCount);
+  for (std::size_t n = 0; n < kCount; ++n) small[n] = std::int8_t(int(n) - 12);
+  write_nifti(new_nifti(DT_INT8, small).get(), i8);
+  for (const std::string& p : {d, i32}) {
+    const Volume v = clrender::read_nifti(p);
+    EXPECT_EQ(v.type(), VoxelType::Float32);
+    expect_pattern(v);
+  }
+  const Volume v = clrender::read_nifti(i8);
+  EXPECT_EQ(v.type(), VoxelType::Float32);
+  EXPECT_EQ(v.voxel(0, 0, 0), -12.0);
+  EXPECT_EQ(v.voxel(kNx - 1, kNy - 1, kNz - 1), 11.0);
+}
+
+TEST(Nifti, AppliesSclSlopeAndInterUnlessSlopeIsZero) {
+  TempDir dir;
+  const std::string scaled = dir.file("s.nii"), zero = dir.file("z.nii");
+  NiftiPtr n = new_nifti(DT_INT16, pattern_values<std::int16_t>());
+  n->scl_slope = 2.5f;
+  n->scl_inter = -1024.0f;
+  write_nifti(n.get(), scaled);
+  const Volume v = clrender::read_nifti(scaled);
+  EXPECT_EQ(v.type(), VoxelType::Float32);
+  expect_pattern(v, 2.5, -1024.0);
+
+  n->scl_slope = 0.0f;  // NIfTI: no scaling at all, intercept included
+  n->scl_inter = 7.0f;
+  write_nifti(n.get(), zero);
+  const Volume z = clrender::read_nifti(zero);
+  EXPECT_EQ(z.type(), VoxelType::Int16);
+  expect_pattern(z);
+}
+
+TEST(Nifti, PermutesAndFlipsAnAxisAlignedSform) {
+  TempDir dir;
+  const std::string path = dir.file("sform.nii.gz");
+  NiftiPtr n = new_nifti(DT_INT16, pattern_values<std::int16_t>(), {2.f, 1.5f, 3.f});
+  n->sform_code = NIFTI_XFORM_SCANNER_ANAT;
+  const float m[3][4] = {{0, -1.5f, 0, 5}, {2, 0, 0, 6}, {0, 0, 3, 7}};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) n->sto_xyz.m[r][c] = m[r][c];
+  write_nifti(n.get(), path);
+  testing::internal::CaptureStderr();
+  const Volume v = clrender::read_nifti(path);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  expect_permuted_and_flipped(v);
+}
+
+TEST(Nifti, FollowsTheQformQuaternionWhenThereIsNoSform) {
+  TempDir dir;
+  const std::string path = dir.file("qform.nii");
+  NiftiPtr n = new_nifti(DT_INT16, pattern_values<std::int16_t>(), {0.5f, 1.f, 2.f});
+  // 180 degrees about z (b = c = 0, d = 1): x and y flip; qfac -1 flips z too.
+  n->qform_code = NIFTI_XFORM_SCANNER_ANAT;
+  n->quatern_b = 0.f;
+  n->quatern_c = 0.f;
+  n->quatern_d = 1.f;
+  n->qfac = -1.f;
+  n->qoffset_x = 10.f;
+  n->qoffset_y = 20.f;
+  n->qoffset_z = 30.f;
+  write_nifti(n.get(), path);
+  const Volume v = clrender::read_nifti(path);
+  ASSERT_EQ(v.dims(), glm::ivec3(kNx, kNy, kNz));
+  EXPECT_EQ(v.spacing(), glm::dvec3(0.5, 1.0, 2.0));
+  EXPECT_NEAR(v.origin().x, 10.0 - 0.5 * (kNx - 1), 1e-5);
+  EXPECT_NEAR(v.origin().y, 20.0 - 1.0 * (kNy - 1), 1e-5);
+  EXPECT_NEAR(v.origin().z, 30.0 - 2.0 * (kNz - 1), 1e-5);
+  for (int k = 0; k < kNz; ++k)
+    for (int j = 0; j < kNy; ++j)
+      for (int i = 0; i < kNx; ++i)
+        ASSERT_EQ(v.voxel(i, j, k), pattern(kNx - 1 - i, kNy - 1 - j, kNz - 1 - k));
+}
+
+TEST(Nifti, WarnsOnceAndKeepsVoxelSizesForARotatedSform) {
+  TempDir dir;
+  const std::string path = dir.file("rot.nii");
+  NiftiPtr n = new_nifti(DT_UINT8, pattern_values<std::uint8_t>());
+  n->sform_code = NIFTI_XFORM_ALIGNED_ANAT;
+  const float c = 0.6f, s = 0.8f;
+  const float m[3][4] = {{c, -s, 0, 0}, {s, c, 0, 0}, {0, 0, 2, 0}};
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 4; ++k) n->sto_xyz.m[r][k] = m[r][k];
+  write_nifti(n.get(), path);
+  testing::internal::CaptureStderr();
+  const Volume v = clrender::read_nifti(path);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(),
+            path + ": warning: sform: not axis-aligned; using the axes' lengths as spacing\n");
+  EXPECT_NEAR(v.spacing().x, 1.0, 1e-6);
+  EXPECT_NEAR(v.spacing().y, 1.0, 1e-6);
+  EXPECT_NEAR(v.spacing().z, 2.0, 1e-6);
+  expect_pattern(v);
+}
+
+TEST(Nifti, RefusesBadVoxelSizes) {
+  TempDir dir;
+  const std::string path = dir.file("bad.nii");
+  for (float bad : {0.0f, -1.0f, std::numeric_limits<float>::quiet_NaN()}) {
+    write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), path);
+    patch(path, kPixdimOffset + 2 * 4, bad);  // pixdim[2]
+    expect_input_error([&] { clrender::read_nifti(path); }, {path, "pixdim[2] is", "> 0"});
+  }
+}
+
+TEST(Nifti, RefusesTruncatedData) {
+  TempDir dir;
+  const std::string path = dir.file("cut.nii");
+  write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), path);
+  const std::string bytes = read_file(path);
+  write_file(path, bytes.substr(0, bytes.size() - 5));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "truncated data", "the header needs 48"});
+}
+
+TEST(Nifti, RefusesTruncatedGzipData) {
+  TempDir dir;
+  const std::string path = dir.file("cut.nii.gz");
+  std::vector<float> noise(kCount);
+  for (std::size_t n = 0; n < kCount; ++n) noise[n] = std::sin(float(n) * 12.9898f) * 43758.5f;
+  write_nifti(new_nifti(DT_FLOAT32, noise).get(), path);
+  const std::string bytes = read_file(path);
+  write_file(path, bytes.substr(0, bytes.size() - 40));
+  expect_input_error([&] { clrender::read_nifti(path); }, {path, "truncated data: 66 bytes"});
+}
+
+TEST(Nifti, RefusesTruncatedHeaderAndOtherFiles) {
+  TempDir dir;
+  const std::string path = dir.file("short.nii");
+  write_file(path, std::string(100, '\0'));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "truncated header: 100 bytes (a NIfTI-1 header has 348)"});
+  write_file(path, std::string(400, 'x'));
+  expect_input_error([&] { clrender::read_nifti(path); }, {path, "not a NIfTI-1 file"});
+  write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), path);
+  patch(path, 344, std::uint32_t(0x12345678));  // the magic
+  expect_input_error([&] { clrender::read_nifti(path); }, {path, "magic"});
+}
+
+TEST(Nifti, RefusesAbsurdSizesBeforeReadingData) {
+  TempDir dir;
+  const std::string path = dir.file("huge.nii");
+  write_nifti(new_nifti(DT_FLOAT32, pattern_values<float>()).get(), path);
+  for (int a = 1; a <= 3; ++a) patch(path, kDimOffset + 2 * a, std::int16_t(30000));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "30000x30000x30000", "exceed the 16 GiB limit"});
+}
+
+TEST(Nifti, RefusesSeriesAndUnsupportedTypes) {
+  TempDir dir;
+  const std::string series = dir.file("4d.nii"), rgb = dir.file("rgb.nii");
+  write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), series);
+  patch(series, kDimOffset, std::int16_t(4));
+  patch(series, kDimOffset + 8, std::int16_t(2));
+  expect_input_error([&] { clrender::read_nifti(series); }, {series, "dim[4] is 2"});
+  write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), rgb);
+  patch(rgb, kDatatypeOffset, std::int16_t(DT_RGB24));
+  patch(rgb, kDatatypeOffset + 2, std::int16_t(24));
+  expect_input_error([&] { clrender::read_nifti(rgb); }, {rgb, "datatype RGB24 is not supported"});
+}
+
+// --- MetaImage ---------------------------------------------------------------
+
+std::string mha_header(const std::string& type, const std::string& extra = "") {
+  return "ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementType = " + type + "\n" + extra;
+}
+
+TEST(MetaImage, ReadsBigEndianLocalDataWithSpacingAndOffset) {
+  TempDir dir;
+  const std::string path = dir.file("a.mha");
+  write_file(path, mha_header("MET_SHORT",
+                              "BinaryData = True\nBinaryDataByteOrderMSB = True\n"
+                              "ElementSpacing = 0.5 1 2\nOffset = 1 -2 3\n"
+                              "ElementDataFile = LOCAL\n") +
+                       bytes_of(pattern_values<std::int16_t>(), /*big_endian=*/true));
+  const Volume v = clrender::read_volume(path);
+  EXPECT_EQ(v.type(), VoxelType::Int16);
+  EXPECT_EQ(v.spacing(), glm::dvec3(0.5, 1.0, 2.0));
+  EXPECT_EQ(v.origin(), glm::dvec3(1.0, -2.0, 3.0));
+  expect_pattern(v);
+}
+
+TEST(MetaImage, ReadsDetachedRawData) {
+  TempDir dir;
+  const std::string path = dir.file("a.MHD");
+  write_file(dir.file("a.raw"), bytes_of(pattern_values<std::uint16_t>(), false));
+  write_file(path, mha_header("MET_USHORT", "ElementDataFile = a.raw\n"));
+  const Volume v = clrender::read_volume(path);
+  EXPECT_EQ(v.type(), VoxelType::UInt16);
+  expect_pattern(v);
+}
+
+TEST(MetaImage, ReadsCompressedDataWrittenByMetaIO) {
+  TempDir dir;
+  std::vector<double> values = pattern_values<double>();
+  for (const char* name : {"c.mha", "c.mhd"}) {
+    const std::string path = dir.file(name);
+    const int dims[3] = {kNx, kNy, kNz};
+    const double spacing[3] = {0.25, 0.5, 4.0};
+    MetaImage m(3, dims, spacing, MET_DOUBLE, 1, values.data());
+    m.CompressedData(true);
+    ASSERT_TRUE(m.Write(path.c_str()));
+    ASSERT_NE(read_file(path).find("CompressedData = True"), std::string::npos);
+    const Volume v = clrender::read_volume(path);
+    EXPECT_EQ(v.type(), VoxelType::Float32);
+    EXPECT_EQ(v.spacing(), glm::dvec3(0.25, 0.5, 4.0));
+    expect_pattern(v);
+  }
+}
+
+TEST(MetaImage, PermutesAndFlipsAnAxisAlignedTransformMatrix) {
+  TempDir dir;
+  const std::string path = dir.file("t.mha");
+  // Row a of TransformMatrix is axis a's direction.
+  write_file(path, mha_header("MET_SHORT",
+                              "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nOffset = 5 6 7\n"
+                              "ElementSpacing = 2 1.5 3\nBinaryDataByteOrderMSB = False\n"
+                              "ElementDataFile = LOCAL\n") +
+                       bytes_of(pattern_values<std::int16_t>(), false));
+  expect_permuted_and_flipped(clrender::read_metaimage(path));
+}
+
+TEST(MetaImage, RefusesTruncatedAndCorruptData) {
+  TempDir dir;
+  const std::string path = dir.file("cut.mha");
+  write_file(path, mha_header("MET_USHORT", "ElementDataFile = LOCAL\n") +
+                       bytes_of(pattern_values<std::uint16_t>(), false).substr(0, 30));
+  expect_input_error([&] { clrender::read_metaimage(path); },
+                     {path, "cannot read data: truncated, 30 bytes where the header needs 48"});
+
+  const std::string z = dir.file("z.mha");
+  write_file(z, mha_header("MET_USHORT",
+                           "CompressedData = True\nCompressedDataSize = 20\n"
+                           "ElementDataFile = LOCAL\n") +
+                    std::string(20, 'q'));
+  expect_input_error([&] { clrender::read_metaimage(z); }, {z, "cannot read compressed data"});
+
+  const std::string missing = dir.file("m.mhd");
+  write_file(missing, mha_header("MET_USHORT", "ElementDataFile = nowhere.raw\n"));
+  expect_input_error([&] { clrender::read_metaimage(missing); },
+                     {missing, "ElementDataFile 'nowhere.raw' is not a readable file"});
+  // A detached file one byte short.
+  const std::string shortish = dir.file("s.mhd");
+  write_file(dir.file("s.raw"), bytes_of(pattern_values<std::uint16_t>(), false).substr(1));
+  write_file(shortish, mha_header("MET_USHORT", "ElementDataFile = s.raw\n"));
+  expect_input_error([&] { clrender::read_metaimage(shortish); },
+                     {shortish, "truncated, 47 bytes where the header needs 48"});
+}
+
+TEST(MetaImage, RefusesBadHeaders) {
+  TempDir dir;
+  const std::string path = dir.file("bad.mha");
+  const std::string data = bytes_of(pattern_values<std::uint16_t>(), false);
+  auto expect = [&](const std::string& header, std::initializer_list<std::string> parts) {
+    write_file(path, header + data);
+    expect_input_error([&] { clrender::read_metaimage(path); }, parts);
+  };
+  expect(
+      "ObjectType = Image\nNDims = 2\nDimSize = 4 6\nElementType = MET_USHORT\n"
+      "ElementDataFile = LOCAL\n",
+      {path, "NDims is 2"});
+  expect(mha_header("MET_USHORT", "ElementNumberOfChannels = 3\nElementDataFile = LOCAL\n"),
+         {path, "ElementNumberOfChannels is 3"});
+  for (const char* s : {"0", "-1"}) {
+    expect(mha_header("MET_USHORT",
+                      std::string("ElementSpacing = 1 ") + s + " 1\nElementDataFile = LOCAL\n"),
+           {path, "ElementSpacing 1 is", "> 0"});
+  }
+  // MetaIO itself cannot parse a NaN spacing.
+  expect(mha_header("MET_USHORT", "ElementSpacing = 1 nan 1\nElementDataFile = LOCAL\n"),
+         {path, "not a readable MetaImage header"});
+  expect(
+      "ObjectType = Image\nNDims = 3\nDimSize = 100000 100000 100000\nElementType = "
+      "MET_FLOAT\nElementDataFile = LOCAL\n",
+      {path, "100000x100000x100000", "exceed the 16 GiB limit"});
+  write_file(path, "this is not a header\n");
+  expect_input_error([&] { clrender::read_metaimage(path); }, {path, "not a readable MetaImage"});
+}
+
+// --- Raw ---------------------------------------------------------------------
+
+RawLayout raw_layout(SampleType type, ByteOrder order) {
+  RawLayout l;
+  l.dims = {kNx, kNy, kNz};
+  l.type = type;
+  l.byte_order = order;
+  l.spacing = {0.5, 1.0, 2.0};
+  l.origin = {1.0, 2.0, 3.0};
+  return l;
+}
+
+TEST(Raw, ReadsEitherByteOrderAndConverts) {
+  TempDir dir;
+  const std::string path = dir.file("a.raw");
+  write_file(path, bytes_of(pattern_values<std::uint16_t>(), true));
+  Volume v = clrender::read_raw(path, raw_layout(SampleType::UInt16, ByteOrder::Big));
+  EXPECT_EQ(v.type(), VoxelType::UInt16);
+  EXPECT_EQ(v.spacing(), glm::dvec3(0.5, 1.0, 2.0));
+  EXPECT_EQ(v.origin(), glm::dvec3(1.0, 2.0, 3.0));
+  expect_pattern(v);
+  write_file(path, bytes_of(pattern_values<float>(), false));
+  expect_pattern(clrender::read_raw(path, raw_layout(SampleType::Float32, ByteOrder::Little)));
+  write_file(path, bytes_of(pattern_values<std::int32_t>(), true));
+  v = clrender::read_raw(path, raw_layout(SampleType::Int32, ByteOrder::Big));
+  EXPECT_EQ(v.type(), VoxelType::Float32);
+  expect_pattern(v);
+}
+
+TEST(Raw, RefusesAFileWhoseSizeIsNotExactlyTheLayouts) {
+  TempDir dir;
+  const std::string path = dir.file("a.raw");
+  const std::string bytes = bytes_of(pattern_values<std::uint16_t>(), false);
+  for (const std::string& b : {bytes.substr(0, 47), bytes + "x"}) {
+    write_file(path, b);
+    expect_input_error(
+        [&] { clrender::read_raw(path, raw_layout(SampleType::UInt16, ByteOrder::Little)); },
+        {path,
+         "file has " + std::to_string(b.size()) + " bytes but 4x3x2 uint16 needs exactly 48"});
+  }
+}
+
+TEST(Raw, RefusesAbsurdDimsAndBadSpacing) {
+  TempDir dir;
+  const std::string path = dir.file("a.raw");
+  write_file(path, bytes_of(pattern_values<std::uint16_t>(), false));
+  RawLayout l = raw_layout(SampleType::UInt16, ByteOrder::Little);
+  l.dims = {100000, 100000, 100000};
+  expect_input_error([&] { clrender::read_raw(path, l); },
+                     {path, "100000x100000x100000 uint16", "exceed the 16 GiB limit"});
+  l.dims = {0, 3, 2};
+  expect_input_error([&] { clrender::read_raw(path, l); }, {path, "at least 1"});
+  for (double s : {0.0, -1.0, std::nan("")}) {
+    l = raw_layout(SampleType::UInt16, ByteOrder::Little);
+    l.spacing.y = s;
+    expect_input_error([&] { clrender::read_raw(path, l); }, {path, "raw spacing 1 is", "> 0"});
+  }
+}
+
+TEST(Raw, ParsesSampleTypeNames) {
+  EXPECT_EQ(clrender::parse_sample_type("uint16", "--raw-type"), SampleType::UInt16);
+  EXPECT_EQ(clrender::parse_sample_type("double", "--raw-type"), SampleType::Float64);
+  expect_input_error([] { clrender::parse_sample_type("short", "--raw-type"); },
+                     {"--raw-type: 'short' is not a sample type"});
+}
+
+TEST(ReadVolume, NamesEverySupportedFormatForUnknownExtensions) {
+  TempDir dir;
+  const std::string path = dir.file("a.raw");
+  write_file(path, "x");
+  expect_input_error([&] { clrender::read_volume(path); },
+                     {path, "unsupported volume format '.raw'", ".nii.gz", ".mha", "--raw-dims"});
+}
+
+}  // namespace
