@@ -340,7 +340,8 @@ TransferFunction convert(const json& object, const std::string& source, const st
     }
     for (int k = 0; k < kSubsamples; ++k) {
       const double t = double(k) / kSubsamples;
-      colors.push_back({x0 + t * (x1 - x0), interpolate(space, wrap, c, next, t)});
+      // The node itself exactly (colour-space round trips cost ~1e-5).
+      colors.push_back({x0 + t * (x1 - x0), k == 0 ? c : interpolate(space, wrap, c, next, t)});
     }
   }
 
@@ -383,7 +384,7 @@ std::string name_of(const json& preset) {
 }  // namespace
 
 bool is_paraview_preset(const json& doc) {
-  return doc.is_array() ||
+  return (doc.is_array() && !doc.empty() && doc[0].is_object()) ||
          (doc.is_object() && (doc.contains("RGBPoints") || doc.contains("Points") ||
                               doc.contains("ColorSpace") || doc.contains("IndexedColors")));
 }
