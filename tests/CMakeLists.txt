@@ -29,3 +29,6 @@ target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
 target_include_directories(clrender_unit_tests PRIVATE ${NIFTI_INCLUDE_DIR} ${METAIO_INCLUDE_DIR})
 target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
                       ${METAIO_LIBRARY})
+# Real volumes from tools/fetch_sample_data.sh (tests skip when absent).
+target_compile_definitions(clrender_unit_tests PRIVATE
+  CLRENDER_SAMPLE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -12,6 +12,9 @@
 #   MRI.data                       OpenDX MRI head, raw big-endian uint16 (dxsamples);
 #                                  128x128x16 with the 16-axis fastest, so read it as
 #                                  --raw-dims 16,128,128 --raw-type uint16 --raw-endian big
+#                                  --raw-spacing 2.066667,1.773153,1.773153
+#   mri.general                    OpenDX's header for MRI.data (grid, type, positions),
+#                                  where the layout above comes from
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,6 +27,7 @@ items=(
   "mricron-data|*/ch2.nii.gz|ch2.nii.gz"
   "insighttoolkit5-examples|*/KmeansTest_T1UCharRaw.nii.gz|KmeansTest_T1UCharRaw.nii.gz"
   "dxsamples|*/MRI.data|MRI.data"
+  "dxsamples|*/mri.general|mri.general"
 )
 
 work="$(mktemp -d)"
@@ -36,10 +40,11 @@ for item in "${items[@]}"; do
     continue
   fi
   echo "fetch_sample_data: $name from $package"
-  mkdir -p "$work/$package"
-  (cd "$work/$package" && apt-get download -q "$package" >/dev/null)
-  deb="$(ls "$work/$package"/*.deb)"
-  dpkg-deb -x "$deb" "$work/$package/root"
+  if [ ! -d "$work/$package/root" ]; then
+    mkdir -p "$work/$package"
+    (cd "$work/$package" && apt-get download -q "$package" >/dev/null)
+    dpkg-deb -x "$work/$package"/*.deb "$work/$package/root"
+  fi
   # Some packages ship the file compressed once more (e.g. MRI.data.gz).
   found="$(find "$work/$package/root" -path "$pattern" -print -quit)"
   if [ -z "$found" ]; then

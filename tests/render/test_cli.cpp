@@ -240,3 +240,42 @@ TEST_F(Cli, SliceView) {
   expect_one_line_error(run_cli("--slice z:2 -o " + out("x.png")), "position");
   EXPECT_FALSE(fs::exists(out("x.png")));
 }
+
+// --- Volume formats and transfer-function presets --------------------------
+
+TEST_F(Cli, RawVolumesAndPresets) {
+  // 4x3x2 big-endian uint16, a ramp along x.
+  std::string bytes;
+  for (int n = 0; n < 24; ++n) bytes += {char(0), char(n % 4 * 60)};
+  const std::string raw = out("v.raw");
+  std::ofstream(raw, std::ios::binary) << bytes;
+  const std::string flags =
+      "--volume " + raw + " --raw-dims 4,3,2 --raw-type uint16 --raw-endian big";
+  Result r = run_cli(flags + " --tf-preset mri --size 16x16 -o " + out("a.png"));
+  EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_TRUE(fs::exists(out("a.png")));
+
+  const std::string presets = out("pv.json");
+  std::ofstream(presets) << R"([{"Name": "A", "RGBPoints": [0, 1, 0, 0,  1, 1, 1, 0]},
+                                {"Name": "B", "RGBPoints": [0, 0, 0, 1,  1, 0, 1, 1]}])";
+  r = run_cli(flags + " --tf " + presets + "#B --size 16x16 -o " + out("b.png"));
+  EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_EQ(std::system((std::string(CLRENDER_CLI_PATH) + " --list-presets >/dev/null").c_str()),
+            0);
+
+  expect_one_line_error(run_cli(flags + " --tf " + presets + " -o " + out("x.png")),
+                        "holds 2 presets");
+  expect_one_line_error(run_cli(flags + " --tf-preset pet -o " + out("x.png")),
+                        "ct-skin, ct-bone, mri");
+  expect_one_line_error(
+      run_cli(flags + " --tf " + presets + "#A --tf-preset mri -o " + out("x.png")), "not both");
+  expect_one_line_error(
+      run_cli("--volume " + raw + " --raw-dims 4,3,3 --raw-type uint16 -o " + out("x.png")),
+      "needs exactly 72");
+  expect_one_line_error(run_cli(flags + " --raw-type short -o " + out("x.png")), "--raw-type");
+  expect_one_line_error(run_cli(flags + " --raw-endian middle -o " + out("x.png")), "--raw-endian");
+  expect_one_line_error(run_cli("--volume " + raw + " --raw-spacing 1,1,1 -o " + out("x.png")),
+                        "--raw-spacing needs --raw-dims");
+  expect_one_line_error(run_cli("--volume " + raw + " -o " + out("x.png")), "--raw-dims");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}

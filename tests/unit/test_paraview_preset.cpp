@@ -141,7 +141,8 @@ TEST(ParaViewPreset, RefusesMalformedPresets) {
   bad(R"({"RGBPoints": [0, 1, 0, 0]})", "span no range");
   bad(R"({"RGBPoints": [0, 1, 0, 0,  1, 1, 0, 0], "Points": [0, 1.5, 0.5, 0]})",
       "Points[1]: opacity is outside [0, 1]");
-  bad(R"({"RGBPoints": [0, 1, 0, 0,  1, 1, 0, 0], "Colorspace": "RGB"})", "unknown key 'Colorspace'");
+  bad(R"({"RGBPoints": [0, 1, 0, 0,  1, 1, 0, 0], "Colorspace": "RGB"})",
+      "unknown key 'Colorspace'");
   bad(R"({"RGBPoints": [0, 1, 0, 0,  1, 1, 0, 0], "ColorSpace": "XYZ"})", "ColorSpace must be");
   bad(R"({"RGBPoints": [0, 1, 0, 0,  1, 1, 0, 0], "OpacityUnit": 0})", "OpacityUnit must be");
   bad(R"({"RGBPoints": [0, 1, 0, 0,  1, 1, 0, 0], "Positions": "world"})", "Positions must be");
