@@ -10,6 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
   libteem-dev zlib1g-dev
+  libniftiio-dev libinsighttoolkit5-dev
 )
 
 missing=()

@@ -6,6 +6,7 @@
 #include <metaImage.h>
 #include <nifti1_io.h>
 
+#include <array>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <cmath>
@@ -86,6 +87,12 @@ NiftiPtr new_nifti(int datatype, const std::vector<T>& values,
   n->dz = n->pixdim[3] = pixdim.z;
   n->qform_code = n->sform_code = 0;
   return n;
+}
+
+// The first three rows of the sform matrix.
+void set_sform(nifti_image* n, const std::array<std::array<float, 4>, 3>& rows) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) n->sto_xyz.m[r][c] = rows[r][c];
 }
 
 void write_nifti(nifti_image* n, const std::string& path) {
@@ -174,9 +181,7 @@ TEST(Nifti, PermutesAndFlipsAnAxisAlignedSform) {
   const std::string path = dir.file("sform.nii.gz");
   NiftiPtr n = new_nifti(DT_INT16, pattern_values<std::int16_t>(), {2.f, 1.5f, 3.f});
   n->sform_code = NIFTI_XFORM_SCANNER_ANAT;
-  const float m[3][4] = {{0, -1.5f, 0, 5}, {2, 0, 0, 6}, {0, 0, 3, 7}};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) n->sto_xyz.m[r][c] = m[r][c];
+  set_sform(n.get(), {{{0, -1.5f, 0, 5}, {2, 0, 0, 6}, {0, 0, 3, 7}}});
   write_nifti(n.get(), path);
   testing::internal::CaptureStderr();
   const Volume v = clrender::read_nifti(path);
@@ -215,10 +220,7 @@ TEST(Nifti, WarnsOnceAndKeepsVoxelSizesForARotatedSform) {
   const std::string path = dir.file("rot.nii");
   NiftiPtr n = new_nifti(DT_UINT8, pattern_values<std::uint8_t>());
   n->sform_code = NIFTI_XFORM_ALIGNED_ANAT;
-  const float c = 0.6f, s = 0.8f;
-  const float m[3][4] = {{c, -s, 0, 0}, {s, c, 0, 0}, {0, 0, 2, 0}};
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 4; ++k) n->sto_xyz.m[r][k] = m[r][k];
+  set_sform(n.get(), {{{0.6f, -0.8f, 0, 0}, {0.8f, 0.6f, 0, 0}, {0, 0, 2, 0}}});
   write_nifti(n.get(), path);
   testing::internal::CaptureStderr();
   const Volume v = clrender::read_nifti(path);
