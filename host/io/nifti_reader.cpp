@@ -231,7 +231,7 @@ Volume read_nifti(const std::string& path) {
   const io::GridPlacement placement = placement_of(path, *n, raw_pixdim, &field);
 
   const std::uint64_t need = dims[0] * dims[1] * dims[2] * io::sample_size(type);
-  const bool gz = nifti_is_gzfile(n->iname) != 0;
+  const bool gz = n->iname && nifti_is_gzfile(n->iname) != 0;
   if (n->iname) check_data_size(path, n->iname, std::uint64_t(std::max(n->iname_offset, 0)), need);
   if (nifti_image_load(n.get()) != 0 || !n->data) {
     io::fail(path, gz ? "cannot read gzip data: truncated or corrupt"
