@@ -34,6 +34,7 @@ endif()
 add_subdirectory(kernels)
 add_subdirectory(host)
 add_subdirectory(tools)
+include(cmake/install.cmake)
 
 if(CLRENDER_BUILD_TESTS)
   enable_testing()

@@ -9,8 +9,9 @@ target_include_directories(clrender
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/kernels ${TEEM_INCLUDE_DIR})
 target_compile_definitions(clrender PRIVATE
-  CLRENDER_SOURCE_KERNEL_DIR="${PROJECT_SOURCE_DIR}/kernels")
+  CLRENDER_SOURCE_KERNEL_DIR="${PROJECT_SOURCE_DIR}/kernels"
+  CLRENDER_VERSION="${PROJECT_VERSION}")
 target_link_libraries(clrender
   PUBLIC glm::glm
-  PRIVATE OpenCL::OpenCL PkgConfig::OIIO nlohmann_json::nlohmann_json
+  PRIVATE OpenCL::OpenCL PkgConfig::OIIO $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
           ${TEEM_LIBRARY} ZLIB::ZLIB)

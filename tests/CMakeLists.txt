@@ -24,4 +24,21 @@ foreach(suite unit kernel render)
 endforeach()
 # The image tests read files back with OpenImageIO; the NRRD tests write with teem.
 target_link_libraries(clrender_unit_tests PRIVATE PkgConfig::OIIO ${TEEM_LIBRARY})
+target_compile_definitions(clrender_unit_tests PRIVATE CLRENDER_VERSION="${PROJECT_VERSION}")
 target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
+# The CLI tests read images and their metadata back with OpenImageIO.
+target_link_libraries(clrender_render_tests PRIVATE PkgConfig::OIIO)
+
+# The installable library (cmake/install.cmake): the public headers stand
+# alone, and an installed package builds and runs examples/minimal.
+add_test(NAME package.public_headers_stand_alone
+         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER}
+                 -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include
+                 "-DGLM_DIRS=$<TARGET_PROPERTY:glm::glm,INTERFACE_INCLUDE_DIRECTORIES>"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_public_headers.cmake)
+add_test(NAME package.install_and_build_example
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_install_test
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_build_example.cmake)
+set_tests_properties(package.install_and_build_example PROPERTIES TIMEOUT 600)

@@ -149,11 +149,8 @@ void validate(const std::string& path, const Image& image,
   }
 }
 
-}  // namespace
-
-void check_image_path(const std::string& path) {
-  if (path.empty()) throw InputError("output image: empty file name");
-  format_of(path);
+// The target is not a folder and its folder exists and is writable.
+void check_output_folder(const std::string& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory");
   fs::path folder = fs::path(path).parent_path();
@@ -172,8 +169,51 @@ void check_image_path(const std::string& path) {
   }
 }
 
+// A temporary file beside `target`, removed on every way out but commit(),
+// exceptions included.
+class TemporaryFile {
+ public:
+  explicit TemporaryFile(const std::string& target)
+      : target_(target), path_(temporary_path_for(target_)) {}
+  ~TemporaryFile() {
+    std::error_code ignored;
+    if (!committed_) fs::remove(path_, ignored);
+  }
+  TemporaryFile(const TemporaryFile&) = delete;
+  TemporaryFile& operator=(const TemporaryFile&) = delete;
+
+  std::string path() const { return path_.string(); }
+  [[noreturn]] void fail(const std::string& why) const {
+    throw InputError(target_.string() + ": cannot write image: " + one_line(why));
+  }
+  void commit() {
+    std::error_code ec;
+    fs::rename(path_, target_, ec);
+    if (ec) fail("renaming '" + path_.string() + "' onto it failed: " + ec.message());
+    committed_ = true;
+  }
+
+ private:
+  fs::path target_, path_;
+  bool committed_ = false;
+};
+
+void set_metadata(OIIO::ImageSpec& spec, const ImageMetadata& metadata) {
+  spec.attribute("Software", "clrender " CLRENDER_VERSION);
+  if (!metadata.description.empty()) spec.attribute("ImageDescription", metadata.description);
+  if (!metadata.scene.empty()) spec.attribute("clrender:scene", metadata.scene);
+}
+
+}  // namespace
+
+void check_image_path(const std::string& path) {
+  if (path.empty()) throw InputError("output image: empty file name");
+  format_of(path);
+  check_output_folder(path);
+}
+
 void write_image(const std::string& path, const Image& image,
-                 const std::optional<glm::dvec4>& background) {
+                 const std::optional<glm::dvec4>& background, const ImageMetadata& metadata) {
   // All checks come before the first byte is written.
   check_image_path(path);
   const Format format = format_of(path);
@@ -181,7 +221,6 @@ void write_image(const std::string& path, const Image& image,
 
   OIIO::ImageSpec spec;
   std::vector<std::uint8_t> bytes;
-  std::vector<float> floats;
   const void* pixels = nullptr;
   if (format == Format::kPng) {
     spec = OIIO::ImageSpec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
@@ -201,39 +240,103 @@ void write_image(const std::string& path, const Image& image,
     if (format == Format::kExr) spec.attribute("compression", "zip");
   }
   spec.alpha_channel = 3;
-  spec.attribute("Software", "clrender");
+  set_metadata(spec, metadata);
 
-  const fs::path target(path);
-  const fs::path temporary = temporary_path_for(target);
-  // Removes the temporary on every way out but success, exceptions included.
-  struct TemporaryGuard {
-    const fs::path& file;
-    bool keep = false;
-    ~TemporaryGuard() {
-      std::error_code ignored;
-      if (!keep) fs::remove(file, ignored);
-    }
-  } guard{temporary};
-  auto fail = [&](const std::string& why) {
-    throw InputError(path + ": cannot write image: " + one_line(why));
-  };
-
+  TemporaryFile temporary(path);
   {
-    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(temporary.string());
-    if (!out) fail(OIIO::geterror());
-    if (!out->open(temporary.string(), spec)) fail(out->geterror());
+    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(temporary.path());
+    if (!out) temporary.fail(OIIO::geterror());
+    if (!out->open(temporary.path(), spec)) temporary.fail(out->geterror());
     if (!out->write_image(spec.format, pixels)) {
       const std::string why = out->geterror();
       out->close();
-      fail(why);
+      temporary.fail(why);
     }
-    if (!out->close()) fail(out->geterror());
+    if (!out->close()) temporary.fail(out->geterror());
   }
+  temporary.commit();
+}
 
-  std::error_code ec;
-  fs::rename(temporary, target, ec);
-  if (ec) fail("renaming '" + temporary.string() + "' onto it failed: " + ec.message());
-  guard.keep = true;
+namespace detail {
+struct AnimationWriterImpl {
+  AnimationWriterImpl(const std::string& path, double fps, const std::optional<glm::dvec4>& bg)
+      : target(path), background(bg.value_or(glm::dvec4(0.0, 0.0, 0.0, 1.0))), temporary(path) {
+    // GIF stores the delay in hundredths of a second.
+    const int delay = std::max(1, int(std::lround(100.0 / fps)));
+    frame_rate[0] = 100;
+    frame_rate[1] = delay;
+  }
+  std::string target;
+  glm::dvec4 background;
+  TemporaryFile temporary;
+  std::unique_ptr<OIIO::ImageOutput> out;
+  OIIO::ImageSpec spec;
+  int frame_rate[2];
+  bool finished = false;
+};
+}  // namespace detail
+
+bool AnimationWriter::supported() {
+  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create("probe.gif");
+  return out && out->supports("appendsubimage");
+}
+
+AnimationWriter::AnimationWriter(const std::string& path, double fps,
+                                 const std::optional<glm::dvec4>& background) {
+  if (lower_extension(path) != ".gif") {
+    throw InputError(path + ": an animation is written as .gif");
+  }
+  if (!(fps > 0.0 && fps <= 100.0)) {
+    throw InputError(path + ": frame rate " + std::to_string(fps) + " is outside (0, 100]");
+  }
+  if (!supported()) {
+    throw InputError(path + ": this OpenImageIO cannot write animated GIFs");
+  }
+  check_output_folder(path);
+  validate(path, Image(1, 1), background);
+  impl_ = std::make_unique<detail::AnimationWriterImpl>(path, fps, background);
+}
+
+AnimationWriter::~AnimationWriter() {
+  if (impl_ && impl_->out && !impl_->finished) impl_->out->close();  // the temporary goes
+}
+AnimationWriter::AnimationWriter(AnimationWriter&&) noexcept = default;
+AnimationWriter& AnimationWriter::operator=(AnimationWriter&&) noexcept = default;
+
+void AnimationWriter::add_frame(const Image& image) {
+  detail::AnimationWriterImpl& a = *impl_;
+  if (a.finished) throw InputError(a.target + ": frame added after finish()");
+  validate(a.target, image, std::nullopt);
+  const bool first = !a.out;
+  if (first) {
+    a.out = OIIO::ImageOutput::create(a.temporary.path());
+    if (!a.out) a.temporary.fail(OIIO::geterror());
+    a.spec = OIIO::ImageSpec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+    a.spec.attribute("FramesPerSecond", OIIO::TypeRational, a.frame_rate);
+    a.spec.attribute("oiio:LoopCount", 0);  // forever
+    a.spec.attribute("oiio:ColorSpace", "sRGB");
+    a.spec.alpha_channel = 3;
+  } else if (image.width != a.spec.width || image.height != a.spec.height) {
+    throw InputError(a.target + ": frame is " + std::to_string(image.width) + "x" +
+                     std::to_string(image.height) + ", the first was " +
+                     std::to_string(a.spec.width) + "x" + std::to_string(a.spec.height));
+  }
+  const std::vector<std::uint8_t> bytes = to_png_pixels(image, a.background);
+  if (!a.out->open(a.temporary.path(), a.spec,
+                   first ? OIIO::ImageOutput::Create : OIIO::ImageOutput::AppendSubimage) ||
+      !a.out->write_image(OIIO::TypeDesc::UINT8, bytes.data())) {
+    a.temporary.fail(a.out->geterror());
+  }
+}
+
+void AnimationWriter::finish() {
+  detail::AnimationWriterImpl& a = *impl_;
+  if (!a.out) throw InputError(a.target + ": an animation needs at least one frame");
+  if (!a.finished) {
+    a.finished = true;
+    if (!a.out->close()) a.temporary.fail(a.out->geterror());
+    a.temporary.commit();
+  }
 }
 
 }  // namespace clrender

@@ -1,9 +1,11 @@
 // The clrender command: bad input gets one clear line and a non-zero exit,
 // and never leaves an output file behind.
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -239,4 +241,169 @@ TEST_F(Cli, SliceView) {
   expect_one_line_error(run_cli("--slice w:0.5 -o " + out("x.png")), "AXIS");
   expect_one_line_error(run_cli("--slice z:2 -o " + out("x.png")), "position");
   EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+// Scene files, image metadata and turntables (issue 8, items 4 to 6).
+namespace {
+
+struct Stored {
+  std::vector<float> pixels;  // as stored: floats for EXR/TIFF, bytes / 255 for PNG
+  std::string description;    // ImageDescription
+  int subimages = 0;
+};
+
+Stored read_stored(const std::string& path) {
+  Stored s;
+  auto in = OIIO::ImageInput::open(path);
+  EXPECT_TRUE(in) << path << ": " << OIIO::geterror();
+  if (!in) return s;
+  const OIIO::ImageSpec spec = in->spec();
+  s.description = spec.get_string_attribute("ImageDescription");
+  s.pixels.resize(std::size_t(spec.width) * spec.height * spec.nchannels);
+  EXPECT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, s.pixels.data()));
+  while (in->seek_subimage(s.subimages, 0)) ++s.subimages;
+  return s;
+}
+
+// Runs the command in `dir`, so relative paths are relative to it.
+int run_in(const fs::path& dir, const std::string& args) {
+  const std::string cmd =
+      "cd '" + dir.string() + "' && " + CLRENDER_CLI_PATH + " " + args + " >/dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+TEST_F(Cli, SavedSceneReproducesTheRenderExactlyFromAnotherFolder) {
+  fs::create_directories(dir_ / "data");
+  fs::create_directories(dir_ / "scenes");
+  std::ofstream(dir_ / "data/tf.json")
+      << R"({"colors": [[0, 0.2, 0.4, 1], [1, 1, 0.5, 0]], "attenuation": [[0, 0], [0.6, 3], [1, 0]]})";
+  // Paths relative to the working directory, the scene saved elsewhere.
+  ASSERT_EQ(run_in(dir_,
+                   "--volume builtin:hydrogen:20 --tf data/tf.json --iso 0.3:0.4:#33ff66 "
+                   "--shading phong --light 0.2,0.5,1:0.8 --azimuth 37.25 --elevation -12.5 "
+                   "--step 0.37 --size 20x16 --save-scene scenes/saved.json -o a.exr"),
+            0);
+  const nlohmann::json saved = nlohmann::json::parse(slurp(out("scenes/saved.json")));
+  EXPECT_EQ(saved.at("tf"), "../data/tf.json");  // relative to the scene file
+  for (const char* key : {"volume", "tf", "iso", "light", "azimuth", "size", "output", "shading"}) {
+    EXPECT_TRUE(saved.contains(key)) << key;
+  }
+  // From another working directory, the scene alone.
+  ASSERT_EQ(run_in(fs::temp_directory_path(),
+                   "--scene " + out("scenes/saved.json") + " -o " + out("b.exr")),
+            0);
+  const Stored a = read_stored(out("a.exr")), b = read_stored(out("b.exr"));
+  ASSERT_FALSE(a.pixels.empty());
+  EXPECT_EQ(a.pixels, b.pixels);  // bit-identical floats
+  EXPECT_GT(*std::max_element(a.pixels.begin(), a.pixels.end()), 0.05f);
+
+  // The same transfer function inline makes the scene one self-contained file.
+  nlohmann::json inline_scene = saved;
+  inline_scene["tf"] = nlohmann::json::parse(slurp(out("data/tf.json")));
+  std::ofstream(out("inline.json")) << inline_scene.dump(2);
+  ASSERT_EQ(run_cli("--scene " + out("inline.json") + " -o " + out("c.exr")).exit_code, 0);
+  EXPECT_EQ(read_stored(out("c.exr")).pixels, a.pixels);
+  // ...and --save-scene writes it back inline.
+  ASSERT_EQ(run_cli("--scene " + out("inline.json") + " --save-scene " + out("again.json") +
+                    " -o " + out("d.exr"))
+                .exit_code,
+            0);
+  EXPECT_TRUE(nlohmann::json::parse(slurp(out("again.json"))).at("tf").is_object());
+}
+
+TEST_F(Cli, ImageMetadataHoldsTheSceneThatRendersItAgain) {
+  for (const char* name : {"m.png", "m.tif"}) {
+    ASSERT_EQ(run_cli("--volume builtin:sphere:16 --iso 0.5:0.6:#ff8800 --azimuth 20 --size 16x12 "
+                      "-o " +
+                      out(name))
+                  .exit_code,
+              0);
+    const Stored m = read_stored(out(name));
+    const nlohmann::json scene = nlohmann::json::parse(m.description);
+    EXPECT_EQ(scene.at("volume"), "builtin:sphere:16");
+    EXPECT_EQ(scene.at("azimuth"), 20);
+    EXPECT_FALSE(scene.contains("output"));  // the file's own name is not a setting
+    std::ofstream(out("from_metadata.json")) << m.description;
+    const std::string again = std::string("again") + fs::path(name).extension().string();
+    ASSERT_EQ(run_cli("--scene " + out("from_metadata.json") + " -o " + out(again)).exit_code, 0);
+    EXPECT_EQ(read_stored(out(again)).pixels, m.pixels) << name;
+  }
+}
+
+TEST_F(Cli, TurntableWritesNumberedFramesAndAnAnimatedGif) {
+  const std::string common = "--volume builtin:coulomb:24 --size 32x32 --azimuth 10 ";
+  const Result r = run_cli(common + "--turntable 4 -o " + out("t.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_EQ(r.stderr_text, "");  // not a terminal: no progress bar
+  std::vector<Stored> frames;
+  for (int i = 0; i < 4; ++i) {
+    const std::string name = out("t_000" + std::to_string(i) + ".png");
+    ASSERT_TRUE(fs::exists(name)) << name;
+    frames.push_back(read_stored(name));
+    const nlohmann::json scene = nlohmann::json::parse(frames.back().description);
+    EXPECT_EQ(scene.at("azimuth"), 10 + 90 * i);
+    EXPECT_FALSE(scene.contains("turntable"));
+  }
+  EXPECT_FALSE(fs::exists(out("t_0004.png")));
+  EXPECT_NE(frames[0].pixels, frames[1].pixels);
+  // Frame 1 is the render 90 degrees on.
+  ASSERT_EQ(run_cli("--volume builtin:coulomb:24 --size 32x32 --azimuth 100 -o " + out("p.png"))
+                .exit_code,
+            0);
+  EXPECT_EQ(read_stored(out("p.png")).pixels, frames[1].pixels);
+  EXPECT_EQ(read_stored(out("t.gif")).subimages, 4);
+
+  // -o NAME.gif: the animation alone.
+  ASSERT_EQ(run_cli(common + "--turntable 3 --fps 5 -o " + out("spin.gif")).exit_code, 0);
+  EXPECT_EQ(read_stored(out("spin.gif")).subimages, 3);
+  EXPECT_FALSE(fs::exists(out("spin_0000.gif")));
+}
+
+TEST_F(Cli, TurntableTurnsAnExplicitEyeAboutTheUpAxis) {
+  ASSERT_EQ(run_cli("--volume builtin:ramp:8 --iso 0.5:0.5:#ffffff --size 12x12 --eye 3,1,0 "
+                    "--look-at 0,1,0 --turntable 4 -o " +
+                    out("e.exr"))
+                .exit_code,
+            0);
+  const Stored half = read_stored(out("e_0002.exr"));
+  const nlohmann::json eye = nlohmann::json::parse(half.description).at("eye");
+  EXPECT_NEAR(eye[0].get<double>(), -3.0, 1e-12);
+  EXPECT_NEAR(eye[1].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(eye[2].get<double>(), 0.0, 1e-12);
+  // The frame's recorded scene renders it again exactly.
+  std::ofstream(out("frame2.json")) << half.description;
+  ASSERT_EQ(run_cli("--scene " + out("frame2.json") + " -o " + out("f.exr")).exit_code, 0);
+  EXPECT_EQ(read_stored(out("f.exr")).pixels, half.pixels);
+}
+
+TEST_F(Cli, TurntableProgressOnlyOnATerminal) {
+  if (std::system("command -v script >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "util-linux 'script' (for a pseudo-terminal) is not installed";
+  }
+  // `script` runs the command on a pseudo-terminal and copies what it prints.
+  const auto on_terminal = [&](const std::string& extra) {
+    const std::string log = out("tty.txt");
+    const std::string cmd = "script -qec \"" + std::string(CLRENDER_CLI_PATH) +
+                            " --volume builtin:ramp:8 --size 8x8 --turntable 3 " + extra + " -o " +
+                            out("q.png") + "\" /dev/null > " + log + " 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    return slurp(log);
+  };
+  const std::string shown = on_terminal("");
+  EXPECT_NE(shown.find("3/3"), std::string::npos) << shown;
+  const std::string quiet = on_terminal("--quiet");
+  EXPECT_EQ(quiet.find("turntable"), std::string::npos) << quiet;
+}
+
+TEST_F(Cli, BadTurntables) {
+  expect_one_line_error(run_cli("--turntable 4 --frames 2 -o " + out("x.png")), "--turntable");
+  expect_one_line_error(run_cli("--turntable 4 --slice z -o " + out("x.png")), "--turntable");
+  expect_one_line_error(run_cli("--turntable -2 -o " + out("x.png")), "turntable");
+  expect_one_line_error(run_cli("--turntable 2 --fps 0 --size 8x8 -o " + out("x.png")),
+                        "frame rate");
+  expect_one_line_error(run_cli("--turntable 2 --size 8x8 -o " + out("no/dir/x.png")), "x_0000");
+  EXPECT_TRUE(fs::is_empty(dir_));
 }

@@ -130,7 +130,7 @@ TEST_F(ImageIo, WritesPngAsStraightAlphaSrgb) {
   ASSERT_EQ(r.spec.height, 2);
   ASSERT_EQ(r.spec.nchannels, 4);
   EXPECT_EQ(r.spec.format, OIIO::TypeDesc::UINT8);
-  EXPECT_EQ(r.spec.get_string_attribute("Software"), "clrender");
+  EXPECT_EQ(std::string(r.spec.get_string_attribute("Software")), "clrender " CLRENDER_VERSION);
   // sRGB(0.5) = 0.7354 -> 188; sRGB(0.2) = 0.4845 -> 124; 0.001 is on the
   // linear segment: 12.92 * 0.001 * 255 = 3.29 -> 3.
   const std::vector<std::uint8_t> expected = {188, 124, 3,   255,  // (0, 0)
@@ -155,7 +155,7 @@ TEST_F(ImageIo, WritesExrFloatsExactly) {
   EXPECT_EQ(r.spec.format, OIIO::TypeDesc::FLOAT);  // not half
   EXPECT_EQ(r.spec.channelnames, (std::vector<std::string>{"R", "G", "B", "A"}));
   EXPECT_EQ(r.spec.alpha_channel, 3);
-  EXPECT_EQ(r.spec.get_string_attribute("Software"), "clrender");
+  EXPECT_EQ(std::string(r.spec.get_string_attribute("Software")), "clrender " CLRENDER_VERSION);
   EXPECT_EQ(r.floats, values);  // bit-exact: premultiplied linear, unchanged
 }
 
@@ -313,6 +313,76 @@ TEST_F(ImageIo, CheckImagePathRejectsReadOnlyFolder) {
   EXPECT_THROW(write_image(out, known_image()), InputError);
   fs::permissions(dir_ / "locked", fs::perms::owner_all);
   EXPECT_TRUE(fs::is_empty(dir_ / "locked"));
+}
+
+// Metadata: read back with OpenImageIO, as any other tool would see it.
+TEST_F(ImageIo, RecordsMetadataInEveryFormatThatHasRoom) {
+  const ImageMetadata metadata{R"({"volume":"builtin:ramp","azimuth":30})",
+                               R"({"volume":"builtin:ramp"})"};
+  for (const char* name : {"m.png", "m.exr", "m.tif"}) {
+    write_image(file(name), known_image(), std::nullopt, metadata);
+    auto in = OIIO::ImageInput::open(file(name));
+    ASSERT_TRUE(in) << OIIO::geterror();
+    const OIIO::ImageSpec& spec = in->spec();
+    EXPECT_EQ(spec.get_string_attribute("ImageDescription"), metadata.description) << name;
+    EXPECT_EQ(std::string(spec.get_string_attribute("Software")), "clrender " CLRENDER_VERSION)
+        << name;
+    // TIFF has no tag for free-form attributes; it keeps the description.
+    const std::string scene = spec.get_string_attribute("clrender:scene");
+    EXPECT_EQ(scene, std::string(name) == "m.tif" ? "" : metadata.scene) << name;
+  }
+}
+
+// Frames of distinct opaque colours, each read back from its own subimage.
+TEST_F(ImageIo, WritesAnAnimatedGifFrameByFrame) {
+  ASSERT_TRUE(AnimationWriter::supported());
+  const float levels[3] = {0.0f, 0.2158605f, 1.0f};  // linear; sRGB bytes 0, 128, 255
+  const std::uint8_t bytes[3] = {0, 128, 255};
+  {
+    AnimationWriter gif(file("a.gif"), 10.0);
+    for (int f = 0; f < 3; ++f) {
+      Image image(3, 2);
+      for (int y = 0; y < 2; ++y) {
+        for (int x = 0; x < 3; ++x) set(image, x, y, levels[f], levels[(f + 1) % 3], 0.0f, 1.0f);
+      }
+      gif.add_frame(image);
+    }
+    EXPECT_TRUE(listing().size() == 1 && listing()[0] != "a.gif");  // only the temporary
+    gif.finish();
+  }
+  EXPECT_EQ(listing(), std::vector<std::string>{"a.gif"});
+  auto in = OIIO::ImageInput::open(file("a.gif"));
+  ASSERT_TRUE(in) << OIIO::geterror();
+  int frames = 0;
+  for (; in->seek_subimage(frames, 0); ++frames) {
+    const OIIO::ImageSpec& spec = in->spec();
+    ASSERT_EQ(spec.width, 3);
+    ASSERT_EQ(spec.height, 2);
+    const OIIO::ParamValue* rate = spec.find_attribute("FramesPerSecond", OIIO::TypeRational);
+    ASSERT_NE(rate, nullptr);
+    EXPECT_EQ(rate->get<int>(0), 100);  // GIF delays are in hundredths of a second
+    EXPECT_EQ(rate->get<int>(1), 10);
+    std::vector<std::uint8_t> px(std::size_t(spec.width) * spec.height * spec.nchannels);
+    ASSERT_TRUE(in->read_image(frames, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, px.data()));
+    // GIF quantises to a palette; two colours per frame survive exactly.
+    EXPECT_EQ(px[0], bytes[frames]) << "frame " << frames;
+    EXPECT_EQ(px[1], bytes[(frames + 1) % 3]) << "frame " << frames;
+    EXPECT_EQ(px[2], 0);
+  }
+  EXPECT_EQ(frames, 3);
+}
+
+TEST_F(ImageIo, AnimationWriterRejectsBadInputAndLeavesNothingUnfinished) {
+  EXPECT_THROW(AnimationWriter(file("a.png"), 10.0), InputError);
+  EXPECT_THROW(AnimationWriter(file("a.gif"), 0.0), InputError);
+  EXPECT_THROW(AnimationWriter(file("nowhere/a.gif"), 10.0), InputError);
+  {
+    AnimationWriter gif(file("b.gif"), 10.0);
+    EXPECT_THROW(gif.finish(), InputError);  // no frame yet
+    gif.add_frame(Image(4, 4));
+    EXPECT_THROW(gif.add_frame(Image(4, 5)), InputError);
+  }  // destroyed unfinished
+  EXPECT_TRUE(listing().empty());
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 // clrender: render a volume with the scale-invariant or the standard volume
 // rendering integral. `clrender --help` lists the flags.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -11,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <glm/geometric.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -56,6 +59,10 @@ struct Options {
   std::string title;
   std::string slice;
   int isolines = 16;
+  int turntable = 0;
+  double fps = 10.0;
+  bool quiet = false;
+  nlohmann::json scene;  // this render's scene (absolute paths), kept in the image's metadata
 };
 
 constexpr int kDefaultBuiltinGrid = 128;
@@ -207,6 +214,82 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// The scene as image metadata: ImageDescription (every format with room for
+// text, TIFF included) and clrender:scene hold the same compact JSON, which
+// `clrender --scene` renders again.
+ImageMetadata metadata_for(const nlohmann::json& scene) {
+  const std::string text = scene.dump();
+  return {text, text};
+}
+
+// Frame i of n of a turntable: the camera turned by 360 i / n degrees about
+// the up axis (an orbit camera's azimuth; an explicit eye around its look-at
+// point, Rodrigues' rotation). `scene` records the frame's camera.
+Camera turntable_camera(const Camera& camera, int i, int n, nlohmann::json& scene) {
+  Camera frame = camera;
+  const double degrees = 360.0 * i / n;
+  if (!camera.explicit_eye) {
+    frame.azimuth_deg = camera.azimuth_deg + degrees;
+    scene["azimuth"] = frame.azimuth_deg;
+    return frame;
+  }
+  const double t = degrees * M_PI / 180.0;
+  const glm::dvec3 k = glm::normalize(camera.up), v = camera.eye - camera.look_at;
+  frame.eye = camera.look_at + v * std::cos(t) + glm::cross(k, v) * std::sin(t) +
+              k * glm::dot(k, v) * (1.0 - std::cos(t));
+  scene["eye"] = {frame.eye.x, frame.eye.y, frame.eye.z};
+  return frame;
+}
+
+// out.png, frame 7 of 36 -> out_0007.png (more digits past 10000 frames).
+std::string numbered_path(const std::string& output, int i, int n) {
+  const std::filesystem::path p(output);
+  const std::size_t digits = std::max<std::size_t>(4, std::to_string(n - 1).size());
+  std::string number = std::to_string(i);
+  number = "_" + std::string(digits - number.size(), '0') + number;
+  return (p.parent_path() / (p.stem().string() + number + p.extension().string())).string();
+}
+
+void show_progress(int done, int total) {
+  constexpr int kWidth = 30;
+  const int filled = done * kWidth / total;
+  std::fprintf(stderr, "\rturntable [%s%s] %d/%d", std::string(filled, '#').c_str(),
+               std::string(kWidth - filled, '.').c_str(), done, total);
+  if (done == total) std::fputc('\n', stderr);
+  std::fflush(stderr);
+}
+
+// --turntable N: numbered frames in the format of -o, and beside them an
+// animated GIF where OpenImageIO writes one (-o NAME.gif: the GIF alone).
+// Everything is checked before the first frame is rendered.
+void render_turntable(Renderer& renderer, const Camera& camera, const RenderSettings& settings,
+                      const Options& o, const std::optional<glm::dvec4>& background) {
+  std::filesystem::path gif_path(o.output);
+  std::string extension = gif_path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), ::tolower);
+  const bool gif_only = extension == ".gif";
+  if (!gif_only) check_image_path(numbered_path(o.output, 0, o.turntable));
+  std::optional<AnimationWriter> gif;
+  if (gif_only || AnimationWriter::supported()) {
+    gif.emplace(gif_path.replace_extension(".gif").string(), o.fps, background);
+  } else if (!o.quiet) {
+    std::cerr << "clrender: this OpenImageIO writes no animated GIF; numbered frames only\n";
+  }
+  const bool progress = !o.quiet && ::isatty(STDERR_FILENO);
+  for (int i = 0; i < o.turntable; ++i) {
+    nlohmann::json scene = o.scene;
+    scene.erase("turntable");
+    scene.erase("fps");
+    const Image image = renderer.render(turntable_camera(camera, i, o.turntable, scene), settings);
+    if (!gif_only) {
+      write_image(numbered_path(o.output, i, o.turntable), image, background, metadata_for(scene));
+    }
+    if (gif) gif->add_frame(image);
+    if (progress) show_progress(i + 1, o.turntable);
+  }
+  if (gif) gif->finish();
+}
+
 int run(const Options& o) {
   if (o.list_devices) {
     const auto devices = list_devices();
@@ -265,7 +348,10 @@ int run(const Options& o) {
   Volume volume = load_volume(o.volume);
   if (o.spacing_scale != 1.0) volume = volume.scaled(o.spacing_scale);
   TransferFunction tf = default_transfer_function(volume, o.isos.empty());
-  if (!o.tf_path.empty()) tf = read_transfer_function(o.tf_path);
+  if (!o.tf_path.empty()) {
+    tf = cli::is_inline(o.tf_path) ? parse_transfer_function(o.tf_path, "tf (inline)")
+                                   : read_transfer_function(o.tf_path);
+  }
   if (!o.isos.empty()) {
     // --iso adds to the file's isosurfaces; without --tf only they render.
     std::vector<Isosurface> all = o.tf_path.empty() ? std::vector<Isosurface>{} : tf.isosurfaces();
@@ -274,17 +360,22 @@ int run(const Options& o) {
   }
   // Timing runs write an image only when asked to.
   const bool write_output = o.frames == 0 || o.output_given;
-  if (write_output) check_image_path(o.output);
+  if (o.turntable > 0 && (o.frames > 0 || !o.slice.empty())) {
+    throw InputError("--turntable: cannot be combined with --frames or --slice");
+  }
+  if (write_output && o.turntable == 0) check_image_path(o.output);
 
   if (!o.slice.empty()) {
     // A slice view with isolines, drawn on the CPU; no device needed.
     SliceSettings ss;
     const auto colon = o.slice.find(':');
     const std::string axis = o.slice.substr(0, colon);
-    const std::optional<double> pos =
-        colon == std::string::npos ? std::optional<double>(0.5) : to_number(o.slice.substr(colon + 1));
+    const std::optional<double> pos = colon == std::string::npos
+                                          ? std::optional<double>(0.5)
+                                          : to_number(o.slice.substr(colon + 1));
     if ((axis != "x" && axis != "y" && axis != "z") || !pos) {
-      throw InputError("--slice: '" + o.slice + "' is not AXIS[:POSITION] (x, y or z; position in [0, 1])");
+      throw InputError("--slice: '" + o.slice +
+                       "' is not AXIS[:POSITION] (x, y or z; position in [0, 1])");
     }
     ss.axis = axis[0] - 'x';
     ss.position = *pos;
@@ -292,7 +383,7 @@ int run(const Options& o) {
     ss.width = settings.width;
     ss.height = settings.height;
     ss.field_evaluation = settings.field_evaluation;
-    write_image(o.output, render_slice(volume, tf, ss));
+    write_image(o.output, render_slice(volume, tf, ss), std::nullopt, metadata_for(o.scene));
     return 0;
   }
 
@@ -301,6 +392,10 @@ int run(const Options& o) {
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
 
+  if (o.turntable > 0) {
+    render_turntable(renderer, camera, settings, o, background);
+    return 0;
+  }
   Image image = renderer.render(camera, settings);  // also warms the program cache
   if (o.frames > 0) {
     std::vector<double> kernel_ms, wall_ms;
@@ -327,7 +422,7 @@ int run(const Options& o) {
                         {"volume", o.volume}};
     std::cout << j.dump() << std::endl;
   }
-  if (write_output) write_image(o.output, image, background);
+  if (write_output) write_image(o.output, image, background, metadata_for(o.scene));
   return 0;
 }
 
@@ -399,9 +494,16 @@ int main(int argc, char** argv) {
                             ->capture_default_str();
   app.add_option("--frames", o.frames, "render N timed frames and print a JSON line")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--turntable", o.turntable,
+                 "render N frames turning about the up axis (numbered files, and an animated "
+                 "GIF)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--fps", o.fps, "turntable GIF frame rate")->capture_default_str();
+  app.add_flag("--quiet", o.quiet, "no progress bar or notes")->configurable(false);
   const std::string scene = clrender::cli::find_scene_argument(argc, argv);
-  app.config_formatter(
-      std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(scene).parent_path()));
+  const auto config =
+      std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(scene).parent_path());
+  app.config_formatter(config);
   app.set_config("--scene", "", "read flags from a JSON scene file (flags given here override it)");
   app.allow_config_extras(CLI::config_extras_mode::error);  // a typo is an error
   std::string save_scene;
@@ -423,18 +525,21 @@ int main(int argc, char** argv) {
     std::cerr << "clrender: " << what << " (see --help)" << std::endl;
     return 2;
   }
-  if (!save_scene.empty()) {
-    // Every flag, defaults included, so the file alone reproduces the render.
-    std::ofstream out(save_scene);
-    out << app.config_to_str(true, false);
-    if (!out) {
-      std::cerr << "clrender: --save-scene: cannot write " << save_scene << std::endl;
-      return 1;
-    }
-  }
   o.output_given = output->count() > 0;
+  o.scene = nlohmann::json::parse(app.config_to_str(true, false));  // absolute paths
+  o.scene.erase("output");
   try {
-    return run(o);
+    const int status = run(o);
+    if (status == 0 && !save_scene.empty()) {
+      // Every flag, defaults included, so the file alone reproduces the
+      // render; written after it, so a failed render leaves no scene either.
+      const std::filesystem::path dir = std::filesystem::path(save_scene).parent_path();
+      config->set_write_dir(dir.empty() ? "." : dir);
+      std::ofstream out(save_scene);
+      out << app.config_to_str(true, false);
+      if (!out) throw InputError("--save-scene: cannot write " + save_scene);
+    }
+    return status;
   } catch (const std::exception& e) {
     std::string msg = e.what();
     std::cerr << "clrender: " << msg << std::endl;

@@ -8,7 +8,9 @@
 //    "shading": "transmissive", "light": ["0.3,0.4,1", "0.2,0.3,-1:0.9"],
 //    "eye": [3, 0, 0], "size": "512x512"}
 //
-// Relative file paths (volume, tf) are taken relative to the scene file.
+// Relative file paths (volume, tf) are taken relative to the scene file, and
+// written relative to it. "tf" may also hold a transfer function inline (a
+// JSON object), so one file carries the whole render. docs/scene_format.md.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <filesystem>
@@ -17,6 +19,13 @@
 #include <vector>
 
 namespace clrender::cli {
+
+/// Whether a --tf value is a transfer function written inline: JSON text
+/// (an object, or a list of objects such as a preset file holds).
+inline bool is_inline(const std::string& value) {
+  const auto first = value.find_first_not_of(" \t\r\n");
+  return first != std::string::npos && (value[first] == '{' || value[first] == '[');
+}
 
 class JsonSceneConfig : public CLI::Config {
  public:
@@ -35,7 +44,10 @@ class JsonSceneConfig : public CLI::Config {
     for (const auto& [key, value] : j.items()) {
       CLI::ConfigItem item;
       item.name = key;
-      if (value.is_array()) {
+      if (key == "tf" &&
+          (value.is_object() || (value.is_array() && !value.empty() && value[0].is_object()))) {
+        item.inputs.push_back(value.dump());  // inline; main.cpp parses it
+      } else if (value.is_array()) {
         for (const auto& v : value) item.inputs.push_back(scalar(key, v));
       } else {
         item.inputs.push_back(scalar(key, value));
@@ -48,6 +60,10 @@ class JsonSceneConfig : public CLI::Config {
     return items;
   }
 
+  /// Where the scene will be written: file paths are written relative to it.
+  /// Empty: absolute paths (for scenes kept in image metadata).
+  void set_write_dir(std::filesystem::path dir) { write_dir_ = std::move(dir); }
+
   std::string to_config(const CLI::App* app, bool default_also, bool, std::string) const override {
     nlohmann::ordered_json j = nlohmann::ordered_json::object();
     for (const CLI::Option* opt : app->get_options()) {
@@ -59,7 +75,9 @@ class JsonSceneConfig : public CLI::Config {
       }
       if (values.empty()) continue;
       const bool list = opt->get_expected_max() > 1 || opt->get_items_expected_max() > 1;
-      if (list || values.size() > 1) {
+      if ((name == "volume" || name == "tf") && values.size() == 1) {
+        j[name] = path_or_inline(values[0]);
+      } else if (list || values.size() > 1) {
         nlohmann::ordered_json a = nlohmann::ordered_json::array();
         for (const std::string& v : values) a.push_back(typed(v));
         j[name] = a;
@@ -104,12 +122,23 @@ class JsonSceneConfig : public CLI::Config {
   }
 
   std::string resolve(const std::string& path) const {
-    if (path.rfind("builtin:", 0) == 0 || path.empty()) return path;
+    if (path.rfind("builtin:", 0) == 0 || path.empty() || is_inline(path)) return path;
     const std::filesystem::path p(path);
     return p.is_absolute() ? path : (dir_ / p).lexically_normal().string();
   }
 
-  std::filesystem::path dir_;
+  // An inline transfer function stays JSON; a file path (relative to the
+  // working directory or absolute) becomes relative to the written scene.
+  nlohmann::ordered_json path_or_inline(const std::string& value) const {
+    if (is_inline(value)) return nlohmann::ordered_json::parse(value);
+    if (value.rfind("builtin:", 0) == 0 || value.empty()) return value;
+    const std::filesystem::path absolute = std::filesystem::absolute(value).lexically_normal();
+    if (write_dir_.empty()) return absolute.string();
+    return absolute.lexically_relative(std::filesystem::absolute(write_dir_).lexically_normal())
+        .string();
+  }
+
+  std::filesystem::path dir_, write_dir_;
 };
 
 /// The value of --scene on the command line ("--scene F" or "--scene=F"),
