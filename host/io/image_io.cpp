@@ -257,6 +257,14 @@ void write_image(const std::string& path, const Image& image,
   temporary.commit();
 }
 
+ImageMetadata read_image_metadata(const std::string& path) {
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
+  if (!in) throw InputError(path + ": cannot read image: " + one_line(OIIO::geterror()));
+  const OIIO::ImageSpec& spec = in->spec();
+  return {std::string(spec.get_string_attribute("ImageDescription")),
+          std::string(spec.get_string_attribute("clrender:scene"))};
+}
+
 namespace detail {
 struct AnimationWriterImpl {
   AnimationWriterImpl(const std::string& path, double fps, const std::optional<glm::dvec4>& bg)

@@ -47,6 +47,10 @@ void write_image(const std::string& path, const Image& image,
                  const std::optional<glm::dvec4>& background = std::nullopt,
                  const ImageMetadata& metadata = {});
 
+/// The metadata of an image file (any format OpenImageIO reads; fields it
+/// lacks are empty). Throws InputError when the file cannot be opened.
+ImageMetadata read_image_metadata(const std::string& path);
+
 namespace detail {
 struct AnimationWriterImpl;
 }

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <clrender/io.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -326,11 +327,17 @@ TEST_F(Cli, ImageMetadataHoldsTheSceneThatRendersItAgain) {
     EXPECT_EQ(scene.at("volume"), "builtin:sphere:16");
     EXPECT_EQ(scene.at("azimuth"), 20);
     EXPECT_FALSE(scene.contains("output"));  // the file's own name is not a setting
-    std::ofstream(out("from_metadata.json")) << m.description;
+    // --scene IMAGE reads the scene from the metadata.
     const std::string again = std::string("again") + fs::path(name).extension().string();
-    ASSERT_EQ(run_cli("--scene " + out("from_metadata.json") + " -o " + out(again)).exit_code, 0);
+    ASSERT_EQ(run_cli("--scene " + out(name) + " -o " + out(again)).exit_code, 0);
     EXPECT_EQ(read_stored(out(again)).pixels, m.pixels) << name;
   }
+  clrender::write_image(out("bare.png"), clrender::Image(2, 2));  // no scene recorded
+  expect_one_line_error(run_cli("--scene " + out("bare.png") + " -o " + out("x.png")),
+                        "records no clrender scene");
+  expect_one_line_error(run_cli("--scene " + out("missing.png") + " -o " + out("x.png")),
+                        "missing.png");
+  EXPECT_FALSE(fs::exists(out("x.png")));
 }
 
 TEST_F(Cli, TurntableWritesNumberedFramesAndAnAnimatedGif) {

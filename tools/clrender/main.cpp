@@ -62,7 +62,8 @@ struct Options {
   int turntable = 0;
   double fps = 10.0;
   bool quiet = false;
-  nlohmann::json scene;  // this render's scene (absolute paths), kept in the image's metadata
+  nlohmann::ordered_json
+      scene;  // this render's scene (absolute paths), kept in the image's metadata
 };
 
 constexpr int kDefaultBuiltinGrid = 128;
@@ -217,7 +218,7 @@ double median(std::vector<double> v) {
 // The scene as image metadata: ImageDescription (every format with room for
 // text, TIFF included) and clrender:scene hold the same compact JSON, which
 // `clrender --scene` renders again.
-ImageMetadata metadata_for(const nlohmann::json& scene) {
+ImageMetadata metadata_for(const nlohmann::ordered_json& scene) {
   const std::string text = scene.dump();
   return {text, text};
 }
@@ -225,7 +226,7 @@ ImageMetadata metadata_for(const nlohmann::json& scene) {
 // Frame i of n of a turntable: the camera turned by 360 i / n degrees about
 // the up axis (an orbit camera's azimuth; an explicit eye around its look-at
 // point, Rodrigues' rotation). `scene` records the frame's camera.
-Camera turntable_camera(const Camera& camera, int i, int n, nlohmann::json& scene) {
+Camera turntable_camera(const Camera& camera, int i, int n, nlohmann::ordered_json& scene) {
   Camera frame = camera;
   const double degrees = 360.0 * i / n;
   if (!camera.explicit_eye) {
@@ -239,6 +240,13 @@ Camera turntable_camera(const Camera& camera, int i, int n, nlohmann::json& scen
               k * glm::dot(k, v) * (1.0 - std::cos(t));
   scene["eye"] = {frame.eye.x, frame.eye.y, frame.eye.z};
   return frame;
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  return ext;
 }
 
 // out.png, frame 7 of 36 -> out_0007.png (more digits past 10000 frames).
@@ -265,9 +273,7 @@ void show_progress(int done, int total) {
 void render_turntable(Renderer& renderer, const Camera& camera, const RenderSettings& settings,
                       const Options& o, const std::optional<glm::dvec4>& background) {
   std::filesystem::path gif_path(o.output);
-  std::string extension = gif_path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(), ::tolower);
-  const bool gif_only = extension == ".gif";
+  const bool gif_only = lower_extension(o.output) == ".gif";
   if (!gif_only) check_image_path(numbered_path(o.output, 0, o.turntable));
   std::optional<AnimationWriter> gif;
   if (gif_only || AnimationWriter::supported()) {
@@ -277,7 +283,7 @@ void render_turntable(Renderer& renderer, const Camera& camera, const RenderSett
   }
   const bool progress = !o.quiet && ::isatty(STDERR_FILENO);
   for (int i = 0; i < o.turntable; ++i) {
-    nlohmann::json scene = o.scene;
+    nlohmann::ordered_json scene = o.scene;
     scene.erase("turntable");
     scene.erase("fps");
     const Image image = renderer.render(turntable_camera(camera, i, o.turntable, scene), settings);
@@ -288,6 +294,18 @@ void render_turntable(Renderer& renderer, const Camera& camera, const RenderSett
     if (progress) show_progress(i + 1, o.turntable);
   }
   if (gif) gif->finish();
+}
+
+// --scene IMAGE: the scene an image records in its metadata (clrender:scene,
+// else ImageDescription), so `clrender --scene old.png -o new.png` renders it
+// again.
+void use_scene_of_image(const std::string& scene, cli::JsonSceneConfig& config) {
+  const std::string ext = lower_extension(scene);
+  if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff") return;
+  const ImageMetadata metadata = read_image_metadata(scene);
+  std::string text = metadata.scene.empty() ? metadata.description : metadata.scene;
+  if (text.empty()) throw InputError(scene + ": the image records no clrender scene");
+  config.set_scene_text(text);
 }
 
 int run(const Options& o) {
@@ -435,7 +453,7 @@ int main(int argc, char** argv) {
                  "volume file (.nrrd, .nhdr) or builtin:NAME[:N] (" +
                      std::string("coulomb, marschner-lobb, hydrogen, sphere, ramp)"))
       ->capture_default_str();
-  app.add_option("--tf", o.tf_path, "transfer-function JSON file");
+  app.add_option("--tf", o.tf_path, "transfer-function JSON file (a scene may hold it inline)");
   app.add_option("--integral", o.integral, "scale-invariant | standard")->capture_default_str();
   app.add_option("--classification", o.classification, "preintegrated | post")
       ->capture_default_str();
@@ -490,8 +508,10 @@ int main(int argc, char** argv) {
                  "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)");
   app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit")
       ->configurable(false);
-  CLI::Option* output = app.add_option("-o,--output", o.output, "output image (.png, .exr, .tif)")
-                            ->capture_default_str();
+  CLI::Option* output =
+      app.add_option("-o,--output", o.output,
+                     "output image (.png, .exr, .tif; with --turntable also .gif)")
+          ->capture_default_str();
   app.add_option("--frames", o.frames, "render N timed frames and print a JSON line")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--turntable", o.turntable,
@@ -504,7 +524,15 @@ int main(int argc, char** argv) {
   const auto config =
       std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(scene).parent_path());
   app.config_formatter(config);
-  app.set_config("--scene", "", "read flags from a JSON scene file (flags given here override it)");
+  try {
+    use_scene_of_image(scene, *config);
+  } catch (const std::exception& e) {
+    std::cerr << "clrender: " << e.what() << std::endl;
+    return 2;
+  }
+  app.set_config("--scene", "",
+                 "read flags from a JSON scene file, or the scene an image records (flags given "
+                 "here override it)");
   app.allow_config_extras(CLI::config_extras_mode::error);  // a typo is an error
   std::string save_scene;
   app.add_option("--save-scene", save_scene, "write this render's flags as a JSON scene file")
@@ -526,7 +554,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   o.output_given = output->count() > 0;
-  o.scene = nlohmann::json::parse(app.config_to_str(true, false));  // absolute paths
+  o.scene = nlohmann::ordered_json::parse(app.config_to_str(true, false));  // absolute paths
   o.scene.erase("output");
   try {
     const int status = run(o);

@@ -32,10 +32,13 @@ class JsonSceneConfig : public CLI::Config {
   /// `scene_dir`: the folder of the scene file, for relative paths.
   explicit JsonSceneConfig(std::filesystem::path scene_dir) : dir_(std::move(scene_dir)) {}
 
+  /// Read this scene text instead of the file (a scene from image metadata).
+  void set_scene_text(std::string text) { text_ = std::move(text); }
+
   std::vector<CLI::ConfigItem> from_config(std::istream& in) const override {
     nlohmann::json j;
     try {
-      j = nlohmann::json::parse(in);
+      j = text_.empty() ? nlohmann::json::parse(in) : nlohmann::json::parse(text_);
     } catch (const nlohmann::json::exception& e) {
       throw CLI::ConversionError("scene file: invalid JSON: " + one_line(e.what()));
     }
@@ -139,6 +142,7 @@ class JsonSceneConfig : public CLI::Config {
   }
 
   std::filesystem::path dir_, write_dir_;
+  std::string text_;
 };
 
 /// The value of --scene on the command line ("--scene F" or "--scene=F"),
