@@ -40,5 +40,6 @@ add_test(NAME package.install_and_build_example
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
                  -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_install_test
+                 "-DLINK_FLAGS=$<$<BOOL:${CLRENDER_SANITIZE}>:-fsanitize=address,undefined>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_build_example.cmake)
 set_tests_properties(package.install_and_build_example PROPERTIES TIMEOUT 600)

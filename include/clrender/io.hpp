@@ -65,7 +65,7 @@ class AnimationWriter {
   static bool supported();
 
   /// Throws InputError when `path` does not end in .gif, its folder is not
-  /// writable, `fps` is not positive or the GIF writer is missing.
+  /// writable, `fps` is outside (0, 100] or the GIF writer is missing.
   AnimationWriter(const std::string& path, double fps,
                   const std::optional<glm::dvec4>& background = std::nullopt);
   ~AnimationWriter();

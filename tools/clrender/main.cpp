@@ -1,7 +1,5 @@
 // clrender: render a volume with the scale-invariant or the standard volume
 // rendering integral. `clrender --help` lists the flags.
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -13,7 +11,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <glm/geometric.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -21,6 +18,7 @@
 #include <vector>
 
 #include "scene_config.hpp"
+#include "turntable.hpp"
 
 using namespace clrender;
 
@@ -215,99 +213,6 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// The scene as image metadata: ImageDescription (every format with room for
-// text, TIFF included) and clrender:scene hold the same compact JSON, which
-// `clrender --scene` renders again.
-ImageMetadata metadata_for(const nlohmann::ordered_json& scene) {
-  const std::string text = scene.dump();
-  return {text, text};
-}
-
-// Frame i of n of a turntable: the camera turned by 360 i / n degrees about
-// the up axis (an orbit camera's azimuth; an explicit eye around its look-at
-// point, Rodrigues' rotation). `scene` records the frame's camera.
-Camera turntable_camera(const Camera& camera, int i, int n, nlohmann::ordered_json& scene) {
-  Camera frame = camera;
-  const double degrees = 360.0 * i / n;
-  if (!camera.explicit_eye) {
-    frame.azimuth_deg = camera.azimuth_deg + degrees;
-    scene["azimuth"] = frame.azimuth_deg;
-    return frame;
-  }
-  const double t = degrees * M_PI / 180.0;
-  const glm::dvec3 k = glm::normalize(camera.up), v = camera.eye - camera.look_at;
-  frame.eye = camera.look_at + v * std::cos(t) + glm::cross(k, v) * std::sin(t) +
-              k * glm::dot(k, v) * (1.0 - std::cos(t));
-  scene["eye"] = {frame.eye.x, frame.eye.y, frame.eye.z};
-  return frame;
-}
-
-std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  return ext;
-}
-
-// out.png, frame 7 of 36 -> out_0007.png (more digits past 10000 frames).
-std::string numbered_path(const std::string& output, int i, int n) {
-  const std::filesystem::path p(output);
-  const std::size_t digits = std::max<std::size_t>(4, std::to_string(n - 1).size());
-  std::string number = std::to_string(i);
-  number = "_" + std::string(digits - number.size(), '0') + number;
-  return (p.parent_path() / (p.stem().string() + number + p.extension().string())).string();
-}
-
-void show_progress(int done, int total) {
-  constexpr int kWidth = 30;
-  const int filled = done * kWidth / total;
-  std::fprintf(stderr, "\rturntable [%s%s] %d/%d", std::string(filled, '#').c_str(),
-               std::string(kWidth - filled, '.').c_str(), done, total);
-  if (done == total) std::fputc('\n', stderr);
-  std::fflush(stderr);
-}
-
-// --turntable N: numbered frames in the format of -o, and beside them an
-// animated GIF where OpenImageIO writes one (-o NAME.gif: the GIF alone).
-// Everything is checked before the first frame is rendered.
-void render_turntable(Renderer& renderer, const Camera& camera, const RenderSettings& settings,
-                      const Options& o, const std::optional<glm::dvec4>& background) {
-  std::filesystem::path gif_path(o.output);
-  const bool gif_only = lower_extension(o.output) == ".gif";
-  if (!gif_only) check_image_path(numbered_path(o.output, 0, o.turntable));
-  std::optional<AnimationWriter> gif;
-  if (gif_only || AnimationWriter::supported()) {
-    gif.emplace(gif_path.replace_extension(".gif").string(), o.fps, background);
-  } else if (!o.quiet) {
-    std::cerr << "clrender: this OpenImageIO writes no animated GIF; numbered frames only\n";
-  }
-  const bool progress = !o.quiet && ::isatty(STDERR_FILENO);
-  for (int i = 0; i < o.turntable; ++i) {
-    nlohmann::ordered_json scene = o.scene;
-    scene.erase("turntable");
-    scene.erase("fps");
-    const Image image = renderer.render(turntable_camera(camera, i, o.turntable, scene), settings);
-    if (!gif_only) {
-      write_image(numbered_path(o.output, i, o.turntable), image, background, metadata_for(scene));
-    }
-    if (gif) gif->add_frame(image);
-    if (progress) show_progress(i + 1, o.turntable);
-  }
-  if (gif) gif->finish();
-}
-
-// --scene IMAGE: the scene an image records in its metadata (clrender:scene,
-// else ImageDescription), so `clrender --scene old.png -o new.png` renders it
-// again.
-void use_scene_of_image(const std::string& scene, cli::JsonSceneConfig& config) {
-  const std::string ext = lower_extension(scene);
-  if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff") return;
-  const ImageMetadata metadata = read_image_metadata(scene);
-  std::string text = metadata.scene.empty() ? metadata.description : metadata.scene;
-  if (text.empty()) throw InputError(scene + ": the image records no clrender scene");
-  config.set_scene_text(text);
-}
-
 int run(const Options& o) {
   if (o.list_devices) {
     const auto devices = list_devices();
@@ -388,12 +293,10 @@ int run(const Options& o) {
     SliceSettings ss;
     const auto colon = o.slice.find(':');
     const std::string axis = o.slice.substr(0, colon);
-    const std::optional<double> pos = colon == std::string::npos
-                                          ? std::optional<double>(0.5)
-                                          : to_number(o.slice.substr(colon + 1));
+    const std::optional<double> pos =
+        colon == std::string::npos ? std::optional<double>(0.5) : to_number(o.slice.substr(colon + 1));
     if ((axis != "x" && axis != "y" && axis != "z") || !pos) {
-      throw InputError("--slice: '" + o.slice +
-                       "' is not AXIS[:POSITION] (x, y or z; position in [0, 1])");
+      throw InputError("--slice: '" + o.slice + "' is not AXIS[:POSITION] (x, y or z; position in [0, 1])");
     }
     ss.axis = axis[0] - 'x';
     ss.position = *pos;
@@ -401,7 +304,7 @@ int run(const Options& o) {
     ss.width = settings.width;
     ss.height = settings.height;
     ss.field_evaluation = settings.field_evaluation;
-    write_image(o.output, render_slice(volume, tf, ss), std::nullopt, metadata_for(o.scene));
+    write_image(o.output, render_slice(volume, tf, ss), std::nullopt, cli::metadata_for(o.scene));
     return 0;
   }
 
@@ -411,7 +314,8 @@ int run(const Options& o) {
   renderer.set_transfer_function(tf);
 
   if (o.turntable > 0) {
-    render_turntable(renderer, camera, settings, o, background);
+    cli::render_turntable(renderer, camera, settings, {o.turntable, o.fps, o.quiet, o.output},
+                          o.scene, background);
     return 0;
   }
   Image image = renderer.render(camera, settings);  // also warms the program cache
@@ -440,7 +344,7 @@ int run(const Options& o) {
                         {"volume", o.volume}};
     std::cout << j.dump() << std::endl;
   }
-  if (write_output) write_image(o.output, image, background, metadata_for(o.scene));
+  if (write_output) write_image(o.output, image, background, cli::metadata_for(o.scene));
   return 0;
 }
 
@@ -525,7 +429,7 @@ int main(int argc, char** argv) {
       std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(scene).parent_path());
   app.config_formatter(config);
   try {
-    use_scene_of_image(scene, *config);
+    clrender::cli::use_scene_of_image(scene, *config);
   } catch (const std::exception& e) {
     std::cerr << "clrender: " << e.what() << std::endl;
     return 2;

@@ -12,6 +12,10 @@
 // written relative to it. "tf" may also hold a transfer function inline (a
 // JSON object), so one file carries the whole render. docs/scene_format.md.
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cctype>
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -154,6 +158,33 @@ inline std::string find_scene_argument(int argc, char** argv) {
     if (a.rfind("--scene=", 0) == 0) return a.substr(8);
   }
   return {};
+}
+
+inline std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+/// The scene as image metadata: ImageDescription (every format with room for
+/// text, TIFF included) and clrender:scene hold the same compact JSON, which
+/// `clrender --scene IMAGE` renders again.
+inline ImageMetadata metadata_for(const nlohmann::ordered_json& scene) {
+  const std::string text = scene.dump();
+  return {text, text};
+}
+
+/// --scene IMAGE: the scene an image records in its metadata (clrender:scene,
+/// else ImageDescription) replaces the file's text; other files are left to
+/// CLI11 to read.
+inline void use_scene_of_image(const std::string& scene, JsonSceneConfig& config) {
+  const std::string ext = lower_extension(scene);
+  if (ext != ".png" && ext != ".exr" && ext != ".tif" && ext != ".tiff") return;
+  const ImageMetadata metadata = read_image_metadata(scene);
+  const std::string text = metadata.scene.empty() ? metadata.description : metadata.scene;
+  if (text.empty()) throw InputError(scene + ": the image records no clrender scene");
+  config.set_scene_text(text);
 }
 
 }  // namespace clrender::cli
