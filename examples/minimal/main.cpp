@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
     Camera camera;  // an orbit around the volume's bounding sphere
     camera.azimuth_deg = 30.0;
     camera.elevation_deg = 20.0;
-    camera.zoom = 1.6;  // the view divided by 1.6: closer
+    camera.zoom = 1.6;        // the view divided by 1.6: closer
     RenderSettings settings;  // scale-invariant integral, pre-integrated
     settings.width = 256;
     settings.height = 256;
