@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "scene_config.hpp"
+#include "turntable.hpp"
 
 using namespace clrender;
 
@@ -62,6 +63,11 @@ struct Options {
   std::vector<double> raw_spacing;
   std::string tf_preset;
   bool list_presets = false;
+  int turntable = 0;
+  double fps = 10.0;
+  bool quiet = false;
+  nlohmann::ordered_json
+      scene;  // this render's scene (absolute paths), kept in the image's metadata
 };
 
 constexpr int kDefaultBuiltinGrid = 128;
@@ -111,7 +117,10 @@ std::optional<TransferFunction> chosen_transfer_function(const Options& o) {
     throw InputError("--tf and --tf-preset: give one, not both");
   }
   if (!o.tf_preset.empty()) return builtin_preset(o.tf_preset);
-  if (!o.tf_path.empty()) return read_transfer_function(o.tf_path);
+  if (!o.tf_path.empty()) {
+    return cli::is_inline(o.tf_path) ? parse_transfer_function(o.tf_path, "tf (inline)")
+                                     : read_transfer_function(o.tf_path);
+  }
   return std::nullopt;
 }
 
@@ -330,7 +339,10 @@ int run(const Options& o) {
   }
   // Timing runs write an image only when asked to.
   const bool write_output = o.frames == 0 || o.output_given;
-  if (write_output) check_image_path(o.output);
+  if (o.turntable > 0 && (o.frames > 0 || !o.slice.empty())) {
+    throw InputError("--turntable: cannot be combined with --frames or --slice");
+  }
+  if (write_output && o.turntable == 0) check_image_path(o.output);
 
   if (!o.slice.empty()) {
     // A slice view with isolines, drawn on the CPU; no device needed.
@@ -348,7 +360,7 @@ int run(const Options& o) {
     ss.width = settings.width;
     ss.height = settings.height;
     ss.field_evaluation = settings.field_evaluation;
-    write_image(o.output, render_slice(volume, tf, ss));
+    write_image(o.output, render_slice(volume, tf, ss), std::nullopt, cli::metadata_for(o.scene));
     return 0;
   }
 
@@ -357,6 +369,11 @@ int run(const Options& o) {
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
 
+  if (o.turntable > 0) {
+    cli::render_turntable(renderer, camera, settings, {o.turntable, o.fps, o.quiet, o.output},
+                          o.scene, background);
+    return 0;
+  }
   Image image = renderer.render(camera, settings);  // also warms the program cache
   if (o.frames > 0) {
     std::vector<double> kernel_ms, wall_ms;
@@ -383,7 +400,7 @@ int run(const Options& o) {
                         {"volume", o.volume}};
     std::cout << j.dump() << std::endl;
   }
-  if (write_output) write_image(o.output, image, background);
+  if (write_output) write_image(o.output, image, background, cli::metadata_for(o.scene));
   return 0;
 }
 
@@ -399,7 +416,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--tf", o.tf_path,
                  "transfer-function JSON file: clrender's or a ParaView preset (FILE#Name picks "
-                 "one from a list)");
+                 "one from a list; a scene may hold it inline)");
   add_format_options(app, o);
   app.add_option("--integral", o.integral, "scale-invariant | standard")->capture_default_str();
   app.add_option("--classification", o.classification, "preintegrated | post")
@@ -455,14 +472,31 @@ int main(int argc, char** argv) {
                  "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)");
   app.add_flag("--list-devices", o.list_devices, "list OpenCL devices and exit")
       ->configurable(false);
-  CLI::Option* output = app.add_option("-o,--output", o.output, "output image (.png, .exr, .tif)")
-                            ->capture_default_str();
+  CLI::Option* output =
+      app.add_option("-o,--output", o.output,
+                     "output image (.png, .exr, .tif; with --turntable also .gif)")
+          ->capture_default_str();
   app.add_option("--frames", o.frames, "render N timed frames and print a JSON line")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--turntable", o.turntable,
+                 "render N frames turning about the up axis (numbered files, and an animated "
+                 "GIF)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--fps", o.fps, "turntable GIF frame rate")->capture_default_str();
+  app.add_flag("--quiet", o.quiet, "no progress bar or notes")->configurable(false);
   const std::string scene = clrender::cli::find_scene_argument(argc, argv);
-  app.config_formatter(
-      std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(scene).parent_path()));
-  app.set_config("--scene", "", "read flags from a JSON scene file (flags given here override it)");
+  const auto config =
+      std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(scene).parent_path());
+  app.config_formatter(config);
+  try {
+    clrender::cli::use_scene_of_image(scene, *config);
+  } catch (const std::exception& e) {
+    std::cerr << "clrender: " << e.what() << std::endl;
+    return 2;
+  }
+  app.set_config("--scene", "",
+                 "read flags from a JSON scene file, or the scene an image records (flags given "
+                 "here override it)");
   app.allow_config_extras(CLI::config_extras_mode::error);  // a typo is an error
   std::string save_scene;
   app.add_option("--save-scene", save_scene, "write this render's flags as a JSON scene file")
@@ -483,18 +517,21 @@ int main(int argc, char** argv) {
     std::cerr << "clrender: " << what << " (see --help)" << std::endl;
     return 2;
   }
-  if (!save_scene.empty()) {
-    // Every flag, defaults included, so the file alone reproduces the render.
-    std::ofstream out(save_scene);
-    out << app.config_to_str(true, false);
-    if (!out) {
-      std::cerr << "clrender: --save-scene: cannot write " << save_scene << std::endl;
-      return 1;
-    }
-  }
   o.output_given = output->count() > 0;
+  o.scene = nlohmann::ordered_json::parse(app.config_to_str(true, false));  // absolute paths
+  o.scene.erase("output");
   try {
-    return run(o);
+    const int status = run(o);
+    if (status == 0 && !save_scene.empty()) {
+      // Every flag, defaults included, so the file alone reproduces the
+      // render; written after it, so a failed render leaves no scene either.
+      const std::filesystem::path dir = std::filesystem::path(save_scene).parent_path();
+      config->set_write_dir(dir.empty() ? "." : dir);
+      std::ofstream out(save_scene);
+      out << app.config_to_str(true, false);
+      if (!out) throw InputError("--save-scene: cannot write " + save_scene);
+    }
+    return status;
   } catch (const std::exception& e) {
     std::string msg = e.what();
     std::cerr << "clrender: " << msg << std::endl;
