@@ -25,3 +25,5 @@ endforeach()
 # The image tests read files back with OpenImageIO; the NRRD tests write with teem.
 target_link_libraries(clrender_unit_tests PRIVATE PkgConfig::OIIO ${TEEM_LIBRARY})
 target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
+# The claims of the paper's figures (tools/claims), asserted.
+target_link_libraries(clrender_render_tests PRIVATE clrender_claims_lib)

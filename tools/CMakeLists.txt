@@ -8,3 +8,13 @@ if(CLRENDER_BUILD_BENCH)
   add_executable(clrender_bench ${CLRENDER_BENCH_SOURCES})
   target_link_libraries(clrender_bench PRIVATE clrender benchmark::benchmark)
 endif()
+
+# The paper's claims as measurements: one library for the clrender_claims
+# command (run by tools/gallery.sh) and the render tests that assert them.
+add_library(clrender_claims_lib STATIC claims/claims.cpp)
+target_include_directories(clrender_claims_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/claims
+                           PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(clrender_claims_lib PUBLIC clrender)
+add_executable(clrender_claims claims/main.cpp)
+target_link_libraries(clrender_claims PRIVATE clrender_claims_lib CLI11::CLI11
+                      nlohmann_json::nlohmann_json)

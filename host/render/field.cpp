@@ -132,6 +132,12 @@ const char* ProceduralField::name() const {
   return "?";
 }
 
+std::vector<CoulombCharge> coulomb_charges() {
+  std::vector<CoulombCharge> out;
+  for (const Charge& c : kCharges) out.push_back({c.p, c.lambda});
+  return out;
+}
+
 std::vector<std::string> ProceduralField::names() {
   return {"coulomb", "marschner-lobb", "hydrogen", "sphere", "ramp"};
 }

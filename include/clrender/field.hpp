@@ -36,4 +36,15 @@ struct ProceduralField {
   static std::vector<std::string> names();
 };
 
+/// One charge of the Coulomb field: centre (native domain) and the scale
+/// lambda of the copy (charge lambda, softening proportional to lambda).
+struct CoulombCharge {
+  glm::dvec3 centre;
+  double scale;
+};
+
+/// The Coulomb field's charges: the original (scale 1) and its two copies
+/// scaled down in space.
+std::vector<CoulombCharge> coulomb_charges();
+
 }  // namespace clrender
