@@ -3,13 +3,19 @@
 # into a folder, with a labelled contact sheet of all of them.
 #   bash tools/gallery.sh [OUT_DIR] [--update-readme]
 # --update-readme also writes the small contact sheet shown in README.md.
+# Then it measures the figures' claims (build/tools/clrender_claims, at
+# CLAIMS_SIZE x CLAIMS_SIZE, 256 by default) and prints them, keeping them
+# in OUT_DIR/claims.txt and OUT_DIR/claims.json.
 # Needs a build (see README) and oiiotool (openimageio-tools).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-gallery}
 CLI=${CLRENDER_CLI:-build/tools/clrender}
+CLAIMS=${CLRENDER_CLAIMS:-build/tools/clrender_claims}
 FONT=/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
-[ -x "$CLI" ] || { echo "gallery: $CLI not found; build first (see README)" >&2; exit 1; }
+for tool in "$CLI" "$CLAIMS"; do
+  [ -x "$tool" ] || { echo "gallery: $tool not found; build first (see README)" >&2; exit 1; }
+done
 mkdir -p "$OUT"
 tiles=()
 for scene in tools/gallery/scenes/fig*.json; do
@@ -33,3 +39,5 @@ if [ "${2:-}" = "--update-readme" ]; then
   oiiotool "$OUT/contact_sheet.png" --resize 50% -o docs/images/gallery.png
   echo "gallery: docs/images/gallery.png"
 fi
+"$CLAIMS" --size "${CLAIMS_SIZE:-256}" --json "$OUT/claims.json" | tee "$OUT/claims.txt"
+echo "gallery: $OUT/claims.txt, $OUT/claims.json"
