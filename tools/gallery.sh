@@ -38,6 +38,23 @@ echo "gallery: $OUT/contact_sheet.png"
 if [ "${2:-}" = "--update-readme" ]; then
   oiiotool "$OUT/contact_sheet.png" --resize 50% -o docs/images/gallery.png
   echo "gallery: docs/images/gallery.png"
+  # README "What scale invariance buys": the same scene and transfer function
+  # (the CLI's default for builtin:coulomb) on data 10 times smaller and 10
+  # times larger, under both integrals.
+  pair=()
+  for integral in scale-invariant standard; do
+    for k in 0.1 10; do
+      tile="$OUT/.scale_${integral}_$k.png"
+      "$CLI" --volume builtin:coulomb --integral "$integral" --spacing-scale "$k" --size 240x240 \
+        --background 1,1,1 -o "$tile"
+      oiiotool "$tile" --ch R,G,B --text:x=8:y=232:size=14:color=0,0,0:font="$FONT" \
+        "$integral, --spacing-scale $k" -o "$tile"
+      pair+=("$tile")
+    done
+  done
+  oiiotool "${pair[@]}" --mosaic:pad=4 2x2 -o docs/images/scale_invariance.png
+  rm -f "${pair[@]}"
+  echo "gallery: docs/images/scale_invariance.png"
 fi
 "$CLAIMS" --size "${CLAIMS_SIZE:-256}" --json "$OUT/claims.json" | tee "$OUT/claims.txt"
 echo "gallery: $OUT/claims.txt, $OUT/claims.json"
