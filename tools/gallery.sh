@@ -48,7 +48,7 @@ if [ "${2:-}" = "--update-readme" ]; then
       "$CLI" --volume builtin:coulomb --integral "$integral" --spacing-scale "$k" --size 240x240 \
         --background 1,1,1 -o "$tile"
       oiiotool "$tile" --ch R,G,B --text:x=8:y=232:size=14:color=0,0,0:font="$FONT" \
-        "$integral, --spacing-scale $k" -o "$tile"
+        "$integral, k = $k" -o "$tile"
       pair+=("$tile")
     done
   done
