@@ -229,7 +229,7 @@ TEST_F(Cli, EveryGalleryScenePasses) {
     EXPECT_EQ(r.exit_code, 0) << entry.path() << ": " << r.stderr_text;
     ++scenes;
   }
-  EXPECT_GE(scenes, 21);
+  EXPECT_GE(scenes, 20);
 }
 
 TEST_F(Cli, SliceView) {

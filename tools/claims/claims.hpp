@@ -113,7 +113,8 @@ GradientClaim measure_marschner_lobb(Device& device, int size);
 
 /// Figure 8(c) vs 8(d): per-crossing opacity of the hydrogen 3d_z²
 /// isosurface 0.05 (opacity 0.35) on rays through the ring only and through
-/// the lobes only (a crossing is on the ring where 3 cos²θ < 1).
+/// the lobes only (a crossing is on the ring where 3 cos²θ < 1), with the
+/// gallery's spacing scale 0.05 (the box [-1, 1]³ like the other fields).
 struct RingClaim {
   double iso_opacity = 0.0;
   IntegralPair ring, lobes;

@@ -49,7 +49,9 @@ std::string number(double v, const char* format = "%.4f") {
 int main(int argc, char** argv) {
   int size = 128;
   std::string json_path;
-  CLI::App app{"clrender_claims: the paper's claims, measured on the device"};
+  CLI::App app{
+      "clrender_claims: the paper's claims, measured on the device (CLRENDER_DEVICE and "
+      "CLRENDER_DEVICE_TYPE choose it)"};
   app.add_option("--size", size, "image size (square)")
       ->capture_default_str()
       ->check(CLI::Range(16, 2048));
