@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <claims.hpp>
+#include <cmath>
 #include <cstdio>
 
 #include "device_fixture.hpp"
@@ -24,6 +25,23 @@ void expect_exactly(const Spread& s, double alpha0, const char* what) {
 }
 
 }  // namespace
+
+TEST(Claims, HelpersInvertCompositingAndSummarise) {
+  // Three crossings of opacity 0.3 composite to 1 - 0.7^3.
+  EXPECT_NEAR(per_crossing(1.0 - 0.7 * 0.7 * 0.7, 3), 0.3, 1e-12);
+  EXPECT_EQ(per_crossing(1.0, 2), 1.0);
+  // A peak of area -ln(1 - a) crossed at slope 1 gives a; at slope 1/2, 1 - (1 - a)^2.
+  EXPECT_NEAR(standard_peak_alpha(0.4, 1.0), 0.4, 1e-12);
+  EXPECT_NEAR(standard_peak_alpha(0.4, 2.0), 1.0 - 0.36, 1e-12);
+  const Spread s = spread_of({1.0, 2.0, 3.0, 6.0});
+  EXPECT_EQ(s.count, 4u);
+  EXPECT_DOUBLE_EQ(s.mean, 3.0);
+  EXPECT_DOUBLE_EQ(s.min, 1.0);
+  EXPECT_DOUBLE_EQ(s.max, 6.0);
+  EXPECT_NEAR(s.std, std::sqrt(3.5), 1e-12);
+  EXPECT_NEAR(correlation({1, 2, 3}, {2, 4, 6}), 1.0, 1e-12);
+  EXPECT_NEAR(correlation({1, 2, 3}, {3, 2, 1}), -1.0, 1e-12);
+}
 
 TEST(Claims, Figure1CopiesGetTheSameOpacityOnlyUnderTheScaleInvariantIntegral) {
   const CopiesClaim c = measure_coulomb_copies(test::shared_device(), kSize);
