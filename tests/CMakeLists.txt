@@ -50,3 +50,5 @@ add_test(NAME package.install_and_build_example
                  "-DLINK_FLAGS=$<$<BOOL:${CLRENDER_SANITIZE}>:-fsanitize=address,undefined>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_build_example.cmake)
 set_tests_properties(package.install_and_build_example PROPERTIES TIMEOUT 600)
+# The claims of the paper's figures (tools/claims), asserted.
+target_link_libraries(clrender_render_tests PRIVATE clrender_claims_lib)

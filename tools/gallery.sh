@@ -3,13 +3,19 @@
 # into a folder, with a labelled contact sheet of all of them.
 #   bash tools/gallery.sh [OUT_DIR] [--update-readme]
 # --update-readme also writes the small contact sheet shown in README.md.
+# Then it measures the figures' claims (build/tools/clrender_claims, at
+# CLAIMS_SIZE x CLAIMS_SIZE, 256 by default) and prints them, keeping them
+# in OUT_DIR/claims.txt and OUT_DIR/claims.json.
 # Needs a build (see README) and oiiotool (openimageio-tools).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-gallery}
 CLI=${CLRENDER_CLI:-build/tools/clrender}
+CLAIMS=${CLRENDER_CLAIMS:-build/tools/clrender_claims}
 FONT=/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
-[ -x "$CLI" ] || { echo "gallery: $CLI not found; build first (see README)" >&2; exit 1; }
+for tool in "$CLI" "$CLAIMS"; do
+  [ -x "$tool" ] || { echo "gallery: $tool not found; build first (see README)" >&2; exit 1; }
+done
 mkdir -p "$OUT"
 tiles=()
 for scene in tools/gallery/scenes/fig*.json; do
@@ -32,4 +38,23 @@ echo "gallery: $OUT/contact_sheet.png"
 if [ "${2:-}" = "--update-readme" ]; then
   oiiotool "$OUT/contact_sheet.png" --resize 50% -o docs/images/gallery.png
   echo "gallery: docs/images/gallery.png"
+  # README "What scale invariance buys": the same scene and transfer function
+  # (the CLI's default for builtin:coulomb) on data 10 times smaller and 10
+  # times larger, under both integrals.
+  pair=()
+  for integral in scale-invariant standard; do
+    for k in 0.1 10; do
+      tile="$OUT/.scale_${integral}_$k.png"
+      "$CLI" --volume builtin:coulomb --integral "$integral" --spacing-scale "$k" --size 240x240 \
+        --background 1,1,1 -o "$tile"
+      oiiotool "$tile" --ch R,G,B --text:x=8:y=232:size=14:color=0,0,0:font="$FONT" \
+        "$integral, k = $k" -o "$tile"
+      pair+=("$tile")
+    done
+  done
+  oiiotool "${pair[@]}" --mosaic:pad=4 2x2 -o docs/images/scale_invariance.png
+  rm -f "${pair[@]}"
+  echo "gallery: docs/images/scale_invariance.png"
 fi
+"$CLAIMS" --size "${CLAIMS_SIZE:-256}" --json "$OUT/claims.json" | tee "$OUT/claims.txt"
+echo "gallery: $OUT/claims.txt, $OUT/claims.json"

@@ -232,7 +232,7 @@ TEST_F(Cli, EveryGalleryScenePasses) {
     EXPECT_EQ(r.exit_code, 0) << entry.path() << ": " << r.stderr_text;
     ++scenes;
   }
-  EXPECT_GE(scenes, 18);
+  EXPECT_GE(scenes, 20);
 }
 
 TEST_F(Cli, SliceView) {
