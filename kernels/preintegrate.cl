@@ -13,17 +13,25 @@
  * (host/render/preintegration.cpp): for sub-step i of the normalised domain,
  * steps[i] = (int c tau, int tau) over it, in double then rounded once. */
 
+#ifdef LANES
+#error "the table builders are single-lane code"
+#endif
 #include "classify.clh"
 #include "shared_types.h"
 
 /* One sub-step as a segment: opacity 1 - exp(-dT) is exact; its colour is
  * the tau-weighted mean colour dK / dT times that opacity. */
-CLR_INLINE void composite_step(float4* acc, float4 step) {
+CLR_INLINE void composite_step(rgba* acc, float4 step) {
   const float dt = step.w;
   const float alpha = 1.0f - exp(-dt);
   /* alpha / dT, stable as dT -> 0. */
   const float ratio = dt > 1e-4f ? alpha / dt : 1.0f - 0.5f * dt;
-  composite(acc, step.xyz * ratio, alpha);
+  composite(acc, v3_make(step.x * ratio, step.y * ratio, step.z * ratio), alpha);
+}
+
+/* Composites a table entry (associated colour, opacity) behind acc. */
+CLR_INLINE void composite_entry(rgba* acc, float4 e) {
+  composite(acc, v3_make(e.x, e.y, e.z), e.w);
 }
 
 /* Cells: up[k] is the segment s_{k-1} -> s_k, down[k] is s_k -> s_{k-1}
@@ -35,11 +43,11 @@ __kernel void preintegrate_cells(const int n, const int substeps,
   const int k = get_global_id(0);
   if (k > n) return;
   __global const float4* s = steps + (size_t)k * (size_t)substeps;
-  float4 acc_up = (float4)(0.0f), acc_down = (float4)(0.0f);
+  rgba acc_up = RGBA_ZERO, acc_down = RGBA_ZERO;
   for (int j = 0; j < substeps; ++j) composite_step(&acc_up, s[j]);
   for (int j = substeps - 1; j >= 0; --j) composite_step(&acc_down, s[j]);
-  up[k] = acc_up;
-  down[k] = acc_down;
+  up[k] = rgba_lane(acc_up, 0);
+  down[k] = rgba_lane(acc_down, 0);
 }
 
 /* Rows: entry (f, b + 1) is entry (f, b) with cell b + 1 = [s_b, s_{b+1}]
@@ -52,17 +60,15 @@ __kernel void preintegrate_rows(const int n, __global const float4* restrict up,
   if (f >= n) return;
   __global float4* row = table + (size_t)f * (size_t)(n + 2) + 1; /* row[b], b = -1 .. n */
   row[f] = (float4)(0.0f);
-  float4 acc = (float4)(0.0f);
+  rgba acc = RGBA_ZERO;
   for (int b = f + 1; b <= n; ++b) {
-    const float4 cell = up[b];
-    composite(&acc, cell.xyz, cell.w);
-    row[b] = acc;
+    composite_entry(&acc, up[b]);
+    row[b] = rgba_lane(acc, 0);
   }
-  acc = (float4)(0.0f);
+  rgba back = RGBA_ZERO;
   for (int b = f - 1; b >= -1; --b) {
-    const float4 cell = down[b + 1];
-    composite(&acc, cell.xyz, cell.w);
-    row[b] = acc;
+    composite_entry(&back, down[b + 1]);
+    row[b] = rgba_lane(back, 0);
   }
 }
 
@@ -81,11 +87,12 @@ __kernel void preintegrate_standard(const int n, const int depth, const float d_
   if (b >= n || f >= n || k >= depth) return;
   const float d = depth > 1 ? d_max * (float)k / (float)(depth - 1) : d_max;
   const float s_f = (float)f / (float)(n - 1), s_b = (float)b / (float)(n - 1);
-  float4 acc = (float4)(0.0f);
+  rgba acc = RGBA_ZERO;
   if (f == b) {
-    const float4 c = tf_lookup(tf, tf_size, s_f);
-    const float alpha = 1.0f - exp(-c.w * d);
-    acc = (float4)(c.xyz * alpha, alpha);
+    const rgba c = tf_lookup(tf, tf_size, s_f);
+    const float alpha = 1.0f - exp(-c.a * d);
+    acc.rgb = v3_scale(c.rgb, alpha);
+    acc.a = alpha;
   } else if (d > 0.0f) {
     const float ratio = d / fabs(s_b - s_f);
     const float sign = s_b > s_f ? 1.0f : -1.0f;
@@ -99,5 +106,5 @@ __kernel void preintegrate_standard(const int n, const int depth, const float d_
       prev = p;
     }
   }
-  table[((size_t)k * (size_t)n + (size_t)f) * (size_t)n + (size_t)b] = acc;
+  table[((size_t)k * (size_t)n + (size_t)f) * (size_t)n + (size_t)b] = rgba_lane(acc, 0);
 }

@@ -1,6 +1,9 @@
-/* Ray marching: one ray per work-item, front to back (math.md §1-5).
+/* Ray marching, front to back (math.md §1-5): LANES rays per work-item, a
+ * TILE_W x TILE_H tile of pixels, marching together as vector lanes
+ * (lanes.clh; LANES = 1 is one plain scalar ray per work-item).
  *
  * Build options (host/render/kernel_params.cpp):
+ *   LANES                        rays per work-item: 1, 4, 8 or 16
  *   FIELD                        CLR_FIELD_GRID or a procedural field id
  *   VOXEL_T                      uchar, short, ushort or float (grid only)
  *   INTEGRAL_SCALE_INVARIANT     1: data-space integral, 0: standard integral
@@ -46,21 +49,25 @@
 #define NEED_GRADIENT ((INTEGRAL_SCALE_INVARIANT && !CLASSIFICATION_PREINTEGRATED) || NEED_SHAPE)
 
 #include "classify.clh"
+#include "lanes.clh"
 #include "sampling.clh"
 #include "shade.clh"
 #include "shared_types.h"
 
-/* Entry and exit distances of the ray o + x u with the box [0, dims - 1]
- * (index space; x is world length). Returns 0 when the ray misses. */
-CLR_INLINE int clip_to_box(float3 o, float3 u, int4 dims, float* x_near, float* x_far) {
-  float3 hi = convert_float3(dims.xyz - 1);
+/* Entry and exit distances of the rays o + x u with the box [0, dims - 1]
+ * (index space; x is world length). Returns the lanes whose ray hits. */
+CLR_INLINE vi clip_to_box(v3 o, v3 u, int4 dims, vf* x_near, vf* x_far) {
+  const float3 hi = convert_float3(dims.xyz - 1);
   /* Axis-parallel rays: a tiny direction keeps the slab test finite. */
-  float3 safe_u = select(u, copysign((float3)(1e-30f), u), fabs(u) < 1e-30f);
-  float3 inv = 1.0f / safe_u;
-  float3 t0 = (0.0f - o) * inv, t1 = (hi - o) * inv;
-  float3 lo3 = fmin(t0, t1), hi3 = fmax(t0, t1);
-  *x_near = fmax(fmax(fmax(lo3.x, lo3.y), lo3.z), 0.0f);
-  *x_far = fmin(fmin(hi3.x, hi3.y), hi3.z);
+  const vf ux = select(u.x, copysign((vf)(1e-30f), u.x), fabs(u.x) < 1e-30f);
+  const vf uy = select(u.y, copysign((vf)(1e-30f), u.y), fabs(u.y) < 1e-30f);
+  const vf uz = select(u.z, copysign((vf)(1e-30f), u.z), fabs(u.z) < 1e-30f);
+  const vf ix = 1.0f / ux, iy = 1.0f / uy, iz = 1.0f / uz;
+  const vf tx0 = (0.0f - o.x) * ix, tx1 = (hi.x - o.x) * ix;
+  const vf ty0 = (0.0f - o.y) * iy, ty1 = (hi.y - o.y) * iy;
+  const vf tz0 = (0.0f - o.z) * iz, tz1 = (hi.z - o.z) * iz;
+  *x_near = fmax(fmax(fmax(fmin(tx0, tx1), fmin(ty0, ty1)), fmin(tz0, tz1)), 0.0f);
+  *x_far = fmin(fmin(fmax(tx0, tx1), fmax(ty0, ty1)), fmax(tz0, tz1));
   return *x_far > *x_near;
 }
 
@@ -72,72 +79,87 @@ CLR_INLINE int clip_to_box(float3 o, float3 u, int4 dims, float* x_near, float* 
  * gradients, its length, the ray direction, and the sign of v . grad s,
  * which is that of s_f - s_b (math.md §7). */
 typedef struct {
-  float s_f, s_b;
-  float3 g_f, g_b;
-  float len;
-  float3 dir;
-  float vn;
+  vf s_f, s_b;
+  v3 g_f, g_b;
+  vf len;
+  v3 dir;
+  vf vn;
 } Segment;
 
 /* The continuous part of the span from -> to (fractions ta, tb of the
- * segment), looked up in the 2D table. Its silhouette factor uses
- * |grad s . u| ~ |s_b - s_f| / len, its normal the gradient interpolated at
- * the span's middle. */
-CLR_INLINE void composite_span(float4* acc, __global const float4* restrict table, int n,
-                               const Segment* S, float from, float to, float ta, float tb,
+ * segment), looked up in the 2D table, in the lanes of `mask`. Its
+ * silhouette factor uses |grad s . u| ~ |s_b - s_f| / len, its normal the
+ * gradient interpolated at the span's middle. */
+CLR_INLINE void composite_span(rgba* acc, __global const float4* restrict table, int n,
+                               const Segment* S, vf from, vf to, vf ta, vf tb, vi mask,
                                const RenderParams* P, LIGHT_ARGS) {
 #if CLASSIFICATION_PREINTEGRATED && INTEGRAL_SCALE_INVARIANT
-  const float4 c = table_lookup_sheared(table, n, from, to);
+  rgba c = table_lookup_sheared(table, n, from, to);
+  c.a = select((vf)(0.0f), c.a, mask);
+  c.rgb = v3_select(v3_make(0.0f, 0.0f, 0.0f), c.rgb, mask);
 #if NEED_SHAPE
-  const float3 g = mix(S->g_f, S->g_b, 0.5f * (ta + tb));
-  const float factor =
-      silhouette_factor(length(g) * P->value_scale, fabs(S->s_b - S->s_f) / S->len);
-  shade_composite(acc, c.xyz, c.w, factor, g, S->vn, -S->dir, P, lights);
+  const v3 g = v3_mix(S->g_f, S->g_b, 0.5f * (ta + tb));
+  const vf factor =
+      silhouette_factor(v3_length(g) * P->value_scale, fabs(S->s_b - S->s_f) / S->len);
+  shade_composite(acc, c.rgb, c.a, factor, g, S->vn, v3_scale(S->dir, -1.0f), P, lights);
 #else
-  composite(acc, c.xyz, c.w);
+  composite(acc, c.rgb, c.a);
 #endif
 #endif
 }
 
-/* An isosurface crossing at fraction t of the segment: opacity alpha0, its
- * colour, the gradient interpolated there. */
-CLR_INLINE void composite_isosurface(float4* acc, ISO_ARGS, int i, const Segment* S, float t,
-                                     const RenderParams* P, LIGHT_ARGS) {
-  const float opacity = iso[2 * i].y;
-  const float3 assoc = iso[2 * i + 1].xyz * opacity;
+/* Isosurface crossings at fraction t of the segment, in the lanes of
+ * `mask`: opacity and colour per lane, the gradient interpolated there. */
+CLR_INLINE void composite_isosurface(rgba* acc, vf opacity, v3 color, const Segment* S, vf t,
+                                     vi mask, const RenderParams* P, LIGHT_ARGS) {
+  const vf alpha = select((vf)(0.0f), opacity, mask);
+  const v3 assoc = v3_scale(color, alpha);
 #if NEED_SHAPE
-  const float3 g = mix(S->g_f, S->g_b, t);
-  const float factor = silhouette_factor(length(g), fabs(dot(g, S->dir)));
-  shade_composite(acc, assoc, opacity, factor, g, S->vn, -S->dir, P, lights);
+  const v3 g = v3_mix(S->g_f, S->g_b, t);
+  const vf factor = silhouette_factor(v3_length(g), fabs(v3_dot(g, S->dir)));
+  shade_composite(acc, assoc, alpha, factor, g, S->vn, v3_scale(S->dir, -1.0f), P, lights);
 #else
-  composite(acc, assoc, opacity);
+  composite(acc, assoc, alpha);
 #endif
 }
 
 /* The segment s_f -> s_b, cut at every isosurface it crosses
  * (min < s_iso <= max, so a crossing at a sample counts once), in the order
- * crossed: span, isosurface, span, ..., span. */
-CLR_INLINE void composite_segment(float4* acc, __global const float4* restrict table, int n,
-                                  ISO_ARGS, const Segment* S, const RenderParams* P, LIGHT_ARGS) {
-  const float s_f = S->s_f, s_b = S->s_b;
-  float from = s_f, t_from = 0.0f;
-  if (s_b != s_f) {
-    /* The isosurfaces are sorted by value: walk them upwards when s rises
-     * along the ray, downwards when it falls. */
-    const float lo = fmin(s_f, s_b), hi = fmax(s_f, s_b), inv = 1.0f / (s_b - s_f);
-    const int step = s_b > s_f ? 1 : -1;
-    for (int k = 0, i = s_b > s_f ? 0 : iso_count - 1; k < iso_count; ++k, i += step) {
-      const float v = iso[2 * i].x;
-      if (v > lo && v <= hi) {
-        const float t = (v - s_f) * inv;
-        composite_span(acc, table, n, S, from, v, t_from, t, P, lights);
-        composite_isosurface(acc, iso, iso_count, i, S, t, P, lights);
-        from = v;
-        t_from = t;
+ * crossed: span, isosurface, span, ..., span; in the lanes of `active`. */
+CLR_INLINE void composite_segment(rgba* acc, __global const float4* restrict table, int n,
+                                  ISO_ARGS, const Segment* S, vi active, const RenderParams* P,
+                                  LIGHT_ARGS) {
+  const vf s_f = S->s_f, s_b = S->s_b;
+  vf from = s_f, t_from = 0.0f;
+  if (iso_count > 0) {
+    /* The isosurfaces are sorted by value: walk them upwards where s rises
+     * along the ray, downwards where it falls. */
+    const vf lo = fmin(s_f, s_b), hi = fmax(s_f, s_b);
+    const vf inv = 1.0f / (s_b - s_f); /* unused where s_f = s_b: nothing crosses */
+    const vi rising = s_b > s_f;
+    for (int k = 0; k < iso_count; ++k) {
+      const vi i = select((vi)(iso_count - 1 - k), (vi)(k), rising);
+      vf v, opacity;
+      v3 color;
+      FOR_LANES(j) {
+        const float4 a = iso[2 * LANE_I(i, j)], c = iso[2 * LANE_I(i, j) + 1];
+        LANE(v, j) = a.x;
+        LANE(opacity, j) = a.y;
+        LANE(color.x, j) = c.x;
+        LANE(color.y, j) = c.y;
+        LANE(color.z, j) = c.z;
+      }
+      const vi cross = active & (v > lo) & (v <= hi);
+      if (ANY(cross)) {
+        const vf t = (v - s_f) * inv;
+        composite_span(acc, table, n, S, from, v, t_from, t, cross, P, lights);
+        composite_isosurface(acc, opacity, color, S, t, cross, P, lights);
+        from = select(from, v, cross);
+        t_from = select(t_from, t, cross);
       }
     }
   }
-  composite_span(acc, table, n, S, from, s_b, t_from, 1.0f, P, lights);
+  composite_span(acc, table, n, S, from, s_b, t_from, 1.0f, active, P, lights);
 }
 
 #ifndef EMPTY_SPACE_SKIP
@@ -148,182 +170,231 @@ CLR_INLINE void composite_segment(float4* acc, __global const float4* restrict t
  * voxels per axis, sharing its faces' voxels with its neighbours) holds
  * values only where the transfer function has zero attenuation, with a
  * margin for table interpolation, and no isosurface: every segment inside
- * it contributes exactly nothing, in either integral. Returns the index of
- * the first segment boundary the march may resume at: the last boundary
- * inside the cell that contains point x_i = x_near + i d, or i itself. */
-CLR_INLINE int skip_empty(__global const uchar* restrict skip, const RenderParams* P, float3 o,
-                          float3 u, float x_near, float d, int i) {
-#if EMPTY_SPACE_SKIP
-  const float3 p = o + (x_near + (float)i * d) * u;
-  const int3 c =
-      clamp(convert_int3(p * (1.0f / (float)CLR_MACRO_CELL)), (int3)(0), P->macro_dims.xyz - 1);
-  if (!skip[(c.z * P->macro_dims.y + c.y) * P->macro_dims.x + c.x]) return i;
+ * it contributes exactly nothing, in either integral. Returns, per lane, the
+ * index of the first segment boundary the march may resume at: the last
+ * boundary inside the cell that contains point x_i = x_near + i d, or i. */
+CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams* P, v3 o, v3 u,
+                         vf x_near, float d, vi i) {
+  const v3 p = v3_mad(x_near + to_vf(i) * d, u, o);
+  const float inv_cell = 1.0f / (float)CLR_MACRO_CELL;
+  const vi cx = clamp(to_vi(p.x * inv_cell), 0, P->macro_dims.x - 1);
+  const vi cy = clamp(to_vi(p.y * inv_cell), 0, P->macro_dims.y - 1);
+  const vi cz = clamp(to_vi(p.z * inv_cell), 0, P->macro_dims.z - 1);
+  const vi cell = (cz * P->macro_dims.y + cy) * P->macro_dims.x + cx;
+  vi empty;
+  FOR_LANES(k) { LANE_I(empty, k) = skip[LANE_I(cell, k)]; }
+  if (!ANY(empty != 0)) return i;
   /* Exit distance from the cell's box along the ray. */
-  const float3 lo = convert_float3(c * CLR_MACRO_CELL);
-  const float3 hi = lo + (float)CLR_MACRO_CELL;
-  const float3 safe_u = select(u, copysign((float3)(1e-30f), u), fabs(u) < 1e-30f);
-  const float3 t = (select(lo, hi, u > 0.0f) - o) / safe_u;
-  const float x_exit = fmin(fmin(t.x, t.y), t.z);
-  return max(i, (int)floor((x_exit - x_near) / d));
-#else
-  return i;
-#endif
+  const float size = (float)CLR_MACRO_CELL;
+  const vf lx = to_vf(cx) * size, ly = to_vf(cy) * size, lz = to_vf(cz) * size;
+  const vf ux = select(u.x, copysign((vf)(1e-30f), u.x), fabs(u.x) < 1e-30f);
+  const vf uy = select(u.y, copysign((vf)(1e-30f), u.y), fabs(u.y) < 1e-30f);
+  const vf uz = select(u.z, copysign((vf)(1e-30f), u.z), fabs(u.z) < 1e-30f);
+  const vf tx = (select(lx, lx + size, ux > 0.0f) - o.x) / ux;
+  const vf ty = (select(ly, ly + size, uy > 0.0f) - o.y) / uy;
+  const vf tz = (select(lz, lz + size, uz > 0.0f) - o.z) / uz;
+  const vf x_exit = fmin(fmin(tx, ty), tz);
+  return select(i, max(i, to_vi(floor((x_exit - x_near) / d))), empty != 0);
 }
 
 /* Value normalised to the transfer-function domain, and the world gradient
- * of the raw value (when NEED_GRADIENT), at index-space point `idx`. */
-CLR_INLINE float sample_normalised(VOLUME_ARG, const RenderParams* P, float3 idx, float3* grad) {
-  float3 grad_idx = (float3)(0.0f);
-  const float s = sample_volume(VOLUME_PASS, P, idx, &grad_idx);
-  *grad = grad_idx * P->inv_spacing.xyz;
+ * of the raw value (when NEED_GRADIENT), at index-space points `idx`. */
+CLR_INLINE vf sample_normalised(VOLUME_ARG, const RenderParams* P, v3 idx, v3* grad) {
+  v3 grad_idx = v3_make(0.0f, 0.0f, 0.0f);
+  const vf s = sample_volume(VOLUME_PASS, P, idx, &grad_idx);
+  *grad = v3_mul(grad_idx, v3_splat(P->inv_spacing));
   return (s - P->value_lo) * P->value_scale;
+}
+
+/* The sample at distance x along the rays (index space). */
+#define SAMPLE_AT(x, grad) sample_normalised(VOLUME_PASS, &P, v3_mad((x), u_idx, o_idx), (grad))
+
+/* Sign of s_f - s_b: +1, -1 or 0. */
+CLR_INLINE vf falling_sign(vf s_f, vf s_b) {
+  return select(select((vf)(0.0f), (vf)(-1.0f), s_f < s_b), (vf)(1.0f), s_f > s_b);
 }
 
 __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* restrict tf,
                        __global const float4* restrict table, ISO_ARGS, LIGHT_ARGS,
                        __global const uchar* restrict skip, __global float4* restrict image,
                        __global uint* restrict sample_counts) {
-  const int px = get_global_id(0), py = get_global_id(1);
-  if (px >= P.width || py >= P.height) return;
-  const size_t pixel = (size_t)py * (size_t)P.width + (size_t)px;
+  const vi px = (int)get_global_id(0) * TILE_W + LANE_IDS % TILE_W;
+  const vi py = (int)get_global_id(1) * TILE_H + LANE_IDS / TILE_W;
+  const vi inside = (px < P.width) & (py < P.height);
+  if (!ANY(inside)) return;
 
-  const float u = 2.0f * ((float)px + 0.5f) / (float)P.width - 1.0f;
-  const float v = 1.0f - 2.0f * ((float)py + 0.5f) / (float)P.height;
-  float3 o, dir;
+  const vf su = 2.0f * (to_vf(px) + 0.5f) / (float)P.width - 1.0f;
+  const vf sv = 1.0f - 2.0f * (to_vf(py) + 0.5f) / (float)P.height;
+  v3 o, dir;
   if (P.projection == CLR_PROJECTION_PERSPECTIVE) {
-    o = P.eye.xyz;
-    dir = normalize(P.forward.xyz + u * P.right.xyz + v * P.up.xyz);
+    o = v3_splat(P.eye);
+    dir = v3_mad(sv, v3_splat(P.up), v3_mad(su, v3_splat(P.right), v3_splat(P.forward)));
+    dir = v3_scale(dir, rsqrt(v3_dot(dir, dir)));
   } else {
-    o = P.eye.xyz + u * P.right.xyz + v * P.up.xyz;
-    dir = P.forward.xyz;
+    o = v3_mad(sv, v3_splat(P.up), v3_mad(su, v3_splat(P.right), v3_splat(P.eye)));
+    dir = v3_splat(P.forward);
   }
-  /* The ray in voxel-index space, still parameterised by world length. */
-  const float3 o_idx = (o - P.origin.xyz) * P.inv_spacing.xyz;
-  const float3 u_idx = dir * P.inv_spacing.xyz;
+  /* The rays in voxel-index space, still parameterised by world length. */
+  const v3 o_idx = v3_mul(v3_sub(o, v3_splat(P.origin)), v3_splat(P.inv_spacing));
+  const v3 u_idx = v3_mul(dir, v3_splat(P.inv_spacing));
   const int n = P.table_size;
+  const float d = P.step_world;
+  const vf term = P.termination_opacity;
 
-  float4 acc = (float4)(0.0f);
-  uint count = 0;
-  float x_near, x_far;
-  if (clip_to_box(o_idx, u_idx, P.dims, &x_near, &x_far)) {
-    const float d = P.step_world;
-    const int segments = (int)ceil((x_far - x_near) / d);
-    Segment S;
-    S.dir = dir;
+  rgba acc = {v3_make(0.0f, 0.0f, 0.0f), 0.0f};
+  vi count = 0;
+  vf x_near, x_far;
+  const vi hit = inside & clip_to_box(o_idx, u_idx, P.dims, &x_near, &x_far);
+  const vi segments = select((vi)(0), to_vi(ceil((x_far - x_near) / d)), hit);
+  /* Segment i of a ray is [x_near + i d, min(x_near + (i + 1) d, x_far)]. */
+  vi i = 0;
+  vi active = hit;
+  Segment S;
+  S.dir = dir;
+  S.s_f = S.s_b = 0.0f;
+  S.g_f = S.g_b = v3_make(0.0f, 0.0f, 0.0f);
 #if CLASSIFICATION_PREINTEGRATED
-    S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + x_near * u_idx, &S.g_b);
-    ++count;
-    for (int i = 0; i < segments; ++i) {
+  S.s_b = SAMPLE_AT(x_near, &S.g_b);
+  count += mask_to_01(active);
+  while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
-      const int resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
-      if (resume > i) {
-        /* Segments i .. resume - 1 add nothing; restart at boundary
-         * `resume` (pre-integration is additive, math.md §8.5). */
-        i = resume;
-        if (i >= segments) break;
-        S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + (x_near + (float)i * d) * u_idx, &S.g_b);
-        ++count;
+    const vi resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
+    const vi skipped = active & (resume > i);
+    if (ANY(skipped)) {
+      /* Segments i .. resume - 1 add nothing; restart at boundary
+       * `resume` (pre-integration is additive, math.md §8.5). */
+      i = select(i, resume, skipped);
+      active &= i < segments;
+      const vi restart = skipped & active;
+      if (ANY(restart)) {
+        v3 g;
+        const vf s = SAMPLE_AT(x_near + to_vf(i) * d, &g);
+        S.s_b = select(S.s_b, s, restart);
+        S.g_b = v3_select(S.g_b, g, restart);
+        count += mask_to_01(restart);
       }
+      if (!ANY(active)) break;
+    }
 #endif
-      const float xa = x_near + (float)i * d;
-      const float xb = fmin(xa + d, x_far);
-      S.s_f = S.s_b;
-      S.g_f = S.g_b;
-      S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + xb * u_idx, &S.g_b);
-      S.len = xb - xa;
-      S.vn = S.s_f > S.s_b ? 1.0f : (S.s_f < S.s_b ? -1.0f : 0.0f);
-      ++count;
+    const vf xa = x_near + to_vf(i) * d;
+    const vf xb = fmin(xa + d, x_far);
+    S.s_f = S.s_b;
+    S.g_f = S.g_b;
+    S.s_b = SAMPLE_AT(xb, &S.g_b);
+    S.len = xb - xa;
+    S.vn = falling_sign(S.s_f, S.s_b);
+    count += mask_to_01(active);
 #if INTEGRAL_SCALE_INVARIANT
-      composite_segment(&acc, table, n, iso, iso_count, &S, &P, lights);
+    composite_segment(&acc, table, n, iso, iso_count, &S, active, &P, lights);
 #else
+    /* Full steps read the 2D slice of length d; the exit's partial step
+     * needs the third dimension. */
+    const vf slice = S.len / d * (float)(P.table_depth - 1);
 #if STANDARD_ALWAYS_3D
-      const float4 c = table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b,
-                                       S.len / d * (float)(P.table_depth - 1));
+    rgba c = table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b, slice);
 #else
-      /* Full steps read the 2D slice of length d; the exit's partial step
-       * needs the third dimension. */
-      const float4 c =
-          xa + d <= x_far
-              ? table_lookup_2d(table + (size_t)(P.table_depth - 1) * n * n, n, S.s_f, S.s_b)
-              : table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b,
-                                S.len / d * (float)(P.table_depth - 1));
+    rgba c = table_lookup_2d(table + (size_t)(P.table_depth - 1) * n * n, n, S.s_f, S.s_b);
+    const vi partial = active & (xa + d > x_far);
+    if (ANY(partial)) {
+      const rgba e = table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b, slice);
+      c.rgb = v3_select(c.rgb, e.rgb, partial);
+      c.a = select(c.a, e.a, partial);
+    }
 #endif
+    c.a = select((vf)(0.0f), c.a, active);
+    c.rgb = v3_select(v3_make(0.0f, 0.0f, 0.0f), c.rgb, active);
 #if NEED_SHAPE
-      const float3 g = 0.5f * (S.g_f + S.g_b);
-      const float vn = S.vn != 0.0f ? S.vn : -sign(dot(g, dir));
-      shade_composite(&acc, c.xyz, c.w, 1.0f, g, vn, -dir, &P, lights);
+    const v3 g = v3_scale(v3_add(S.g_f, S.g_b), 0.5f);
+    const vf vn = select(S.vn, -sign(v3_dot(g, dir)), S.vn == 0.0f);
+    shade_composite(&acc, c.rgb, c.a, 1.0f, g, vn, v3_scale(dir, -1.0f), &P, lights);
 #else
-      composite(&acc, c.xyz, c.w);
+    composite(&acc, c.rgb, c.a);
 #endif
 #endif
-      if (acc.w >= P.termination_opacity) break;
-    }
+    i += 1;
+    active &= (i < segments) & (acc.a < term);
+  }
 #else
-    /* Post-classification; isosurfaces are composited between consecutive
-     * samples, so the entry and exit values are sampled too when any exist. */
-    if (iso_count > 0) {
-      S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + x_near * u_idx, &S.g_b);
-      ++count;
-    }
-    for (int i = 0; i < segments; ++i) {
+  /* Post-classification; isosurfaces are composited between consecutive
+   * samples, so the entry and exit values are sampled too when any exist. */
+  if (iso_count > 0) {
+    S.s_b = SAMPLE_AT(x_near, &S.g_b);
+    count += mask_to_01(active);
+  }
+  while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
-      const int resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
-      if (resume > i) {
-        i = resume;
-        if (i >= segments) break;
-        if (iso_count > 0) {
-          /* The value isosurface crossings are measured from. */
-          S.s_b =
-              sample_normalised(VOLUME_PASS, &P, o_idx + (x_near + (float)i * d) * u_idx, &S.g_b);
-          ++count;
-        }
+    const vi resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
+    const vi skipped = active & (resume > i);
+    if (ANY(skipped)) {
+      i = select(i, resume, skipped);
+      active &= i < segments;
+      const vi restart = skipped & active;
+      if (iso_count > 0 && ANY(restart)) {
+        /* The value isosurface crossings are measured from. */
+        v3 g;
+        const vf s = SAMPLE_AT(x_near + to_vf(i) * d, &g);
+        S.s_b = select(S.s_b, s, restart);
+        S.g_b = v3_select(S.g_b, g, restart);
+        count += mask_to_01(restart);
       }
-#endif
-      const float xa = x_near + (float)i * d;
-      const float len = fmin(xa + d, x_far) - xa;
-      float3 g;
-      const float s = sample_normalised(VOLUME_PASS, &P, o_idx + (xa + 0.5f * len) * u_idx, &g);
-      ++count;
-      if (iso_count > 0) {
-        S.s_f = S.s_b;
-        S.g_f = S.g_b;
-        S.s_b = s;
-        S.g_b = g;
-        S.vn = S.s_f > S.s_b ? 1.0f : -1.0f;
-        composite_segment(&acc, table, n, iso, iso_count, &S, &P, lights);
-      }
-      const float4 c = tf_lookup(tf, P.tf_size, s);
-#if INTEGRAL_SCALE_INVARIANT
-      const float along = fabs(dot(g, dir)) * P.value_scale; /* |grad t . u| */
-      float depth = c.w * along * len;
-#else
-      const float depth = c.w * len;
-#endif
-      float factor = 1.0f;
-#if SILHOUETTE == CLR_SILHOUETTE_EXACT
-      /* Exact silhouettes fold into the depth: tau |grad t| len (math.md §6). */
-      depth *= silhouette_factor(length(g) * P.value_scale, along);
-#elif SILHOUETTE == CLR_SILHOUETTE_APPROX
-      factor = silhouette_factor(length(g) * P.value_scale, along);
-#endif
-      const float alpha = 1.0f - exp(-depth);
-#if NEED_SHAPE
-      shade_composite(&acc, c.xyz * alpha, alpha, factor, g, -sign(dot(g, dir)), -dir, &P, lights);
-#else
-      composite(&acc, c.xyz * alpha, alpha);
-#endif
-      if (acc.w >= P.termination_opacity) break;
+      if (!ANY(active)) break;
     }
-    if (iso_count > 0 && acc.w < P.termination_opacity) {
+#endif
+    const vf xa = x_near + to_vf(i) * d;
+    const vf len = fmin(xa + d, x_far) - xa;
+    v3 g;
+    const vf s = SAMPLE_AT(mad(0.5f, len, xa), &g);
+    count += mask_to_01(active);
+    if (iso_count > 0) {
+      S.s_f = select(S.s_f, S.s_b, active);
+      S.g_f = v3_select(S.g_f, S.g_b, active);
+      S.s_b = select(S.s_b, s, active);
+      S.g_b = v3_select(S.g_b, g, active);
+      S.vn = select((vf)(-1.0f), (vf)(1.0f), S.s_f > S.s_b);
+      composite_segment(&acc, table, n, iso, iso_count, &S, active, &P, lights);
+    }
+    const rgba c = tf_lookup(tf, P.tf_size, s);
+#if INTEGRAL_SCALE_INVARIANT
+    const vf along = fabs(v3_dot(g, dir)) * P.value_scale; /* |grad t . u| */
+    vf depth = c.a * along * len;
+#else
+    vf depth = c.a * len;
+#endif
+    vf factor = 1.0f;
+#if SILHOUETTE == CLR_SILHOUETTE_EXACT
+    /* Exact silhouettes fold into the depth: tau |grad t| len (math.md §6). */
+    depth *= silhouette_factor(v3_length(g) * P.value_scale, along);
+#elif SILHOUETTE == CLR_SILHOUETTE_APPROX
+    factor = silhouette_factor(v3_length(g) * P.value_scale, along);
+#endif
+    const vf alpha = select((vf)(0.0f), 1.0f - exp(-depth), active);
+#if NEED_SHAPE
+    shade_composite(&acc, v3_scale(c.rgb, alpha), alpha, factor, g, -sign(v3_dot(g, dir)),
+                    v3_scale(dir, -1.0f), &P, lights);
+#else
+    composite(&acc, v3_scale(c.rgb, alpha), alpha);
+#endif
+    /* A ray's last segment ends it; the exit's isosurface pass follows. */
+    i += 1;
+    active &= (i < segments) & (acc.a < term);
+  }
+  if (iso_count > 0) {
+    const vi open = hit & (acc.a < term);
+    if (ANY(open)) {
       S.s_f = S.s_b;
       S.g_f = S.g_b;
-      S.s_b = sample_normalised(VOLUME_PASS, &P, o_idx + x_far * u_idx, &S.g_b);
-      S.vn = S.s_f > S.s_b ? 1.0f : -1.0f;
-      ++count;
-      composite_segment(&acc, table, n, iso, iso_count, &S, &P, lights);
+      S.s_b = SAMPLE_AT(x_far, &S.g_b);
+      S.vn = select((vf)(-1.0f), (vf)(1.0f), S.s_f > S.s_b);
+      count += mask_to_01(open);
+      composite_segment(&acc, table, n, iso, iso_count, &S, open, &P, lights);
     }
-#endif
   }
-  image[pixel] = acc;
-  sample_counts[pixel] = count;
+#endif
+  FOR_LANES(k) {
+    if (LANE_I(inside, k)) {
+      const size_t pixel = (size_t)LANE_I(py, k) * (size_t)P.width + (size_t)LANE_I(px, k);
+      image[pixel] = rgba_lane(acc, k);
+      sample_counts[pixel] = (uint)LANE_I(count, k);
+    }
+  }
 }

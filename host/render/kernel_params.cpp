@@ -54,9 +54,28 @@ int field_option(const Volume& volume, const RenderSettings& settings) {
   return CLR_FIELD_GRID;
 }
 
-std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
-                             bool skip_empty) {
+int rays_per_item(const RenderSettings& settings, bool cpu_device) {
+  if (settings.rays_per_item != 0) return settings.rays_per_item;
+  return cpu_device ? 16 : 1;
+}
+
+Tile lane_tile(int lanes) {
+  switch (lanes) {
+    case 4:
+      return {2, 2};
+    case 8:
+      return {4, 2};
+    case 16:
+      return {4, 4};
+    default:
+      return {1, 1};
+  }
+}
+
+std::string raymarch_options(const Volume& volume, const RenderSettings& settings, bool skip_empty,
+                             int lanes) {
   std::string o = "-DFIELD=" + std::to_string(field_option(volume, settings));
+  o += " -DLANES=" + std::to_string(lanes);
   o += std::string(" -DVOXEL_T=") + voxel_c_type(volume.type());
   o += std::string(" -DINTEGRAL_SCALE_INVARIANT=") +
        (settings.integral == Integral::ScaleInvariant ? "1" : "0");

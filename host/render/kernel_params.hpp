@@ -57,10 +57,19 @@ std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,
 /// The FIELD build option for a volume under the given settings.
 int field_option(const Volume& volume, const RenderSettings& settings);
 
+/// Rays per work-item (kernels/lanes.clh) for the settings on a device:
+/// RenderSettings::rays_per_item, or 16 on a CPU and 1 elsewhere when 0.
+int rays_per_item(const RenderSettings& settings, bool cpu_device);
+/// The pixel tile one work-item covers (TILE_W x TILE_H in lanes.clh).
+struct Tile {
+  int width, height;
+};
+Tile lane_tile(int lanes);
+
 /// The kernel's build options for a volume and settings; `skip_empty`
-/// compiles empty-space skipping in.
+/// compiles empty-space skipping in, `lanes` rays per work-item.
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
-                             bool skip_empty = false);
+                             bool skip_empty = false, int lanes = 1);
 
 /// World-space sampling distance: step_voxels times the smallest spacing.
 double step_world(const Volume& volume, const RenderSettings& settings);

@@ -2,11 +2,9 @@
 // Double-precision sampling of a volume for the CPU paths (the reference
 // renderer and slice views): trilinear reconstruction and its exact
 // derivative, or the closed-form field.
-#include <clrender/volume.hpp>
-
 #include <algorithm>
+#include <clrender/volume.hpp>
 #include <cmath>
-
 #include <glm/vec3.hpp>
 
 namespace clrender::detail {
@@ -53,6 +51,5 @@ class ReferenceSampler {
   const Volume& v_;
   bool analytic_;
 };
-
 
 }  // namespace clrender::detail

@@ -200,8 +200,10 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   // a tenth of the macro-cells can be skipped.
   const bool skipping =
       detail::uses_empty_space_skipping(*r.volume, settings) && r.empty_fraction >= 0.1;
-  const cl::Program& program =
-      r.dev->programs.get("raymarch.cl", detail::raymarch_options(*r.volume, settings, skipping));
+  const int lanes = detail::rays_per_item(settings, r.dev->info.type == "cpu");
+  const detail::Tile tile = detail::lane_tile(lanes);
+  const cl::Program& program = r.dev->programs.get(
+      "raymarch.cl", detail::raymarch_options(*r.volume, settings, skipping, lanes));
   cl::Kernel kernel =
       detail::cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
   const std::vector<detail::Float4> lights = detail::world_lights(camera, *r.volume, settings);
@@ -222,8 +224,9 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
     kernel.setArg(9, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
         kernel, cl::NullRange,
-        cl::NDRange(std::size_t(settings.width), std::size_t(settings.height)), cl::NullRange,
-        nullptr, &done);
+        cl::NDRange(std::size_t((settings.width + tile.width - 1) / tile.width),
+                    std::size_t((settings.height + tile.height - 1) / tile.height)),
+        cl::NullRange, nullptr, &done);
   });
   Image image(settings.width, settings.height);
   std::vector<cl_uint> counts(pixels);

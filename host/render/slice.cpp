@@ -1,9 +1,7 @@
+#include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/slice.hpp>
-
-#include <algorithm>
 #include <cmath>
-
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 

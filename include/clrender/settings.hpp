@@ -66,6 +66,10 @@ struct RenderSettings {
   /// domain, of the attenuation peak an isosurface becomes (see
   /// TransferFunction::with_isosurface_peaks).
   double iso_peak_width = 0.02;
+  /// Rays each work-item marches together as vector lanes: 1, 4, 8 or 16;
+  /// 0 chooses for the device (16 on CPUs, where it is how the kernels get
+  /// SIMD; 1 elsewhere). Every value gives the same image up to rounding.
+  int rays_per_item = 0;
 
   Silhouette silhouette = Silhouette::Off;
   Shading shading = Shading::None;

@@ -3,6 +3,7 @@
 //   clrender_bench --benchmark_out=bench.json --benchmark_out_format=json
 // CLRENDER_BENCH_SIZE=WxH overrides the image size (default 512x512).
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <clrender/renderer.hpp>
@@ -51,6 +52,15 @@ const Volume& volume(int n, VoxelType type) {
   return *slot;
 }
 
+// CPU time of the whole process (PoCL's worker threads included), in ms:
+// on a shared machine it varies less than the kernels' wall time.
+double process_cpu_ms() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 +
+         (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-3;
+}
+
 void image_size(RenderSettings& s) {
   s.width = s.height = 512;
   if (const char* e = std::getenv("CLRENDER_BENCH_SIZE"))
@@ -85,6 +95,7 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   settings.shading = v.shading;
   settings.silhouette = v.silhouette;
   if (state.range(1) > 0) settings.table_size = int(state.range(1));
+  settings.rays_per_item = int(state.range(2));
   const Integral integral = v.integral;
   const VoxelType type = v.type;
   const FieldEvaluation eval = v.eval;
@@ -99,12 +110,17 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   camera.elevation_deg = 20.0;
   renderer.render(camera, settings);  // warm-up: program build, uploads
   std::uint64_t samples = 0;
+  const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     renderer.render(camera, settings);
     state.SetIterationTime(renderer.last_stats().kernel_ms * 1e-3);
     samples += renderer.last_stats().samples;
   }
+  const double cpu_ms = process_cpu_ms() - cpu0;
   state.SetItemsProcessed(std::int64_t(samples));
+  // Samples per CPU-second, all cores together: comparable across variants
+  // of one run even when other processes share the machine.
+  state.counters["samples_per_cpu_s"] = double(samples) / (cpu_ms * 1e-3);
   state.counters["rays"] = double(settings.width) * settings.height;
   state.counters["samples_per_frame"] = double(samples) / double(state.iterations());
   state.SetLabel(device().info().device_name);
@@ -141,11 +157,12 @@ constexpr auto STD = Integral::Standard;
 constexpr auto POST = Classification::Post;
 constexpr auto PRE = Classification::Preintegrated;
 
+// Arguments: volume size n^3, table size (0: default), rays per work-item
+// (0: the device's default; 1: one scalar ray per work-item).
 #define CLR_RAYMARCH(name, ...)                              \
   BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
-      ->ArgNames({"n", "table"})                             \
-      ->Args({128, 0})                                       \
-      ->Args({256, 0})                                       \
+      ->ArgNames({"n", "table", "lanes"})                    \
+      ->ArgsProduct({{128, 256}, {0}, {1, 0}})               \
       ->UseManualTime()                                      \
       ->Unit(benchmark::kMillisecond)                        \
       ->MinTime(1.0)
@@ -162,8 +179,8 @@ CLR_RAYMARCH(pre_standard_3d_uint16, STD, PRE, VoxelType::UInt16, FieldEvaluatio
 // The cost of shading and silhouettes relative to unshaded pre-integration.
 #define CLR_SHADED(name, ...)                                \
   BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
-      ->ArgNames({"n", "table"})                             \
-      ->Args({256, 0})                                       \
+      ->ArgNames({"n", "table", "lanes"})                    \
+      ->ArgsProduct({{256}, {0}, {1, 0}})                    \
       ->UseManualTime()                                      \
       ->Unit(benchmark::kMillisecond)                        \
       ->MinTime(1.0)
@@ -183,8 +200,8 @@ CLR_SHADED(post_scale_invariant_uint16_transmissive_exact, SI, POST, VoxelType::
 
 BENCHMARK_CAPTURE(BM_Raymarch, pre_scale_invariant_uint16_table1024,
                   Variant{SI, PRE, VoxelType::UInt16})
-    ->ArgNames({"n", "table"})
-    ->Args({256, 1024})
+    ->ArgNames({"n", "table", "lanes"})
+    ->ArgsProduct({{256}, {1024}, {1, 0}})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
