@@ -30,6 +30,12 @@ struct alignas(16) Int4 {
 #define CLR_INLINE inline __attribute__((always_inline))
 #endif
 
+/* Values of the VOXEL_KIND build option (grid storage; VOXEL_T is the type). */
+#define CLR_VOXEL_U8 0
+#define CLR_VOXEL_S16 1
+#define CLR_VOXEL_U16 2
+#define CLR_VOXEL_F32 3
+
 /* Values of the FIELD build option: where samples come from. */
 #define CLR_FIELD_GRID 0
 #define CLR_FIELD_COULOMB 1

@@ -25,6 +25,20 @@ const char* voxel_c_type(VoxelType t) {
   return "float";
 }
 
+int voxel_kind(VoxelType t) {
+  switch (t) {
+    case VoxelType::UInt8:
+      return CLR_VOXEL_U8;
+    case VoxelType::Int16:
+      return CLR_VOXEL_S16;
+    case VoxelType::UInt16:
+      return CLR_VOXEL_U16;
+    case VoxelType::Float32:
+      return CLR_VOXEL_F32;
+  }
+  return CLR_VOXEL_F32;
+}
+
 }  // namespace
 
 double step_world(const Volume& volume, const RenderSettings& settings) {
@@ -77,6 +91,7 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   std::string o = "-DFIELD=" + std::to_string(field_option(volume, settings));
   o += " -DLANES=" + std::to_string(lanes);
   o += std::string(" -DVOXEL_T=") + voxel_c_type(volume.type());
+  o += " -DVOXEL_KIND=" + std::to_string(voxel_kind(volume.type()));
   o += std::string(" -DINTEGRAL_SCALE_INVARIANT=") +
        (settings.integral == Integral::ScaleInvariant ? "1" : "0");
   o += std::string(" -DCLASSIFICATION_PREINTEGRATED=") +

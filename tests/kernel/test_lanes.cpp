@@ -1,0 +1,100 @@
+// Several rays per work-item (kernels/lanes.clh) against one ray per
+// work-item: the fast path against the plain one. Both run the same code on
+// the same rays, so images agree to float rounding (vector and scalar
+// builtins may differ in the last bits) and sample counts exactly, for every
+// part of the marcher: both classifications and integrals, isosurfaces,
+// shading, silhouettes, empty-space skipping and image sizes that are not
+// multiples of a tile.
+#include <gtest/gtest.h>
+
+#include <clrender/error.hpp>
+#include <clrender/renderer.hpp>
+#include <string>
+
+#include "device_fixture.hpp"
+#include "image_compare.hpp"
+
+using namespace clrender;
+
+namespace {
+
+struct LaneCase {
+  std::string name;
+  Integral integral;
+  Classification classification;
+  Shading shading = Shading::None;
+  Silhouette silhouette = Silhouette::Off;
+  bool isosurfaces = false;
+  FieldEvaluation eval = FieldEvaluation::Grid;
+};
+
+std::ostream& operator<<(std::ostream& os, const LaneCase& c) { return os << c.name; }
+
+class LanesMatchOneRayPerItem : public ::testing::TestWithParam<LaneCase> {};
+
+TEST_P(LanesMatchOneRayPerItem, SameImageAndSampleCount) {
+  const LaneCase& c = GetParam();
+  // Marschner-Lobb with a narrow shell: empty space around it (skipped),
+  // isosurfaces crossed in both directions, rays that terminate early.
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, 48);
+  std::vector<Isosurface> isos;
+  if (c.isosurfaces) isos = {{0.3, 0.4, {1, 0, 0}}, {0.7, 0.6, {0, 0, 1}}};
+  const TransferFunction tf({{0.0, {0.2, 0.4, 0.9}}, {1.0, {1.0, 0.6, 0.2}}},
+                            {{0.0, 0.0}, {0.45, 0.0}, {0.5, 12.0}, {0.55, 0.0}, {1.0, 0.0}}, isos);
+  Camera camera;
+  camera.azimuth_deg = 35.0;
+  camera.elevation_deg = -20.0;
+  RenderSettings settings;
+  settings.width = 37;  // not a multiple of any tile width
+  settings.height = 23;
+  settings.integral = c.integral;
+  settings.classification = c.classification;
+  settings.shading = c.shading;
+  settings.silhouette = c.silhouette;
+  settings.field_evaluation = c.eval;
+  settings.termination_opacity = 0.9;
+
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(tf);
+  settings.rays_per_item = 1;
+  const Image plain = renderer.render(camera, settings);
+  const auto plain_samples = renderer.last_stats().samples;
+  ASSERT_GT(test::max_alpha(plain), 0.05) << "test scene is blank";
+  for (int lanes : {16, 8, 4}) {
+    settings.rays_per_item = lanes;
+    const Image fast = renderer.render(camera, settings);
+    const test::Difference d = test::compare(fast, plain, 1e-5);
+    EXPECT_LT(d.max_abs, 1e-5) << lanes << " lanes: " << d.describe();
+    EXPECT_EQ(renderer.last_stats().samples, plain_samples) << lanes << " lanes";
+    if (c.name != "pre_si") break;  // every width once; the rest at 16 only
+  }
+}
+
+constexpr auto SI = Integral::ScaleInvariant;
+constexpr auto STD = Integral::Standard;
+constexpr auto POST = Classification::Post;
+constexpr auto PRE = Classification::Preintegrated;
+
+INSTANTIATE_TEST_SUITE_P(
+    Variants, LanesMatchOneRayPerItem,
+    ::testing::Values(
+        LaneCase{"pre_si", SI, PRE}, LaneCase{"post_si", SI, POST}, LaneCase{"pre_std", STD, PRE},
+        LaneCase{"post_std", STD, POST},
+        LaneCase{"pre_si_isos_transmissive_exact", SI, PRE, Shading::Transmissive,
+                 Silhouette::Exact, true},
+        LaneCase{"post_si_isos_phong_approx", SI, POST, Shading::Phong, Silhouette::Approx, true},
+        LaneCase{"pre_std_transmissive_diffuse", STD, PRE, Shading::TransmissiveDiffuse},
+        LaneCase{"post_si_analytic", SI, POST, Shading::None, Silhouette::Off, false,
+                 FieldEvaluation::Analytic}),
+    [](const ::testing::TestParamInfo<LaneCase>& info) { return info.param.name; });
+
+TEST(Lanes, RejectsUnsupportedWidths) {
+  RenderSettings settings;
+  settings.rays_per_item = 3;
+  EXPECT_THROW(settings.validate(), InputError);
+  settings.rays_per_item = 16;
+  EXPECT_NO_THROW(settings.validate());
+}
+
+}  // namespace
