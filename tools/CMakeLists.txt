@@ -4,7 +4,13 @@ target_link_libraries(clrender_cli PRIVATE clrender CLI11::CLI11 nlohmann_json::
 
 if(CLRENDER_BUILD_BENCH)
   find_package(benchmark REQUIRED)
+  find_package(Threads REQUIRED)
   file(GLOB CLRENDER_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
   add_executable(clrender_bench ${CLRENDER_BENCH_SOURCES})
-  target_link_libraries(clrender_bench PRIVATE clrender benchmark::benchmark)
+  target_link_libraries(clrender_bench PRIVATE clrender benchmark::benchmark Threads::Threads)
+  target_include_directories(clrender_bench PRIVATE ${PROJECT_SOURCE_DIR}/host
+                             ${PROJECT_SOURCE_DIR}/kernels)
+  # The native reference loop, built for this machine.
+  set_source_files_properties(bench/native_march.cpp PROPERTIES
+                              COMPILE_OPTIONS "-O3;-march=native")
 endif()

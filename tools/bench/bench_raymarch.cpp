@@ -7,11 +7,16 @@
 
 #include <algorithm>
 #include <clrender/renderer.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
 #include <memory>
+#include <thread>
+
+#include "native_march.hpp"
+#include "render/kernel_params.hpp"
 
 using namespace clrender;
 
@@ -82,6 +87,7 @@ struct Variant {
   bool standard_always_3d = false;
   Shading shading = Shading::None;
   Silhouette silhouette = Silhouette::Off;
+  bool empty_space_skipping = true;
 };
 
 void BM_Raymarch(benchmark::State& state, Variant v) {
@@ -94,6 +100,7 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   settings.standard_always_3d = v.standard_always_3d;
   settings.shading = v.shading;
   settings.silhouette = v.silhouette;
+  settings.empty_space_skipping = v.empty_space_skipping;
   if (state.range(1) > 0) settings.table_size = int(state.range(1));
   settings.rays_per_item = int(state.range(2));
   const Integral integral = v.integral;
@@ -125,6 +132,52 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   state.counters["samples_per_frame"] = double(samples) / double(state.iterations());
   state.SetLabel(device().info().device_name);
 }
+
+// The native reference loop (native_march.hpp) on the scene of
+// post_scale_invariant_uint16_no_skip, all cores; wall time per frame. Its
+// image is checked against the kernel's (counter max_diff_vs_kernel: about
+// 4e-3 on this narrow transfer function, where both are about 4e-3 from the
+// double-precision reference: float rounding of sample positions).
+void BM_NativeReference(benchmark::State& state) {
+  const int n = int(state.range(0));
+  RenderSettings settings;
+  image_size(settings);
+  settings.classification = Classification::Post;
+  settings.empty_space_skipping = false;  // the native loop marches every segment
+  const Volume& vol = volume(n, VoxelType::UInt16);
+  const TransferFunction tf = bench_tf();
+  Camera camera;
+  camera.azimuth_deg = 30.0;
+  camera.elevation_deg = 20.0;
+  const detail::RenderParams params = detail::make_render_params(vol, tf, camera, settings);
+  const std::vector<detail::Float4> table = detail::resample_transfer_function(
+      detail::effective_transfer_function(tf, vol, settings), settings.tf_table_size);
+  const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  bench::NativeResult result;
+  std::uint64_t samples = 0;
+  for (auto _ : state) {
+    result = bench::native_march(vol, params, table, threads);
+    samples += result.samples;
+  }
+  state.SetItemsProcessed(std::int64_t(samples));
+  state.counters["samples_per_frame"] = double(samples) / double(state.iterations());
+  state.counters["threads"] = threads;
+  Renderer renderer(device());
+  renderer.set_volume(vol);
+  renderer.set_transfer_function(tf);
+  const Image kernel = renderer.render(camera, settings);
+  double max_diff = 0.0;
+  for (std::size_t i = 0; i < result.rgba.size(); ++i)
+    max_diff = std::max(max_diff, double(std::fabs(result.rgba[i] - kernel.rgba[i])));
+  state.counters["max_diff_vs_kernel"] = max_diff;
+}
+BENCHMARK(BM_NativeReference)
+    ->ArgName("n")
+    ->Arg(128)
+    ->Arg(256)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0);
 
 // Table construction alone, from the kernels' profiling events.
 void BM_Table(benchmark::State& state, Integral integral, int depth) {
@@ -169,6 +222,9 @@ constexpr auto PRE = Classification::Preintegrated;
 
 CLR_RAYMARCH(post_scale_invariant_float32, SI, POST, VoxelType::Float32);
 CLR_RAYMARCH(post_scale_invariant_uint16, SI, POST, VoxelType::UInt16);
+// Without empty-space skipping: the work of the native reference loop.
+CLR_RAYMARCH(post_scale_invariant_uint16_no_skip, SI, POST, VoxelType::UInt16,
+             FieldEvaluation::Grid, false, Shading::None, Silhouette::Off, false);
 CLR_RAYMARCH(post_scale_invariant_uint8, SI, POST, VoxelType::UInt8);
 CLR_RAYMARCH(post_standard_uint16, STD, POST, VoxelType::UInt16);
 CLR_RAYMARCH(post_scale_invariant_analytic, SI, POST, VoxelType::Float32,
