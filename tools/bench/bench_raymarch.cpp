@@ -179,6 +179,34 @@ BENCHMARK(BM_NativeReference)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
 
+// The scene of tools/bench/vtk_compare.py (VTK 9.1's CPU ray caster):
+// Marschner-Lobb 128^3 uint16, 512x512, half-voxel step, the narrow shell
+// around 0.5, the default camera. Whole frames in wall time (render() with
+// its read-back), as VTK's Render() is timed.
+void BM_VtkScene(benchmark::State& state, Integral integral, Classification classification) {
+  RenderSettings settings;
+  image_size(settings);
+  settings.integral = integral;
+  settings.classification = classification;
+  Renderer renderer(device());
+  renderer.set_volume(volume(128, VoxelType::UInt16));
+  renderer.set_transfer_function(bench_tf());
+  const Camera camera;
+  renderer.render(camera, settings);  // warm-up
+  for (auto _ : state) renderer.render(camera, settings);
+  state.counters["kernel_ms"] = renderer.last_stats().kernel_ms;
+}
+BENCHMARK_CAPTURE(BM_VtkScene, post_scale_invariant, Integral::ScaleInvariant, Classification::Post)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_VtkScene, pre_scale_invariant, Integral::ScaleInvariant,
+                  Classification::Preintegrated)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_VtkScene, post_standard, Integral::Standard, Classification::Post)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 // Table construction alone, from the kernels' profiling events.
 void BM_Table(benchmark::State& state, Integral integral, int depth) {
   const int n = int(state.range(0));
