@@ -3,14 +3,20 @@
 //   clrender_bench --benchmark_out=bench.json --benchmark_out_format=json
 // CLRENDER_BENCH_SIZE=WxH overrides the image size (default 512x512).
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <clrender/renderer.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
 #include <memory>
+#include <thread>
+
+#include "native_march.hpp"
+#include "render/kernel_params.hpp"
 
 using namespace clrender;
 
@@ -51,6 +57,15 @@ const Volume& volume(int n, VoxelType type) {
   return *slot;
 }
 
+// CPU time of the whole process (PoCL's worker threads included), in ms:
+// on a shared machine it varies less than the kernels' wall time.
+double process_cpu_ms() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 +
+         (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-3;
+}
+
 void image_size(RenderSettings& s) {
   s.width = s.height = 512;
   if (const char* e = std::getenv("CLRENDER_BENCH_SIZE"))
@@ -72,6 +87,7 @@ struct Variant {
   bool standard_always_3d = false;
   Shading shading = Shading::None;
   Silhouette silhouette = Silhouette::Off;
+  bool empty_space_skipping = true;
 };
 
 void BM_Raymarch(benchmark::State& state, Variant v) {
@@ -84,7 +100,9 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   settings.standard_always_3d = v.standard_always_3d;
   settings.shading = v.shading;
   settings.silhouette = v.silhouette;
+  settings.empty_space_skipping = v.empty_space_skipping;
   if (state.range(1) > 0) settings.table_size = int(state.range(1));
+  settings.rays_per_item = int(state.range(2));
   const Integral integral = v.integral;
   const VoxelType type = v.type;
   const FieldEvaluation eval = v.eval;
@@ -99,16 +117,95 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   camera.elevation_deg = 20.0;
   renderer.render(camera, settings);  // warm-up: program build, uploads
   std::uint64_t samples = 0;
+  const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
     renderer.render(camera, settings);
     state.SetIterationTime(renderer.last_stats().kernel_ms * 1e-3);
     samples += renderer.last_stats().samples;
   }
+  const double cpu_ms = process_cpu_ms() - cpu0;
   state.SetItemsProcessed(std::int64_t(samples));
+  // Samples per CPU-second, all cores together: comparable across variants
+  // of one run even when other processes share the machine.
+  state.counters["samples_per_cpu_s"] = double(samples) / (cpu_ms * 1e-3);
   state.counters["rays"] = double(settings.width) * settings.height;
   state.counters["samples_per_frame"] = double(samples) / double(state.iterations());
   state.SetLabel(device().info().device_name);
 }
+
+// The native reference loop (native_march.hpp) on the scene of
+// post_scale_invariant_uint16_no_skip, all cores; wall time per frame. Its
+// image is checked against the kernel's (counter max_diff_vs_kernel: about
+// 4e-3 on this narrow transfer function, where both are about 4e-3 from the
+// double-precision reference: float rounding of sample positions).
+void BM_NativeReference(benchmark::State& state) {
+  const int n = int(state.range(0));
+  RenderSettings settings;
+  image_size(settings);
+  settings.classification = Classification::Post;
+  settings.empty_space_skipping = false;  // the native loop marches every segment
+  const Volume& vol = volume(n, VoxelType::UInt16);
+  const TransferFunction tf = bench_tf();
+  Camera camera;
+  camera.azimuth_deg = 30.0;
+  camera.elevation_deg = 20.0;
+  const detail::RenderParams params = detail::make_render_params(vol, tf, camera, settings);
+  const std::vector<detail::Float4> table = detail::resample_transfer_function(
+      detail::effective_transfer_function(tf, vol, settings), settings.tf_table_size);
+  const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  bench::NativeResult result;
+  std::uint64_t samples = 0;
+  for (auto _ : state) {
+    result = bench::native_march(vol, params, table, threads);
+    samples += result.samples;
+  }
+  state.SetItemsProcessed(std::int64_t(samples));
+  state.counters["samples_per_frame"] = double(samples) / double(state.iterations());
+  state.counters["threads"] = threads;
+  Renderer renderer(device());
+  renderer.set_volume(vol);
+  renderer.set_transfer_function(tf);
+  const Image kernel = renderer.render(camera, settings);
+  double max_diff = 0.0;
+  for (std::size_t i = 0; i < result.rgba.size(); ++i)
+    max_diff = std::max(max_diff, double(std::fabs(result.rgba[i] - kernel.rgba[i])));
+  state.counters["max_diff_vs_kernel"] = max_diff;
+}
+BENCHMARK(BM_NativeReference)
+    ->ArgName("n")
+    ->Arg(128)
+    ->Arg(256)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0);
+
+// The scene of tools/bench/vtk_compare.py (VTK 9.1's CPU ray caster):
+// Marschner-Lobb 128^3 uint16, 512x512, half-voxel step, the narrow shell
+// around 0.5, the default camera. Whole frames in wall time (render() with
+// its read-back), as VTK's Render() is timed.
+void BM_VtkScene(benchmark::State& state, Integral integral, Classification classification) {
+  RenderSettings settings;
+  image_size(settings);
+  settings.integral = integral;
+  settings.classification = classification;
+  Renderer renderer(device());
+  renderer.set_volume(volume(128, VoxelType::UInt16));
+  renderer.set_transfer_function(bench_tf());
+  const Camera camera;
+  renderer.render(camera, settings);  // warm-up
+  for (auto _ : state) renderer.render(camera, settings);
+  state.counters["kernel_ms"] = renderer.last_stats().kernel_ms;
+}
+BENCHMARK_CAPTURE(BM_VtkScene, post_scale_invariant, Integral::ScaleInvariant, Classification::Post)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_VtkScene, pre_scale_invariant, Integral::ScaleInvariant,
+                  Classification::Preintegrated)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_VtkScene, post_standard, Integral::Standard, Classification::Post)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 // Table construction alone, from the kernels' profiling events.
 void BM_Table(benchmark::State& state, Integral integral, int depth) {
@@ -141,17 +238,21 @@ constexpr auto STD = Integral::Standard;
 constexpr auto POST = Classification::Post;
 constexpr auto PRE = Classification::Preintegrated;
 
+// Arguments: volume size n^3, table size (0: default), rays per work-item
+// (0: the device's default; 1: one scalar ray per work-item).
 #define CLR_RAYMARCH(name, ...)                              \
   BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
-      ->ArgNames({"n", "table"})                             \
-      ->Args({128, 0})                                       \
-      ->Args({256, 0})                                       \
+      ->ArgNames({"n", "table", "lanes"})                    \
+      ->ArgsProduct({{128, 256}, {0}, {1, 0}})               \
       ->UseManualTime()                                      \
       ->Unit(benchmark::kMillisecond)                        \
       ->MinTime(1.0)
 
 CLR_RAYMARCH(post_scale_invariant_float32, SI, POST, VoxelType::Float32);
 CLR_RAYMARCH(post_scale_invariant_uint16, SI, POST, VoxelType::UInt16);
+// Without empty-space skipping: the work of the native reference loop.
+CLR_RAYMARCH(post_scale_invariant_uint16_no_skip, SI, POST, VoxelType::UInt16,
+             FieldEvaluation::Grid, false, Shading::None, Silhouette::Off, false);
 CLR_RAYMARCH(post_scale_invariant_uint8, SI, POST, VoxelType::UInt8);
 CLR_RAYMARCH(post_standard_uint16, STD, POST, VoxelType::UInt16);
 CLR_RAYMARCH(post_scale_invariant_analytic, SI, POST, VoxelType::Float32,
@@ -162,8 +263,8 @@ CLR_RAYMARCH(pre_standard_3d_uint16, STD, PRE, VoxelType::UInt16, FieldEvaluatio
 // The cost of shading and silhouettes relative to unshaded pre-integration.
 #define CLR_SHADED(name, ...)                                \
   BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
-      ->ArgNames({"n", "table"})                             \
-      ->Args({256, 0})                                       \
+      ->ArgNames({"n", "table", "lanes"})                    \
+      ->ArgsProduct({{256}, {0}, {1, 0}})                    \
       ->UseManualTime()                                      \
       ->Unit(benchmark::kMillisecond)                        \
       ->MinTime(1.0)
@@ -183,8 +284,8 @@ CLR_SHADED(post_scale_invariant_uint16_transmissive_exact, SI, POST, VoxelType::
 
 BENCHMARK_CAPTURE(BM_Raymarch, pre_scale_invariant_uint16_table1024,
                   Variant{SI, PRE, VoxelType::UInt16})
-    ->ArgNames({"n", "table"})
-    ->Args({256, 1024})
+    ->ArgNames({"n", "table", "lanes"})
+    ->ArgsProduct({{256}, {1024}, {1, 0}})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
