@@ -46,6 +46,9 @@ const Volume& volume(int n, VoxelType type) {
             const double q = (f.voxel(i, j, k) - lo) / (hi - lo) * top + 0.5;
             if (type == VoxelType::UInt8) {
               bytes[idx] = std::byte(std::uint8_t(q));
+            } else if (type == VoxelType::Int16) {
+              const std::int16_t v = std::int16_t(std::int32_t(q) - 32768);
+              std::memcpy(&bytes[idx * 2], &v, 2);
             } else {
               const std::uint16_t v = std::uint16_t(q);
               std::memcpy(&bytes[idx * 2], &v, 2);
@@ -238,57 +241,65 @@ constexpr auto STD = Integral::Standard;
 constexpr auto POST = Classification::Post;
 constexpr auto PRE = Classification::Preintegrated;
 
+// Names carry every parameter: classification, integral, voxel type, then
+// what differs from the default (unshaded, no silhouettes, grid, skipping).
+std::string variant_name(const Variant& v) {
+  std::string name = v.classification == POST ? "post_" : "pre_";
+  name += v.integral == SI ? "scale_invariant" : "standard";
+  if (v.integral == STD && v.classification == PRE) name += v.standard_always_3d ? "_3d" : "_2d";
+  name += std::string("_") + to_string(v.type);
+  if (v.eval == FieldEvaluation::Analytic) name += "_analytic";
+  if (v.shading != Shading::None) name += std::string("_") + to_string(v.shading);
+  if (v.silhouette != Silhouette::Off)
+    name += std::string("_silhouette_") + to_string(v.silhouette);
+  if (!v.empty_space_skipping) name += "_no_skip";
+  std::replace(name.begin(), name.end(), '-', '_');
+  return name;
+}
+
 // Arguments: volume size n^3, table size (0: default), rays per work-item
 // (0: the device's default; 1: one scalar ray per work-item).
-#define CLR_RAYMARCH(name, ...)                              \
-  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
-      ->ArgNames({"n", "table", "lanes"})                    \
-      ->ArgsProduct({{128, 256}, {0}, {1, 0}})               \
-      ->UseManualTime()                                      \
-      ->Unit(benchmark::kMillisecond)                        \
-      ->MinTime(1.0)
+void add_raymarch(const Variant& v, const std::vector<std::vector<std::int64_t>>& args) {
+  benchmark::RegisterBenchmark(("BM_Raymarch/" + variant_name(v)).c_str(), BM_Raymarch, v)
+      ->ArgNames({"n", "table", "lanes"})
+      ->ArgsProduct(args)
+      ->UseManualTime()
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(1.0);
+}
 
-CLR_RAYMARCH(post_scale_invariant_float32, SI, POST, VoxelType::Float32);
-CLR_RAYMARCH(post_scale_invariant_uint16, SI, POST, VoxelType::UInt16);
-// Without empty-space skipping: the work of the native reference loop.
-CLR_RAYMARCH(post_scale_invariant_uint16_no_skip, SI, POST, VoxelType::UInt16,
-             FieldEvaluation::Grid, false, Shading::None, Silhouette::Off, false);
-CLR_RAYMARCH(post_scale_invariant_uint8, SI, POST, VoxelType::UInt8);
-CLR_RAYMARCH(post_standard_uint16, STD, POST, VoxelType::UInt16);
-CLR_RAYMARCH(post_scale_invariant_analytic, SI, POST, VoxelType::Float32,
-             FieldEvaluation::Analytic);
-CLR_RAYMARCH(pre_scale_invariant_uint16, SI, PRE, VoxelType::UInt16);
-CLR_RAYMARCH(pre_standard_2d_uint16, STD, PRE, VoxelType::UInt16);
-CLR_RAYMARCH(pre_standard_3d_uint16, STD, PRE, VoxelType::UInt16, FieldEvaluation::Grid, true);
-// The cost of shading and silhouettes relative to unshaded pre-integration.
-#define CLR_SHADED(name, ...)                                \
-  BENCHMARK_CAPTURE(BM_Raymarch, name, Variant{__VA_ARGS__}) \
-      ->ArgNames({"n", "table", "lanes"})                    \
-      ->ArgsProduct({{256}, {0}, {1, 0}})                    \
-      ->UseManualTime()                                      \
-      ->Unit(benchmark::kMillisecond)                        \
-      ->MinTime(1.0)
-constexpr auto GRID = FieldEvaluation::Grid;
-CLR_SHADED(pre_scale_invariant_uint16_phong, SI, PRE, VoxelType::UInt16, GRID, false,
-           Shading::Phong);
-CLR_SHADED(pre_scale_invariant_uint16_transmissive, SI, PRE, VoxelType::UInt16, GRID, false,
-           Shading::Transmissive);
-CLR_SHADED(pre_scale_invariant_uint16_silhouette_exact, SI, PRE, VoxelType::UInt16, GRID, false,
-           Shading::None, Silhouette::Exact);
-CLR_SHADED(pre_scale_invariant_uint16_silhouette_approx, SI, PRE, VoxelType::UInt16, GRID, false,
-           Shading::None, Silhouette::Approx);
-CLR_SHADED(pre_scale_invariant_uint16_transmissive_exact, SI, PRE, VoxelType::UInt16, GRID, false,
-           Shading::Transmissive, Silhouette::Exact);
-CLR_SHADED(post_scale_invariant_uint16_transmissive_exact, SI, POST, VoxelType::UInt16, GRID, false,
-           Shading::Transmissive, Silhouette::Exact);
-
-BENCHMARK_CAPTURE(BM_Raymarch, pre_scale_invariant_uint16_table1024,
-                  Variant{SI, PRE, VoxelType::UInt16})
-    ->ArgNames({"n", "table", "lanes"})
-    ->ArgsProduct({{256}, {1024}, {1, 0}})
-    ->UseManualTime()
-    ->Unit(benchmark::kMillisecond)
-    ->MinTime(1.0);
+void register_raymarch_benchmarks() {
+  using V = VoxelType;
+  const auto GRID = FieldEvaluation::Grid;
+  // The headline variants at every size, one ray and the device's lanes.
+  for (Variant v : {Variant{SI, POST, V::UInt16}, Variant{SI, PRE, V::UInt16}})
+    add_raymarch(v, {{128, 256, 512}, {0}, {1, 0}});
+  add_raymarch({SI, PRE, V::UInt16}, {{256}, {1024}, {1, 0}});
+  // Without empty-space skipping: the work of the native reference loop.
+  add_raymarch({SI, POST, V::UInt16, GRID, false, Shading::None, Silhouette::Off, false},
+               {{128, 256}, {0}, {1, 0}});
+  // Voxel types, and the closed-form field evaluated in the kernel.
+  for (V t : {V::UInt8, V::Int16, V::Float32}) {
+    add_raymarch({SI, POST, t}, {{256}, {0}, {0}});
+    add_raymarch({SI, PRE, t}, {{256}, {0}, {0}});
+  }
+  add_raymarch({SI, POST, V::Float32, FieldEvaluation::Analytic}, {{128}, {0}, {1, 0}});
+  // Every integral x classification x shading x silhouette (silhouettes are
+  // scale-invariant only), 256^3 uint16.
+  const Shading shadings[] = {Shading::None, Shading::Phong, Shading::Transmissive,
+                              Shading::TransmissiveDiffuse};
+  for (Integral integral : {SI, STD})
+    for (Classification c : {POST, PRE})
+      for (Shading sh : shadings)
+        for (Silhouette sil : {Silhouette::Off, Silhouette::Exact, Silhouette::Approx}) {
+          if (integral == STD && sil != Silhouette::Off) continue;
+          if (sh == Shading::None && sil == Silhouette::Off && integral == SI) continue;  // above
+          add_raymarch({integral, c, V::UInt16, GRID, false, sh, sil}, {{256}, {0}, {0}});
+        }
+  // Standard pre-integration with 3D lookups for every segment (the
+  // paper's section 6 comparison against the 2D scale-invariant lookups).
+  add_raymarch({STD, PRE, V::UInt16, GRID, true}, {{128, 256}, {0}, {0}});
+}
 
 BENCHMARK_CAPTURE(BM_Table, scale_invariant, SI, 1)
     ->ArgName("n")
@@ -309,4 +320,11 @@ BENCHMARK_CAPTURE(BM_Table, standard_3d_depth16, STD, 16)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  register_raymarch_benchmarks();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
