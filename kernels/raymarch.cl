@@ -54,21 +54,29 @@
 #include "shade.clh"
 #include "shared_types.h"
 
+/* One slab of the box: the distances [lo, hi] along the rays where
+ * 0 <= o + x u <= top. An axis-parallel component is inside the slab (faces
+ * included, as for every other ray) for all x, or never (`outside`). */
+CLR_INLINE void clip_slab(vf o, vf u, float top, vf* lo, vf* hi, vi* outside) {
+  const vi parallel = isless(fabs(u), (vf)(1e-30f));
+  *outside |= parallel & (isless(o, (vf)(0.0f)) | isgreater(o, (vf)(top)));
+  const vf inv = 1.0f / select(u, (vf)(1.0f), parallel);
+  const vf t0 = (0.0f - o) * inv, t1 = (top - o) * inv;
+  *lo = select(fmin(t0, t1), (vf)(-INFINITY), parallel);
+  *hi = select(fmax(t0, t1), (vf)(INFINITY), parallel);
+}
+
 /* Entry and exit distances of the rays o + x u with the box [0, dims - 1]
  * (index space; x is world length). Returns the lanes whose ray hits. */
 CLR_INLINE vi clip_to_box(v3 o, v3 u, int4 dims, vf* x_near, vf* x_far) {
-  const float3 hi = convert_float3(dims.xyz - 1);
-  /* Axis-parallel rays: a tiny direction keeps the slab test finite. */
-  const vf ux = select(u.x, copysign((vf)(1e-30f), u.x), fabs(u.x) < 1e-30f);
-  const vf uy = select(u.y, copysign((vf)(1e-30f), u.y), fabs(u.y) < 1e-30f);
-  const vf uz = select(u.z, copysign((vf)(1e-30f), u.z), fabs(u.z) < 1e-30f);
-  const vf ix = 1.0f / ux, iy = 1.0f / uy, iz = 1.0f / uz;
-  const vf tx0 = (0.0f - o.x) * ix, tx1 = (hi.x - o.x) * ix;
-  const vf ty0 = (0.0f - o.y) * iy, ty1 = (hi.y - o.y) * iy;
-  const vf tz0 = (0.0f - o.z) * iz, tz1 = (hi.z - o.z) * iz;
-  *x_near = fmax(fmax(fmax(fmin(tx0, tx1), fmin(ty0, ty1)), fmin(tz0, tz1)), 0.0f);
-  *x_far = fmin(fmin(fmax(tx0, tx1), fmax(ty0, ty1)), fmax(tz0, tz1));
-  return *x_far > *x_near;
+  vf lx, hx, ly, hy, lz, hz;
+  vi outside = 0;
+  clip_slab(o.x, u.x, (float)(dims.x - 1), &lx, &hx, &outside);
+  clip_slab(o.y, u.y, (float)(dims.y - 1), &ly, &hy, &outside);
+  clip_slab(o.z, u.z, (float)(dims.z - 1), &lz, &hz, &outside);
+  *x_near = fmax(fmax(fmax(lx, ly), lz), 0.0f);
+  *x_far = fmin(fmin(hx, hy), hz);
+  return (*x_far > *x_near) & (outside == 0);
 }
 
 /* Isosurfaces: iso[2i] = (normalised value, opacity, 0, 0), iso[2i + 1] =
