@@ -62,6 +62,7 @@ std::string ProgramCache::flattened_source(const std::string& file) {
 
 const cl::Program& ProgramCache::get(const std::string& file, const std::string& options) {
   const auto key = std::make_pair(file, options);
+  const std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = programs_.find(key); it != programs_.end()) return it->second;
 
   const std::string source = flattened_source(file);

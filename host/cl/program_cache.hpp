@@ -1,5 +1,6 @@
 #pragma once
 #include <map>
+#include <mutex>
 #include <string>
 #include <utility>
 
@@ -10,7 +11,8 @@ namespace clrender::detail {
 /// Builds programs from the embedded kernel sources (or, when the
 /// environment variable CLRENDER_KERNEL_DIR names a folder, from the files
 /// there, for kernel development without rebuilding) and caches them by
-/// (file, build options).
+/// (file, build options). Thread-safe: renderers on several threads may share
+/// one Device and so one cache; a program is built once, by the first caller.
 class ProgramCache {
  public:
   ProgramCache(cl::Context context, cl::Device device)
@@ -25,6 +27,7 @@ class ProgramCache {
  private:
   cl::Context context_;
   cl::Device device_;
+  std::mutex mutex_;  // guards programs_ (entries, once made, never move)
   std::map<std::pair<std::string, std::string>, cl::Program> programs_;
 };
 

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -160,6 +161,83 @@ void check_nrrd_magic(const std::string& path) {
   }
 }
 
+// teem opens a detached header's data files itself, and opening a FIFO
+// blocks until a writer comes, so the names in the "data file" field are
+// checked before teem sees the header: each must be a regular file when it
+// exists (teem reports missing ones). The field is one name, "LIST" with the
+// names on the lines after the header, or "FORMAT MIN MAX STEP [SUBDIM]";
+// teem passes FORMAT to sprintf, so it must hold exactly one %d conversion.
+void check_named_data_files(const std::string& path) {
+  namespace fs = std::filesystem;
+  // A header is text of modest size; 1 MiB bounds the scan of any file.
+  std::string head(std::size_t(1) << 20, '\0');
+  {
+    std::ifstream file(path, std::ios::binary);
+    file.read(head.data(), std::streamsize(head.size()));
+    head.resize(std::size_t(file.gcount()));
+  }
+  std::istringstream in(head);
+  const fs::path folder = fs::path(path).parent_path();
+  auto check = [&](const std::string& name) {
+    if (name.empty()) return;
+    const fs::path p = fs::path(name).is_absolute() ? fs::path(name) : folder / name;
+    struct stat st;
+    if (::stat(p.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+      fail(path, "data file: '" + name + "' is not a regular file");
+    }
+  };
+  std::string line;
+  for (std::size_t n = 0; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (n > 0 && line.empty()) return;  // end of the header; attached data follows
+    const auto colon = line.find(':');
+    const std::string key = lower(line.substr(0, colon));
+    if (colon == std::string::npos || line[0] == '#' || (key != "data file" && key != "datafile")) {
+      continue;
+    }
+    std::istringstream words(line.substr(colon + 1));
+    std::vector<std::string> w;
+    for (std::string word; words >> word;) w.push_back(word);
+    if (w.empty()) return;
+    if (w[0] == "LIST") {
+      while (std::getline(in, line)) check(trim(line));
+    } else if (w.size() == 1) {
+      check(w[0]);
+    } else {
+      // FORMAT MIN MAX STEP [SUBDIM]: exactly one %[0][width]d, no other %.
+      const std::string& format = w[0];
+      std::size_t conversions = 0;
+      bool ok = true;
+      for (std::size_t i = 0; i < format.size(); ++i) {
+        if (format[i] != '%') continue;
+        std::size_t j = i + 1;
+        while (j < format.size() && std::isdigit(static_cast<unsigned char>(format[j]))) ++j;
+        if (j < format.size() && format[j] == 'd' && j - i <= 4) {
+          ++conversions;
+          i = j;
+        } else {
+          ok = false;
+        }
+      }
+      if (!ok || conversions != 1) {
+        fail(path, "data file: the name format '" + format + "' must hold exactly one %d");
+      }
+      long lo = 0, hi = 0, step = 0;
+      if (w.size() < 4 || !(std::istringstream(w[1]) >> lo) || !(std::istringstream(w[2]) >> hi) ||
+          !(std::istringstream(w[3]) >> step) || step == 0 || (hi - lo) / step < 0 ||
+          (hi - lo) / step > 1000000) {
+        return;  // teem words the error
+      }
+      for (long i = lo; step > 0 ? i <= hi : i >= hi; i += step) {
+        char name[4096];
+        std::snprintf(name, sizeof name, format.c_str(), int(i));
+        check(name);
+      }
+    }
+    return;
+  }
+}
+
 // What read_nrrd needs from a header, checked before any data is read.
 struct Layout {
   glm::ivec3 dims{0};
@@ -193,7 +271,9 @@ bool voxel_type_for(int teem_type, VoxelType* out) {
   }
 }
 
-Layout check_header(const std::string& path, const Nrrd* n, bool warn) {
+// `warn`: print warnings (pass 1 only); `spacings_given`: the header has a
+// spacings field, so a nan in it was written, not implied.
+Layout check_header(const std::string& path, const Nrrd* n, bool warn, bool spacings_given) {
   Layout out;
   if (n->dim == 4 && n->axis[0].size == 1) {
     out.first_axis = 1;  // e.g. a scalar written as a 1-component vector
@@ -269,19 +349,34 @@ Layout check_header(const std::string& path, const Nrrd* n, bool warn) {
         warned = true;
       }
       out.spacing[a] = len;
-    } else if (AIR_EXISTS(ax.spacing)) {
-      if (!(ax.spacing > 0.0)) {
-        std::ostringstream m;
-        m << "spacings: axis " << axis << " is " << ax.spacing << " (must be finite and > 0)";
-        fail(path, m.str());
+    } else if (std::isnan(ax.spacing)) {
+      // NRRD writes "nan" for an unknown spacing (teem also stores a missing
+      // spacings field so); the default 1 stands, said aloud if the file said it.
+      if (warn && spacings_given) {
+        std::cerr << path << ": warning: spacings: axis " << axis << " is nan (unknown); using 1\n";
       }
+    } else if (!(std::isfinite(ax.spacing) && ax.spacing > 0.0)) {
+      std::ostringstream m;
+      m << "spacings: axis " << axis << " is " << ax.spacing << " (must be finite and > 0)";
+      fail(path, m.str());
+    } else {
       out.spacing[a] = ax.spacing;
-    }  // else: no spacing information; the default 1 stands.
+    }
   }
   if (n->spaceDim > 0 && nrrdSpaceVecExists(n->spaceDim, n->spaceOrigin)) {
     for (unsigned c = 0; c < std::min(n->spaceDim, 3u); ++c) out.origin[c] = n->spaceOrigin[c];
   }
   return out;
+}
+
+// The data file teem left open must be a regular file: a FIFO, a terminal or
+// /dev/zero named as "data file" would block or never end.
+void check_data_file_regular(const std::string& path, const NrrdIoState* nio) {
+  if (!nio->dataFile) return;  // several data files (teem keeps none open) or none yet
+  struct stat st;
+  if (fstat(fileno(nio->dataFile), &st) == 0 && !S_ISREG(st.st_mode)) {
+    fail(path, "cannot read data: the data file is not a regular file");
+  }
 }
 
 // teem's gzip reader (a copy of zlib's old gzio) silently passes through
@@ -292,34 +387,60 @@ void check_gzip_magic(const std::string& path, const NrrdIoState* nio) {
   // Without an open file there were several data files; teem keeps none.
   if (nio->encoding != nrrdEncodingGzip || !nio->dataFile) return;
   unsigned char magic[2] = {0, 0};
+  const long start = std::ftell(nio->dataFile);
   const std::size_t got = std::fread(magic, 1, 2, nio->dataFile);
   if (got == 0) fail(path, "cannot read: encoding is gzip but there is no data");
   if (got != 2 || magic[0] != 0x1f || magic[1] != 0x8b) {
     fail(path, "cannot read: encoding is gzip but the data is not a gzip stream");
   }
+  if (start >= 0) std::fseek(nio->dataFile, start, SEEK_SET);
 }
 
-// For raw data, the bytes the file holds can be compared with what the header
-// asks for before teem allocates the volume: a corrupt size field then fails
-// here instead of in a multi-gigabyte allocation. Trailing bytes are legal
-// but suspicious, so they earn a warning (teem's own is silenced).
-void check_raw_data_size(const std::string& path, const Nrrd* header, const NrrdIoState* nio) {
+// Deflate cannot compress better than 1032:1 (RFC 1951: a 258-byte match
+// costs at least 2 bits).
+constexpr std::uint64_t kMaxDeflateRatio = 1032;
+
+// The bytes the file holds can be compared with what the header asks for
+// before teem allocates the volume, so a corrupt size field fails here
+// instead of in a multi-gigabyte allocation: raw data needs every byte, gzip
+// at least 1/1032 of them, hex two characters per byte and ascii one per
+// value. Trailing raw bytes are legal but suspicious, so they earn a warning
+// (teem's own is silenced).
+void check_data_size(const std::string& path, const Nrrd* header, const NrrdIoState* nio) {
   // Several data files, or data counted back from the end: teem checks those.
-  if (nio->encoding != nrrdEncodingRaw || !nio->dataFile || nio->byteSkip < 0) return;
+  if (!nio->dataFile || nio->byteSkip < 0) return;
   struct stat st;
   if (fstat(fileno(nio->dataFile), &st) != 0) return;
-  if (!S_ISREG(st.st_mode)) fail(path, "cannot read raw data: the data file is not a regular file");
   const long pos = std::ftell(nio->dataFile);
   if (pos < 0) return;
   const std::uint64_t have =
       std::uint64_t(st.st_size) > std::uint64_t(pos) ? std::uint64_t(st.st_size - pos) : 0;
-  const std::uint64_t need = std::uint64_t(nrrdElementNumber(header)) * nrrdElementSize(header);
-  if (have < need) {
+  const std::uint64_t elements = nrrdElementNumber(header);
+  const std::uint64_t need = elements * nrrdElementSize(header);
+  std::uint64_t least = 0;  // the fewest encoded bytes that can hold `need`
+  if (nio->encoding == nrrdEncodingRaw) {
+    least = need;
+  } else if (nio->encoding == nrrdEncodingGzip) {
+    least = (need + kMaxDeflateRatio - 1) / kMaxDeflateRatio;
+  } else if (nio->encoding == nrrdEncodingHex) {
+    least = 2 * need;
+  } else if (nio->encoding == nrrdEncodingAscii) {
+    least = elements;
+  } else {
+    return;  // bzip2 and others: teem checks while decoding
+  }
+  if (have < least) {
     std::ostringstream m;
-    m << "cannot read raw data: truncated, " << have << " bytes where the header needs " << need;
+    m << "cannot read " << nio->encoding->name << " data: truncated, " << have
+      << " bytes where the header needs ";
+    if (nio->encoding == nrrdEncodingRaw) {
+      m << need;
+    } else {
+      m << "at least " << least << " for " << need << " bytes of voxels";
+    }
     fail(path, m.str());
   }
-  if (have > need) {
+  if (nio->encoding == nrrdEncodingRaw && have > need) {
     std::cerr << path << ": warning: " << have - need
               << " bytes after the voxel data are ignored\n";
   }
@@ -343,6 +464,7 @@ class QuietTeem {
 Volume read_nrrd(const std::string& path) {
   check_readable_file(path);
   check_nrrd_magic(path);
+  check_named_data_files(path);
   std::unique_lock<std::mutex> lock(teem_mutex());
   std::optional<QuietTeem> quiet(std::in_place);
 
@@ -356,7 +478,7 @@ Volume read_nrrd(const std::string& path) {
     if (!nio) throw InputError(path + ": out of memory");
     nrrdIoStateSet(nio.get(), nrrdIoStateSkipData, AIR_TRUE);
     // Leaves the (single) data file open at the start of its data, for
-    // check_gzip_magic and check_raw_data_size.
+    // check_data_file_regular, check_gzip_magic and check_data_size.
     nrrdIoStateSet(nio.get(), nrrdIoStateKeepNrrdDataFileOpen, AIR_TRUE);
     if (nrrdLoad(header.get(), path.c_str(), nio.get())) {
       fail(path, "cannot read: " + take_teem_error());
@@ -367,9 +489,11 @@ Volume read_nrrd(const std::string& path) {
                      (nio->format ? nio->format->name : "unknown") + "')");
     }
     if (nio->encoding && nio->encoding != nrrdEncodingUnknown) encoding = nio->encoding->name;
-    layout = check_header(path, header.get(), /*warn=*/true);
+    layout = check_header(path, header.get(), /*warn=*/true,
+                          /*spacings_given=*/nio->seen[nrrdField_spacings] != 0);
+    check_data_file_regular(path, nio.get());
     check_gzip_magic(path, nio.get());
-    check_raw_data_size(path, header.get(), nio.get());
+    check_data_size(path, header.get(), nio.get());
   }
 
   // Pass 2: the data. teem decodes, checks the byte count against the header
@@ -379,7 +503,7 @@ Volume read_nrrd(const std::string& path) {
     fail(path, "cannot read " + encoding + " data: " + take_teem_error());
   }
   // The file could have changed between the passes; never trust pass 1 blindly.
-  const Layout again = check_header(path, full.get(), /*warn=*/false);
+  const Layout again = check_header(path, full.get(), /*warn=*/false, false);
   if (again.dims != layout.dims || again.teem_type != layout.teem_type || !full->data) {
     fail(path, "cannot read data: file changed while reading");
   }

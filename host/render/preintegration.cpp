@@ -4,6 +4,7 @@
 #include <clrender/error.hpp>
 #include <cmath>
 
+#include "cl/device_limits.hpp"
 #include "render/kernel_params.hpp"
 
 namespace clrender::detail {
@@ -95,19 +96,9 @@ cl::Buffer make_buffer(cl::Context& ctx, const void* data, std::size_t bytes, co
   });
 }
 
-void check_allocation(const DeviceImpl& dev, std::size_t bytes, const char* what) {
-  if (bytes > dev.info.max_alloc_bytes) {
-    throw DeviceError(std::string(what) + " of " + std::to_string(bytes) +
-                          " bytes exceeds the device's largest allocation (" +
-                          std::to_string(dev.info.max_alloc_bytes) +
-                          " bytes, CL_DEVICE_MAX_MEM_ALLOC_SIZE)",
-                      CL_INVALID_BUFFER_SIZE);
-  }
-}
-
 PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFunction& tf, int n) {
   const int substeps = kPreintegrationSubsteps;
-  check_allocation(dev, si_table_entries(n) * sizeof(Float4), "pre-integration table");
+  check_allocation(dev.info, si_table_entries(n) * sizeof(Float4), "pre-integration table");
   // Cells 0 .. n span [-h, 1 + h]: one cell beyond each end of the domain.
   const double h = 1.0 / (n - 1);
   const std::vector<Float4> steps = prefix_steps(tf, -h, 1.0 + h, (n + 1) * substeps + 1);
@@ -146,7 +137,7 @@ PreintegratedTable build_standard_table(DeviceImpl& dev, const TransferFunction&
                                         int depth, double d_max) {
   const int substeps = kStandardSubsteps;
   const int fine = (n - 1) * kPreintegrationSubsteps + 1;
-  check_allocation(dev, std::size_t(n) * n * depth * sizeof(Float4),
+  check_allocation(dev.info, std::size_t(n) * n * depth * sizeof(Float4),
                    "standard 3D pre-integration table");
   const std::vector<Float4> sums = prefix_sums(tf, fine);
   const std::vector<Float4> tf1d = resample_transfer_function(tf, fine);

@@ -59,10 +59,6 @@ cl::Buffer make_buffer(cl::Context& ctx, const void* data, std::size_t bytes, co
 /// Kernel time of a profiled event, in milliseconds.
 double event_ms(const cl::Event& e);
 
-/// Throws DeviceError naming the limit when `bytes` exceeds the device's
-/// largest allocation.
-void check_allocation(const DeviceImpl& dev, std::size_t bytes, const char* what);
-
 /// Front-to-back compositing in double, for the CPU references.
 void composite_reference(glm::dvec4& acc, glm::dvec3 assoc, double alpha);
 

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "cl/device_impl.hpp"
+#include "cl/device_limits.hpp"
 #include "render/empty_space.hpp"
 #include "render/kernel_params.hpp"
 #include "render/preintegration.hpp"
@@ -112,8 +113,24 @@ struct RendererImpl {
     skip_key = key;
   }
 
-  void check_alloc(std::size_t bytes, const char* what) const {
-    check_allocation(*dev, bytes, what);
+  // Everything a render with `s` holds on the device at once, checked
+  // against the device's limits before anything is allocated or enqueued.
+  void check_memory(const RenderSettings& s) const {
+    const std::size_t pixels = std::size_t(s.width) * std::size_t(s.height);
+    std::vector<Allocation> buffers = {
+        {"volume", volume->bytes().size()},
+        {"transfer-function table", std::size_t(s.tf_table_size) * sizeof(Float4)},
+        {"image", pixels * sizeof(Float4)},
+        {"sample counts", pixels * sizeof(cl_uint)}};
+    if (s.classification == Classification::Preintegrated) {
+      const std::size_t n = std::size_t(s.table_size);
+      buffers.push_back(s.integral == Integral::ScaleInvariant
+                            ? Allocation{"pre-integration table", si_table_entries(s.table_size) *
+                                                                      sizeof(Float4)}
+                            : Allocation{"standard 3D pre-integration table",
+                                         n * n * std::size_t(s.table_depth) * sizeof(Float4)});
+    }
+    check_device_memory(dev->info, buffers);
   }
 
   // Builds the pre-integration table on the device; returns its kernel time.
@@ -155,7 +172,7 @@ void Renderer::set_volume(const Volume& volume) {
                      " voxels is too large (at most 2^31 - 1)");
   }
   const std::size_t bytes = volume.bytes().size();
-  r.check_alloc(bytes, "volume");
+  detail::check_allocation(r.dev->info, bytes, "volume");
   r.volume_buffer =
       detail::make_buffer(r.dev->context, volume.bytes().data(), bytes, "clCreateBuffer (volume)");
   r.volume = volume;
@@ -176,6 +193,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   if (!r.tf) set_transfer_function(TransferFunction::default_for_volume());
   const detail::RenderParams params =
       detail::make_render_params(*r.volume, *r.tf, camera, settings);
+  r.check_memory(settings);
   const detail::TableKey key = r.key_for(settings);
   const bool preintegrated = settings.classification == Classification::Preintegrated;
   std::optional<TransferFunction> effective;  // made only if a table is rebuilt

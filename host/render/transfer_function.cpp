@@ -85,7 +85,7 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> colors,
   }
   if (domain_) {
     if (!std::isfinite(domain_->first) || !std::isfinite(domain_->second) ||
-        !(domain_->first < domain_->second)) {
+        !std::isfinite(domain_->second - domain_->first) || !(domain_->first < domain_->second)) {
       std::ostringstream m;
       m << source << ": domain [" << domain_->first << ", " << domain_->second
         << "] must be finite with lo < hi";

@@ -88,7 +88,10 @@ Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType
     double v = load_voxel(type_, data_.data(), i);
     if (!std::isfinite(v)) {
       std::ostringstream m;
-      m << "volume: voxel " << i << " is not finite (NaN and infinity are refused)";
+      const std::size_t nx = std::size_t(dims.x), ny = std::size_t(dims.y);
+      m << "volume: voxel " << i << " (x " << i % nx << ", y " << i / nx % ny << ", z "
+        << i / (nx * ny) << ") = " << v
+        << " is not finite (NaN and infinity are refused; the first is named)";
       throw InputError(m.str());
     }
     value_min_ = std::min(value_min_, v);

@@ -4,6 +4,7 @@
 // real encoder is needed (gzip).
 #include <gtest/gtest.h>
 #include <teem/nrrd.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -241,7 +242,14 @@ TEST(Nrrd, RefusesNonFiniteValues) {
   values[5] = std::numeric_limits<float>::quiet_NaN();
   write_file(path,
              header("float", "encoding: raw\nendian: little\n") + "\n" + bytes_of(values, false));
-  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "voxel 5", "not finite"});
+  expect_input_error([&] { clrender::read_nrrd(path); },
+                     {path, "voxel 5 (x 2, y 1, z 0) = nan", "not finite"});
+  // Policy: refused, never clamped; the first offending voxel is named.
+  values[5] = 1.0f;
+  values[9] = -std::numeric_limits<float>::infinity();
+  write_file(path,
+             header("float", "encoding: raw\nendian: little\n") + "\n" + bytes_of(values, false));
+  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "voxel 9 (x 0, y 1, z 1) = -inf"});
 }
 
 // --- Encodings and detached headers ----------------------------------------
@@ -400,6 +408,35 @@ TEST(Nrrd, RefusesNonPositiveSpacing) {
   expect_input_error([&] { clrender::read_nrrd(path); }, {path, "spacings", "axis 1"});
 }
 
+TEST(Nrrd, RefusesZeroAndInfiniteSpacing) {
+  TempDir dir;
+  const std::string path = dir.file("sp.nrrd");
+  for (const char* bad : {"spacings: 0 1 1\n", "spacings: 1 1 inf\n", "spacings: 1 -inf 1\n"}) {
+    SCOPED_TRACE(bad);
+    write_file(path, header("uint16", std::string(bad) + "encoding: raw\nendian: little\n") +
+                         "\n" + bytes_of(kUint16Values, false));
+    expect_input_error([&] { clrender::read_nrrd(path); }, {path, "spacings: axis", "invalid"});
+  }
+  write_file(path, header("uint16",
+                          "space: left-posterior-superior\nspace directions: (0,0,0) (0,1,0) "
+                          "(0,0,1)\nencoding: raw\nendian: little\n") +
+                       "\n" + bytes_of(kUint16Values, false));
+  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "space directions: axis 0"});
+}
+
+TEST(Nrrd, NanSpacingMeansUnknownAndWarns) {
+  // NRRD writes "nan" for an axis whose spacing is unknown: 1 is used, aloud.
+  TempDir dir;
+  const std::string path = dir.file("nan.nrrd");
+  write_file(path, header("uint16", "spacings: 2 nan 3\nencoding: raw\nendian: little\n") + "\n" +
+                       bytes_of(kUint16Values, false));
+  testing::internal::CaptureStderr();
+  const Volume v = clrender::read_nrrd(path);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(),
+            path + ": warning: spacings: axis 1 is nan (unknown); using 1\n");
+  EXPECT_EQ(v.spacing(), glm::dvec3(2.0, 1.0, 3.0));
+}
+
 // --- Broken files ------------------------------------------------------------
 
 TEST(Nrrd, RefusesTruncatedRawData) {
@@ -498,6 +535,75 @@ TEST(Nrrd, RefusesMissingEndianForMultiByteRaw) {
   const std::string path = dir.file("noendian.nrrd");
   write_file(path, header("uint16", "encoding: raw\n") + "\n" + bytes_of(kUint16Values, false));
   expect_input_error([&] { clrender::read_nrrd(path); }, {path, "cannot read"});
+}
+
+TEST(Nrrd, RefusesHugeHeaderOverTinyEncodedDataBeforeAllocating) {
+  // 2 GB of voxels by the header; a few bytes of gzip, hex or ascii cannot
+  // hold them (deflate compresses at most 1032:1), so nothing is allocated.
+  TempDir dir;
+  const std::string path = dir.file("liar.nrrd");
+  const std::string sizes = "1000 1000 1000";
+  write_file(path, header("uint16", "encoding: gzip\nendian: little\n", sizes) + "\n" +
+                       std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00\x00\x03\x01\x02", 12));
+  expect_input_error([&] { clrender::read_nrrd(path); },
+                     {path, "cannot read gzip data: truncated, 12 bytes", "at least 1937985"});
+  write_file(path, header("uint16", "encoding: hex\nendian: little\n", sizes) + "\n00ff\n");
+  expect_input_error([&] { clrender::read_nrrd(path); },
+                     {path, "cannot read hex data: truncated", "at least 4000000000"});
+  write_file(path, header("uint16", "encoding: ascii\n", sizes) + "\n1 2 3\n");
+  expect_input_error([&] { clrender::read_nrrd(path); },
+                     {path, "cannot read ASCII data: truncated", "at least 1000000000"});
+}
+
+TEST(Nrrd, RefusesDataFileThatIsNotARegularFile) {
+  // A FIFO would block the reader for ever, /dev/zero never ends.
+  TempDir dir;
+  const std::string fifo = dir.file("pipe");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string path = dir.file("vol.nhdr");
+  for (const std::string& data : {fifo, std::string("/dev/zero")}) {
+    for (const char* encoding : {"raw", "gzip", "ascii"}) {
+      SCOPED_TRACE(data + " " + encoding);
+      write_file(path, header("ushort", std::string("encoding: ") + encoding +
+                                            "\nendian: little\ndata file: " + data + "\n"));
+      expect_input_error([&] { clrender::read_nrrd(path); },
+                         {path, "data file: '" + data + "' is not a regular file"});
+    }
+  }
+  // Names from a list or a format are checked alike; a format teem would
+  // hand to sprintf must hold exactly one %d.
+  write_file(path, header("ushort", "encoding: raw\nendian: little\ndata file: LIST\n") + "\n" +
+                       fifo + "\n");
+  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "is not a regular file"});
+  write_file(dir.file("pipe1"), "");
+  fs::remove(dir.file("pipe1"));
+  ASSERT_EQ(::mkfifo(dir.file("pipe2").c_str(), 0600), 0);
+  write_file(path, header("ushort", "encoding: raw\nendian: little\ndata file: pipe%d 1 2 1\n"));
+  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "'pipe2' is not a regular file"});
+  for (const char* format : {"v%s.raw", "v%d%d.raw", "v%n.raw", "v.raw"}) {
+    SCOPED_TRACE(format);
+    write_file(path, header("ushort", std::string("encoding: raw\nendian: little\ndata file: ") +
+                                          format + " 1 2 1 2\n"));
+    expect_input_error([&] { clrender::read_nrrd(path); }, {path, "exactly one %d"});
+  }
+}
+
+TEST(Nrrd, RefusesUnreadableFile) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root reads every file";
+  TempDir dir;
+  const std::string path = dir.file("locked.nrrd");
+  write_file(path, header("uint16", "encoding: raw\nendian: little\n") + "\n" +
+                       bytes_of(kUint16Values, false));
+  fs::permissions(path, fs::perms::none);
+  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "cannot read", "ermission"});
+}
+
+TEST(Nrrd, RefusesUnknownType) {
+  TempDir dir;
+  const std::string path = dir.file("type.nrrd");
+  write_file(path, header("complex64", "encoding: raw\nendian: little\n") + "\n" +
+                       bytes_of(kUint16Values, false));
+  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "cannot read", "complex64"});
 }
 
 TEST(Nrrd, RefusesNonexistentPath) {

@@ -318,6 +318,37 @@ TEST_F(TransferFunctionJson, RejectsDirectory) {
   EXPECT_TRUE(names(error_reading(folder), {folder, "directory"}));
 }
 
+TEST_F(TransferFunctionJson, RejectsUnreadableFile) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root reads every file";
+  const std::string locked = write(doc(kColors, kTau), "locked.json");
+  fs::permissions(locked, fs::perms::none);
+  EXPECT_TRUE(names(error_reading(locked), {locked, "cannot open", "ermission"}));
+}
+
+TEST_F(TransferFunctionJson, RejectsNumbersBeyondTheRangeOfDouble) {
+  // JSON has no NaN or infinity; numbers beyond double's range are refused
+  // where they stand.
+  for (const std::string& bad : {doc(kColors, "[[0, 1e400]]"), doc("[[1e400, 0, 0, 0]]", kTau),
+                                 doc("[[0, 0, -1e400, 0]]", kTau),
+                                 doc(kColors, kTau, R"(, "domain": [0, 1e999])")}) {
+    EXPECT_TRUE(names(error_for(bad), {path(), "invalid JSON: number overflow", "e"}));
+  }
+  // Finite ends whose difference is not: no position could be mapped.
+  EXPECT_TRUE(names(error_for(doc(kColors, kTau, R"(, "domain": [-1e308, 1e308])")),
+                    {path(), "domain", "finite"}));
+}
+
+TEST_F(TransferFunctionJson, RejectsBinaryAndDeeplyNestedInput) {
+  EXPECT_TRUE(names(error_for(std::string("{\"colors\": \0\xff\xfe\x01}", 16)),
+                    {path(), "invalid JSON"}));
+  EXPECT_TRUE(names(error_for("\xef\xbb\xbf\x80\x81"), {path(), "invalid JSON"}));
+  // Nesting far deeper than any stack could recurse: a clean error.
+  EXPECT_TRUE(names(error_for(std::string(200000, '[')), {path(), "invalid JSON"}));
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  EXPECT_TRUE(names(error_for(doc(kColors, kTau, ", \"isosurfaces\": " + deep)),
+                    {path(), "isosurfaces[0] must be an object"}));
+}
+
 TEST_F(TransferFunctionJson, ParseColorAcceptsHexAndTriples) {
   const glm::dvec3 hex = parse_color("#FF0080", "--bg");
   EXPECT_DOUBLE_EQ(hex.r, 1.0);

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Builds the host library, the CLI and every test with AddressSanitizer and
+# UndefinedBehaviorSanitizer (-DCLRENDER_SANITIZE=ON) in build-asan/ and runs
+# the ctest suite under them. Any sanitizer report fails the run: UBSan
+# halts on the first finding, LeakSanitizer is on, with suppressions only
+# for third-party libraries' own leaks (tools/lsan.supp, each one explained).
+#
+#   bash tools/sanitize.sh [CTEST_ARGS...]     e.g. -R unit.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD_DIR=${BUILD_DIR:-build-asan}
+JOBS=${JOBS:-$(nproc)}
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLRENDER_SANITIZE=ON \
+  -DCLRENDER_BUILD_BENCH=OFF >/dev/null
+cmake --build "$BUILD_DIR" -j"$JOBS"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=0"
+export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
+ctest --test-dir "$BUILD_DIR" --output-on-failure --no-tests=error -j"$JOBS" "$@"
