@@ -54,11 +54,14 @@
  * (index space; x is world length). Returns 0 when the ray misses. */
 CLR_INLINE int clip_to_box(float3 o, float3 u, int4 dims, float* x_near, float* x_far) {
   float3 hi = convert_float3(dims.xyz - 1);
-  /* Axis-parallel rays: a tiny direction keeps the slab test finite. */
-  float3 safe_u = select(u, copysign((float3)(1e-30f), u), fabs(u) < 1e-30f);
-  float3 inv = 1.0f / safe_u;
+  /* Axis-parallel components: the ray is inside that slab (faces included,
+   * as for every other ray) for all x, or never. */
+  const int3 parallel = isless(fabs(u), (float3)(1e-30f));
+  if (any(parallel & (isless(o, (float3)(0.0f)) | isgreater(o, hi)))) return 0;
+  float3 inv = 1.0f / select(u, (float3)(1.0f), parallel);
   float3 t0 = (0.0f - o) * inv, t1 = (hi - o) * inv;
-  float3 lo3 = fmin(t0, t1), hi3 = fmax(t0, t1);
+  float3 lo3 = select(fmin(t0, t1), (float3)(-INFINITY), parallel);
+  float3 hi3 = select(fmax(t0, t1), (float3)(INFINITY), parallel);
   *x_near = fmax(fmax(fmax(lo3.x, lo3.y), lo3.z), 0.0f);
   *x_far = fmin(fmin(hi3.x, hi3.y), hi3.z);
   return *x_far > *x_near;

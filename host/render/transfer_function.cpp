@@ -66,9 +66,10 @@ TransferFunction::TransferFunction(std::vector<ColorPoint> colors,
   }
   for (std::size_t i = 0; i < attenuation_.size(); ++i) {
     const double t = attenuation_[i].tau;
-    if (!std::isfinite(t) || t < 0.0) {
+    if (!(t >= 0.0 && t <= kMaxAttenuation)) {
       std::ostringstream m;
-      m << source << ": attenuation[" << i << "].tau = " << t << " must be finite and >= 0";
+      m << source << ": attenuation[" << i << "].tau = " << t << " must be in [0, "
+        << kMaxAttenuation << "]";
       throw InputError(m.str());
     }
   }

@@ -22,9 +22,15 @@ struct ColorPoint {
   glm::dvec3 rgb;  ///< non-associated colour, each channel in [0, 1]
 };
 
+/// Largest attenuation a transfer function may hold. Anything above about
+/// 1e9 is already opaque over the smallest step a float position resolves;
+/// the bound keeps products with world lengths and colours far from float's
+/// range in the tables and kernels (1e300 made NaN pixels).
+constexpr double kMaxAttenuation = 1e12;
+
 struct AttenuationPoint {
   double x;    ///< normalised position in [0, 1]
-  double tau;  ///< attenuation, >= 0
+  double tau;  ///< attenuation, in [0, kMaxAttenuation]
 };
 
 /// An isosurface: a delta peak in tau_d of weight -ln(1 - opacity), so every

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <clrender/error.hpp>
 #include <clrender/transfer_function.hpp>
 
@@ -27,6 +29,21 @@ TEST(TransferFunction, RejectsNegativeAttenuationAndColoursOutOfRange) {
   EXPECT_THROW(TransferFunction({{0, {1.5, 0, 0}}}, {{0, 1}}), InputError);
   EXPECT_THROW(TransferFunction({{1.5, {0, 0, 0}}}, {{0, 1}}), InputError);
   EXPECT_THROW(TransferFunction({}, {{0, 1}}), InputError);
+}
+
+TEST(TransferFunction, RejectsAttenuationAboveTheLimitOrNotFinite) {
+  EXPECT_NO_THROW(TransferFunction({{0, {0, 0, 0}}}, {{0, kMaxAttenuation}}));
+  for (double tau : {kMaxAttenuation * 1.01, 1e300, std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::quiet_NaN()}) {
+    try {
+      TransferFunction({{0, {0, 0, 0}}}, {{0, 0.0}, {1, tau}}, {}, std::nullopt, "tf.json");
+      ADD_FAILURE() << "accepted tau " << tau;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("tf.json: attenuation[1].tau"), std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find("[0, 1e+12]"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(TransferFunction, RejectsIsosurfaceOpacityOutsideZeroOne) {
