@@ -10,6 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
   libteem-dev zlib1g-dev
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

@@ -37,8 +37,10 @@ namespace detail {
 struct DeviceImpl;
 }
 
-/// An OpenCL device with its context and profiling-enabled queue.
-/// Movable, not copyable; not shared between threads.
+/// An OpenCL device with its context, profiling-enabled queue and program
+/// cache. Movable, not copyable. Thread-safe: renderers on several threads
+/// may share one Device (OpenCL calls are thread-safe and the program cache
+/// is locked); it must outlive them, and must not be moved while in use.
 class Device {
  public:
   explicit Device(const DeviceSelector& selector = {});

@@ -28,7 +28,10 @@ struct RendererImpl;
 /// Owns the device resources of a scene: programs, the uploaded volume and
 /// the transfer-function tables. Uploads and table builds happen only when
 /// their inputs change; a new camera costs one ray-march launch.
-/// The Device must outlive the Renderer. Not shared between threads.
+/// The Device must outlive the Renderer. Not thread-safe: one thread at a
+/// time uses a Renderer (it may move between threads); for concurrent
+/// renders give each thread its own Renderer, on one shared Device or on
+/// one Device each (tests/render/test_concurrency.cpp).
 class Renderer {
  public:
   explicit Renderer(Device& device);
@@ -47,7 +50,7 @@ class Renderer {
 };
 
 /// The CPU reference: the same mathematics in double precision, written
-/// independently of the kernels; the oracle the tests trust.
+/// independently of the kernels; the oracle the tests trust. Reentrant.
 Image render_reference(const Volume& volume, const TransferFunction& tf, const Camera& camera,
                        const RenderSettings& settings);
 

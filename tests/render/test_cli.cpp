@@ -20,11 +20,12 @@ struct Result {
   std::string stderr_text;
 };
 
-Result run_cli(const std::string& args) {
+// `env`: "NAME=VALUE ..." for the command's environment.
+Result run_cli(const std::string& args, const std::string& env = "") {
   const fs::path err =
       fs::temp_directory_path() / ("clrender_cli_err_" + std::to_string(::getpid()));
-  const std::string cmd =
-      std::string(CLRENDER_CLI_PATH) + " " + args + " >/dev/null 2>" + err.string();
+  const std::string cmd = (env.empty() ? "" : "env " + env + " ") + std::string(CLRENDER_CLI_PATH) +
+                          " " + args + " >/dev/null 2>" + err.string();
   const int status = std::system(cmd.c_str());
   std::ifstream in(err);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -239,4 +240,94 @@ TEST_F(Cli, SliceView) {
   expect_one_line_error(run_cli("--slice w:0.5 -o " + out("x.png")), "AXIS");
   expect_one_line_error(run_cli("--slice z:2 -o " + out("x.png")), "position");
   EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, NonFiniteAndAbsurdValues) {
+  const std::string o = " -o " + out("x.png");
+  expect_one_line_error(run_cli("--size 100000x100000" + o), "100000x100000");
+  expect_one_line_error(run_cli("--volume builtin:ramp:100000" + o), "100000");
+  expect_one_line_error(run_cli("--table-size 100000" + o), "table size");
+  expect_one_line_error(run_cli("--step nan" + o), "step");
+  expect_one_line_error(run_cli("--azimuth inf" + o), "azimuth");
+  expect_one_line_error(run_cli("--zoom nan" + o), "zoom");
+  expect_one_line_error(run_cli("--ambient -inf" + o), "ambient");
+  expect_one_line_error(run_cli("--termination 0" + o), "termination");
+  expect_one_line_error(run_cli("--iso nan:0.5:#ffffff" + o), "nan");
+  expect_one_line_error(run_cli("--iso 0.5:1.5:#ffffff" + o), "opacity");
+  expect_one_line_error(run_cli("--iso 0.5:0.5:2,0,0" + o), "colour");
+  expect_one_line_error(run_cli("--light 0,0,0" + o), "light");
+  expect_one_line_error(run_cli("--eye nan,0,0 --look-at 0,0,0" + o), "finite");
+  expect_one_line_error(run_cli("--frames -1" + o), "frames");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, MalformedInputFiles) {
+  const std::string o = " -o " + out("x.png");
+  std::ofstream(out("empty.nrrd")).close();
+  expect_one_line_error(run_cli("--volume " + out("empty.nrrd") + o), "empty.nrrd: cannot read");
+  fs::create_directory(out("folder.nrrd"));
+  expect_one_line_error(run_cli("--volume " + out("folder.nrrd") + o), "directory");
+  std::ofstream(out("short.nrrd"), std::ios::binary)
+      << "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 3 2 2\nencoding: raw\nendian: little\n\nab";
+  expect_one_line_error(run_cli("--volume " + out("short.nrrd") + o), "truncated");
+  std::ofstream(out("trailing.json")) << R"({"colors": [[0, 1, 1, 1]], "attenuation": [[0, 1]]} x)";
+  expect_one_line_error(run_cli("--tf " + out("trailing.json") + o), "trailing.json: invalid JSON");
+  std::ofstream(out("tau.json")) << R"({"colors": [[0, 1, 1, 1]], "attenuation": [[0, -1]]})";
+  expect_one_line_error(run_cli("--tf " + out("tau.json") + o), "attenuation[0].tau");
+  fs::create_directory(out("folder.json"));
+  expect_one_line_error(run_cli("--tf " + out("folder.json") + o), "directory");
+  std::ofstream(out("empty.json")).close();
+  expect_one_line_error(run_cli("--tf " + out("empty.json") + o), "empty");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, MalformedSceneFiles) {
+  const std::string o = " -o " + out("x.png");
+  std::ofstream(out("empty.json")).close();
+  expect_one_line_error(run_cli("--scene " + out("empty.json") + o), "empty.json");
+  std::ofstream(out("trailing.json")) << R"({"azimuth": 30} {"zoom": 2})";
+  expect_one_line_error(run_cli("--scene " + out("trailing.json") + o), "trailing.json");
+  std::ofstream(out("nan.json")) << R"({"step": "nan"})";
+  expect_one_line_error(run_cli("--scene " + out("nan.json") + o), "step");
+  std::ofstream(out("huge.json")) << R"({"azimuth": 1e999})";
+  expect_one_line_error(run_cli("--scene " + out("huge.json") + o), "huge.json");
+  std::ofstream(out("eye.json")) << R"({"eye": [1, 2]})";
+  expect_one_line_error(run_cli("--scene " + out("eye.json") + o), "eye");
+  fs::create_directory(out("folder.json"));
+  expect_one_line_error(run_cli("--scene " + out("folder.json") + o), "folder.json");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, DeviceFaultsAreOneClearMessage) {
+  // No matching device: the message lists the devices there are.
+  const Result r = run_cli("--size 8x8 -o " + out("x.png"), "CLRENDER_DEVICE=nonexistent");
+  expect_one_line_error(r, "no OpenCL device matches name 'nonexistent'");
+  EXPECT_NE(r.stderr_text.find("available: ["), std::string::npos) << r.stderr_text;
+  // A kernel that does not build: the compiler's log is shown, and a good
+  // output file from before is left as it was.
+  ASSERT_EQ(run_cli("--size 8x8 -o " + out("x.png")).exit_code, 0);
+  std::ifstream before_in(out("x.png"), std::ios::binary);
+  const std::string before((std::istreambuf_iterator<char>(before_in)), {});
+  const Result b = run_cli("--size 8x8 --azimuth 10 -o " + out("x.png"),
+                           "CLRENDER_CL_OPTIONS=-D__kernel=not_a_type");
+  EXPECT_NE(b.exit_code, 0);
+  EXPECT_NE(b.stderr_text.find("clBuildProgram failed for "), std::string::npos)
+      << b.stderr_text;
+  EXPECT_NE(b.stderr_text.find("not_a_type"), std::string::npos) << b.stderr_text;
+  std::ifstream after_in(out("x.png"), std::ios::binary);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(after_in)), {}), before);
+}
+
+TEST_F(Cli, UnwritableOutputsFailBeforeRenderingAndLeaveNothing) {
+  // Checked before the volume is even rendered: no kernel is built (a build
+  // would fail here), and no temporary is left behind.
+  const Result r = run_cli("-o " + out("missing/x.png"), "CLRENDER_CL_OPTIONS=-D__kernel=broken");
+  expect_one_line_error(r, "x.png");
+  EXPECT_EQ(r.stderr_text.find("clBuildProgram"), std::string::npos) << r.stderr_text;
+  expect_one_line_error(run_cli("--size 8x8 --save-scene " + out("missing/s.json") + " -o " +
+                                out("y.png")),
+                        "save-scene");
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir_)) files += e.is_regular_file();
+  EXPECT_EQ(files, 0u);
 }

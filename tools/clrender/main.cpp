@@ -1,5 +1,7 @@
 // clrender: render a volume with the scale-invariant or the standard volume
 // rendering integral. `clrender --help` lists the flags.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -425,9 +427,14 @@ int main(int argc, char** argv) {
   }
   if (!save_scene.empty()) {
     // Every flag, defaults included, so the file alone reproduces the render.
-    std::ofstream out(save_scene);
+    // Written beside the target and renamed, so a failure leaves no partial file.
+    const std::string temporary = save_scene + ".tmp-" + std::to_string(::getpid());
+    std::ofstream out(temporary);
     out << app.config_to_str(true, false);
-    if (!out) {
+    out.close();
+    std::error_code ec;
+    if (out.fail() || (std::filesystem::rename(temporary, save_scene, ec), ec)) {
+      std::filesystem::remove(temporary, ec);
       std::cerr << "clrender: --save-scene: cannot write " << save_scene << std::endl;
       return 1;
     }
