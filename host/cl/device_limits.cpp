@@ -22,8 +22,7 @@ void check_allocation(const DeviceInfo& info, std::size_t bytes, const char* wha
   std::ostringstream m;
   m << what << " of " << bytes << " bytes (" << mib(bytes)
     << ") exceeds the device's largest allocation (" << info.max_alloc_bytes << " bytes, "
-    << mib(info.max_alloc_bytes) << ", CL_DEVICE_MAX_MEM_ALLOC_SIZE of " << info.device_name
-    << ")";
+    << mib(info.max_alloc_bytes) << ", CL_DEVICE_MAX_MEM_ALLOC_SIZE of " << info.device_name << ")";
   throw DeviceError(m.str(), CL_INVALID_BUFFER_SIZE);
 }
 

@@ -171,7 +171,10 @@ Image render_reference(const Volume& volume, const TransferFunction& tf, const C
   const ReferenceSampler sampler(volume, analytic);
   const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(),
                                         double(settings.width) / settings.height);
-  const auto [lo, hi] = tf.domain_or(volume.value_min(), volume.value_max());
+  // Not a structured binding: lambdas below capture lo, which C++17 (and
+  // so clang) does not allow for bindings.
+  const std::pair<double, double> domain = tf.domain_or(volume.value_min(), volume.value_max());
+  const double lo = domain.first, hi = domain.second;
   const double scale = 1.0 / (hi - lo);
   const double d = detail::step_world(volume, settings);
   const bool scale_invariant = settings.integral == Integral::ScaleInvariant;

@@ -124,11 +124,11 @@ struct RendererImpl {
         {"sample counts", pixels * sizeof(cl_uint)}};
     if (s.classification == Classification::Preintegrated) {
       const std::size_t n = std::size_t(s.table_size);
-      buffers.push_back(s.integral == Integral::ScaleInvariant
-                            ? Allocation{"pre-integration table", si_table_entries(s.table_size) *
-                                                                      sizeof(Float4)}
-                            : Allocation{"standard 3D pre-integration table",
-                                         n * n * std::size_t(s.table_depth) * sizeof(Float4)});
+      buffers.push_back(
+          s.integral == Integral::ScaleInvariant
+              ? Allocation{"pre-integration table", si_table_entries(s.table_size) * sizeof(Float4)}
+              : Allocation{"standard 3D pre-integration table",
+                           n * n * std::size_t(s.table_depth) * sizeof(Float4)});
     }
     check_device_memory(dev->info, buffers);
   }

@@ -5,8 +5,8 @@
 // which the CLI turns into its one-line message; nothing else may escape.
 #include <CLI/CLI.hpp>
 
-#include "scene_config.hpp"
 #include "fuzz_support.hpp"
+#include "scene_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = clrender::fuzz::write_input(data, size, ".json");
@@ -25,8 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   app.add_option("--iso", isos);
   app.add_option("--eye", eye)->delimiter(',')->expected(3);
   app.add_flag("--no-empty-space-skipping", no_skipping);
-  app.config_formatter(std::make_shared<clrender::cli::JsonSceneConfig>(
-      std::filesystem::path(path).parent_path()));
+  app.config_formatter(
+      std::make_shared<clrender::cli::JsonSceneConfig>(std::filesystem::path(path).parent_path()));
   app.set_config("--scene");
   app.allow_config_extras(CLI::config_extras_mode::error);
   const char* argv[] = {"clrender", "--scene", path.c_str()};

@@ -55,9 +55,9 @@ inline std::string write_input(const std::uint8_t* data, std::size_t size,
 
 }  // namespace clrender::fuzz
 
-#define CLRENDER_FUZZ_FILE_READER(EXTENSION, READER)                                      \
-  extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {     \
-    const std::string path = clrender::fuzz::write_input(data, size, EXTENSION);          \
-    clrender::fuzz::expect_clean([&] { (void)READER(path); });                            \
-    return 0;                                                                             \
+#define CLRENDER_FUZZ_FILE_READER(EXTENSION, READER)                                  \
+  extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) { \
+    const std::string path = clrender::fuzz::write_input(data, size, EXTENSION);      \
+    clrender::fuzz::expect_clean([&] { (void)READER(path); });                        \
+    return 0;                                                                         \
   }

@@ -61,7 +61,10 @@ TEST(DeviceFaults, RenderOverTheLimitsIsRefusedBeforeEnqueueing) {
 TEST(DeviceFaults, NoMatchingDeviceListsWhatExists) {
   const std::vector<DeviceInfo> all = list_devices();
   ASSERT_FALSE(all.empty());
-  expect_device_error([] { Device d(DeviceSelector{"no-such-device-anywhere", ""}); },
-                      {"no OpenCL device matches name 'no-such-device-anywhere'", "available:",
-                       all[0].device_name.c_str()});
+  expect_device_error(
+      [] {
+        Device d(DeviceSelector{"no-such-device-anywhere", ""});
+      },
+      {"no OpenCL device matches name 'no-such-device-anywhere'",
+       "available:", all[0].device_name.c_str()});
 }

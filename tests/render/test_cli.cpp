@@ -311,8 +311,7 @@ TEST_F(Cli, DeviceFaultsAreOneClearMessage) {
   const Result b = run_cli("--size 8x8 --azimuth 10 -o " + out("x.png"),
                            "CLRENDER_CL_OPTIONS=-D__kernel=not_a_type");
   EXPECT_NE(b.exit_code, 0);
-  EXPECT_NE(b.stderr_text.find("clBuildProgram failed for "), std::string::npos)
-      << b.stderr_text;
+  EXPECT_NE(b.stderr_text.find("clBuildProgram failed for "), std::string::npos) << b.stderr_text;
   EXPECT_NE(b.stderr_text.find("not_a_type"), std::string::npos) << b.stderr_text;
   std::ifstream after_in(out("x.png"), std::ios::binary);
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(after_in)), {}), before);
@@ -324,9 +323,9 @@ TEST_F(Cli, UnwritableOutputsFailBeforeRenderingAndLeaveNothing) {
   const Result r = run_cli("-o " + out("missing/x.png"), "CLRENDER_CL_OPTIONS=-D__kernel=broken");
   expect_one_line_error(r, "x.png");
   EXPECT_EQ(r.stderr_text.find("clBuildProgram"), std::string::npos) << r.stderr_text;
-  expect_one_line_error(run_cli("--size 8x8 --save-scene " + out("missing/s.json") + " -o " +
-                                out("y.png")),
-                        "save-scene");
+  expect_one_line_error(
+      run_cli("--size 8x8 --save-scene " + out("missing/s.json") + " -o " + out("y.png")),
+      "save-scene");
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(dir_)) files += e.is_regular_file();
   EXPECT_EQ(files, 0u);

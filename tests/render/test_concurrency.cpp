@@ -31,8 +31,8 @@ std::vector<Scene> scenes() {
   const TransferFunction haze({{0.0, {0.2, 0.4, 1.0}}, {1.0, {1.0, 0.3, 0.1}}},
                               {{0.0, 0.0}, {0.5, 4.0}, {1.0, 1.0}});
   for (int i = 0; i < 4; ++i) {
-    Scene s{Volume::from_field(ProceduralField{i % 2 ? FieldKind::Sphere : FieldKind::MarschnerLobb},
-                               24),
+    Scene s{Volume::from_field(
+                ProceduralField{i % 2 ? FieldKind::Sphere : FieldKind::MarschnerLobb}, 24),
             i < 2 ? iso : haze, Camera{}, RenderSettings{}};
     s.camera.azimuth_deg = 20.0 * i;
     s.settings.width = s.settings.height = 40;

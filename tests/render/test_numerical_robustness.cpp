@@ -68,7 +68,7 @@ double tolerance(Classification c) { return c == Classification::Post ? 5e-4 : 5
 using Case = std::tuple<Integral, Classification>;
 std::string case_name(const testing::TestParamInfo<Case>& info) {
   return std::string(std::get<0>(info.param) == Integral::ScaleInvariant ? "ScaleInvariant"
-                                                                          : "Standard") +
+                                                                         : "Standard") +
          (std::get<1>(info.param) == Classification::Post ? "Post" : "Preintegrated");
 }
 
@@ -96,8 +96,8 @@ TEST_P(Robustness, RaysAlongFacesAndEdgesOfTheBoxMatchTheReference) {
   // middle column runs exactly in the face x = 0, the middle row of the
   // second view exactly along the edge x = 0, y = 0; half of each image
   // misses the box.
-  for (const glm::dvec3 at : {glm::dvec3(0.0, 4.0, 4.0), glm::dvec3(0.0, 0.0, 4.0),
-                              glm::dvec3(8.0, 8.0, 4.0)}) {
+  for (const glm::dvec3 at :
+       {glm::dvec3(0.0, 4.0, 4.0), glm::dvec3(0.0, 0.0, 4.0), glm::dvec3(8.0, 8.0, 4.0)}) {
     Camera c;
     c.projection = Projection::Orthographic;
     c.explicit_eye = true;
@@ -121,8 +121,8 @@ TEST_P(Robustness, CameraInsideTheVolumeMatchesTheReference) {
   const auto [integral, classification] = GetParam();
   const Volume v = smooth_volume();
   const RenderSettings s = small(integral, classification);
-  for (const glm::dvec3 eye : {glm::dvec3(4.0, 4.0, 4.0), glm::dvec3(0.0, 4.0, 4.0),
-                               glm::dvec3(1.5, 2.5, 7.25)}) {
+  for (const glm::dvec3 eye :
+       {glm::dvec3(4.0, 4.0, 4.0), glm::dvec3(0.0, 4.0, 4.0), glm::dvec3(1.5, 2.5, 7.25)}) {
     Camera c;
     c.explicit_eye = true;
     c.eye = eye;
@@ -200,12 +200,11 @@ TEST_P(Robustness, OpticalDepthsInTheThousandsAndBeyondStayFinite) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllIntegrals, Robustness,
-                         testing::Combine(testing::Values(Integral::ScaleInvariant,
-                                                          Integral::Standard),
-                                          testing::Values(Classification::Post,
-                                                          Classification::Preintegrated)),
-                         case_name);
+INSTANTIATE_TEST_SUITE_P(
+    AllIntegrals, Robustness,
+    testing::Combine(testing::Values(Integral::ScaleInvariant, Integral::Standard),
+                     testing::Values(Classification::Post, Classification::Preintegrated)),
+    case_name);
 
 using IsoCase = std::tuple<Classification, double /*step*/>;
 class IsosurfaceAtASample : public testing::TestWithParam<IsoCase> {};
@@ -216,8 +215,9 @@ TEST_P(IsosurfaceAtASample, CountsOnceAlsoOnAPlateauAtTheIsovalue) {
   // of voxel 4, and the second volume holds it over voxels 3..5. Rays along
   // +x enter at x = 0, so with these steps samples fall on voxel 4 exactly.
   const Volume ramp = volume_of([](int i, int, int) { return i / 8.0; });
-  const Volume plateau =
-      volume_of([](int i, int, int) { return i < 3 ? i / 6.0 : i <= 5 ? 0.5 : (i - 2) / 6.0; });
+  const Volume plateau = volume_of([](int i, int, int) {
+    return i < 3 ? i / 6.0 : i <= 5 ? 0.5 : (i - 2) / 6.0;
+  });
   const TransferFunction tf = TransferFunction::isosurfaces_only({{0.5, 0.4, {1.0, 0.5, 0.2}}});
   RenderSettings s = small(Integral::ScaleInvariant, classification, 17);
   s.step_voxels = step;

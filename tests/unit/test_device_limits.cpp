@@ -55,8 +55,9 @@ TEST(DeviceLimits, BuffersTogetherOverGlobalMemoryAreRefusedAndListed) {
     EXPECT_NE(m.find(part), std::string::npos) << part << " missing from: " << m;
   }
   // One buffer over the allocation limit is named as such, first.
-  const std::string one =
-      message_of([&] { detail::check_device_memory(d, {{"table", (3 << 20) + 1}}); });
+  const std::string one = message_of([&] {
+    detail::check_device_memory(d, {{"table", (3 << 20) + 1}});
+  });
   EXPECT_NE(one.find("table of 3145729 bytes"), std::string::npos) << one;
   EXPECT_NE(one.find("CL_DEVICE_MAX_MEM_ALLOC_SIZE"), std::string::npos) << one;
 }

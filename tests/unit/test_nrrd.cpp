@@ -3,8 +3,8 @@
 // matter (endianness, truncation, broken headers) and through teem where a
 // real encoder is needed (gzip).
 #include <gtest/gtest.h>
-#include <teem/nrrd.h>
 #include <sys/stat.h>
+#include <teem/nrrd.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -413,8 +413,8 @@ TEST(Nrrd, RefusesZeroAndInfiniteSpacing) {
   const std::string path = dir.file("sp.nrrd");
   for (const char* bad : {"spacings: 0 1 1\n", "spacings: 1 1 inf\n", "spacings: 1 -inf 1\n"}) {
     SCOPED_TRACE(bad);
-    write_file(path, header("uint16", std::string(bad) + "encoding: raw\nendian: little\n") +
-                         "\n" + bytes_of(kUint16Values, false));
+    write_file(path, header("uint16", std::string(bad) + "encoding: raw\nendian: little\n") + "\n" +
+                         bytes_of(kUint16Values, false));
     expect_input_error([&] { clrender::read_nrrd(path); }, {path, "spacings: axis", "invalid"});
   }
   write_file(path, header("uint16",

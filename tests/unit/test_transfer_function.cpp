@@ -1,9 +1,8 @@
 #include <gtest/gtest.h>
 
-#include <limits>
-
 #include <clrender/error.hpp>
 #include <clrender/transfer_function.hpp>
+#include <limits>
 
 using namespace clrender;
 

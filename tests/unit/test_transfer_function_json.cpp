@@ -328,9 +328,9 @@ TEST_F(TransferFunctionJson, RejectsUnreadableFile) {
 TEST_F(TransferFunctionJson, RejectsNumbersBeyondTheRangeOfDouble) {
   // JSON has no NaN or infinity; numbers beyond double's range are refused
   // where they stand.
-  for (const std::string& bad : {doc(kColors, "[[0, 1e400]]"), doc("[[1e400, 0, 0, 0]]", kTau),
-                                 doc("[[0, 0, -1e400, 0]]", kTau),
-                                 doc(kColors, kTau, R"(, "domain": [0, 1e999])")}) {
+  for (const std::string& bad :
+       {doc(kColors, "[[0, 1e400]]"), doc("[[1e400, 0, 0, 0]]", kTau),
+        doc("[[0, 0, -1e400, 0]]", kTau), doc(kColors, kTau, R"(, "domain": [0, 1e999])")}) {
     EXPECT_TRUE(names(error_for(bad), {path(), "invalid JSON: number overflow", "e"}));
   }
   // Finite ends whose difference is not: no position could be mapped.
@@ -339,8 +339,8 @@ TEST_F(TransferFunctionJson, RejectsNumbersBeyondTheRangeOfDouble) {
 }
 
 TEST_F(TransferFunctionJson, RejectsBinaryAndDeeplyNestedInput) {
-  EXPECT_TRUE(names(error_for(std::string("{\"colors\": \0\xff\xfe\x01}", 16)),
-                    {path(), "invalid JSON"}));
+  EXPECT_TRUE(
+      names(error_for(std::string("{\"colors\": \0\xff\xfe\x01}", 16)), {path(), "invalid JSON"}));
   EXPECT_TRUE(names(error_for("\xef\xbb\xbf\x80\x81"), {path(), "invalid JSON"}));
   // Nesting far deeper than any stack could recurse: a clean error.
   EXPECT_TRUE(names(error_for(std::string(200000, '[')), {path(), "invalid JSON"}));
