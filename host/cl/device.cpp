@@ -3,6 +3,7 @@
 #include <clrender/device.hpp>
 #include <clrender/error.hpp>
 #include <cstdlib>
+#include <mutex>
 #include <sstream>
 
 #include "cl/device_impl.hpp"
@@ -22,12 +23,22 @@ std::string type_name(cl_device_type t) {
   return "other";
 }
 
+// The OpenCL ICD loader and PoCL initialise themselves on the first
+// platform query, and two threads doing that at once crashed (two Devices
+// made concurrently, tests/render/test_concurrency.cpp). Enumerating and
+// creating contexts is rare and cheap next to rendering, so it is serialised.
+std::mutex& platform_mutex() {
+  static std::mutex m;
+  return m;
+}
+
 struct Found {
   DeviceInfo info;
   cl::Device device;
 };
 
 std::vector<Found> enumerate() {
+  const std::lock_guard<std::mutex> lock(platform_mutex());
   std::vector<Found> out;
   std::vector<cl::Platform> platforms;
   // The ICD loader reports "no platform" as an error; that is an empty list.
@@ -116,10 +127,15 @@ Device::Device(const DeviceSelector& selector) {
     for (const Found& f : all) m << " [" << describe(f.info) << " (" << f.info.type << ")]";
     throw DeviceError(m.str(), CL_DEVICE_NOT_FOUND);
   }
+  const std::lock_guard<std::mutex> lock(platform_mutex());
   impl_ = std::make_unique<detail::DeviceImpl>(chosen->info, chosen->device);
 }
 
-Device::~Device() = default;
+Device::~Device() {
+  if (!impl_) return;  // moved from
+  const std::lock_guard<std::mutex> lock(platform_mutex());
+  impl_.reset();
+}
 Device::Device(Device&&) noexcept = default;
 Device& Device::operator=(Device&&) noexcept = default;
 
