@@ -13,7 +13,10 @@ JOBS=${JOBS:-$(nproc)}
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLRENDER_SANITIZE=ON \
   -DCLRENDER_BUILD_BENCH=OFF >/dev/null
 cmake --build "$BUILD_DIR" -j"$JOBS"
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=0"
+# use_sigaltstack=0: LLVM inside PoCL installs its own alternate signal stack
+# on the threads that build kernels, and ASan then fails to unmap its own
+# when such a thread exits ("failed to deallocate ... UnsetAlternateSignalStack").
+export ASAN_OPTIONS="detect_leaks=1:use_sigaltstack=0:strict_string_checks=1"
 export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 ctest --test-dir "$BUILD_DIR" --output-on-failure --no-tests=error -j"$JOBS" "$@"
