@@ -481,6 +481,12 @@ Volume read_nrrd(const std::string& path) {
     // check_data_file_regular, check_gzip_magic and check_data_size.
     nrrdIoStateSet(nio.get(), nrrdIoStateKeepNrrdDataFileOpen, AIR_TRUE);
     if (nrrdLoad(header.get(), path.c_str(), nio.get())) {
+      // On some failures after the header was parsed (e.g. kinds that
+      // disagree with sizes) teem closes the file dataFile still names (the
+      // header itself, for attached data); closing it again was a double
+      // free (found by tests/fuzz/fuzz_nrrd). Forget it: at worst one
+      // descriptor of a detached data file stays open per failed read.
+      nio->dataFile = nullptr;
       fail(path, "cannot read: " + take_teem_error());
     }
     // teem also reads PNM, VTK and plain text; this reader promises NRRD only.
