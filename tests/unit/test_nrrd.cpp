@@ -588,6 +588,24 @@ TEST(Nrrd, RefusesDataFileThatIsNotARegularFile) {
   }
 }
 
+TEST(Nrrd, RefusesKindsThatDisagreeWithSizesWithoutDoubleClose) {
+  // Found by tests/fuzz/fuzz_nrrd: teem closed the attached header on this
+  // failure and the reader closed it again (a double free under ASan).
+  TempDir dir;
+  const std::string path = dir.file("kinds.nrrd");
+  write_file(path, std::string("NRRD0005\ntype: int\ndimension: 4\nsizes: 9 2 2 2\n"
+                               "kinds: scalar domain domain domain\nencoding: raw\n"
+                               "endian: little\n\n") +
+                       std::string(9 * 8 * 4, '\1'));
+  expect_input_error([&] { clrender::read_nrrd(path); }, {path, "cannot read"});
+  // The fuzzer's own input, kept as a seed in tests/fuzz/corpus/nrrd.
+  const std::string seed =
+      std::string(CLRENDER_SOURCE_DIR) + "/tests/fuzz/corpus/nrrd/regression_double_fclose.nrrd";
+  const std::string copy = dir.file("seed.nrrd");
+  fs::copy_file(seed, copy);
+  expect_input_error([&] { clrender::read_nrrd(copy); }, {copy, "cannot read"});
+}
+
 TEST(Nrrd, RefusesUnreadableFile) {
   if (::geteuid() == 0) GTEST_SKIP() << "root reads every file";
   TempDir dir;
