@@ -11,6 +11,7 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev
   libteem-dev zlib1g-dev
   libniftiio-dev libinsighttoolkit5-dev
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

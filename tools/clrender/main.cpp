@@ -1,5 +1,7 @@
 // clrender: render a volume with the scale-invariant or the standard volume
 // rendering integral. `clrender --help` lists the flags.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -527,9 +529,16 @@ int main(int argc, char** argv) {
       // render; written after it, so a failed render leaves no scene either.
       const std::filesystem::path dir = std::filesystem::path(save_scene).parent_path();
       config->set_write_dir(dir.empty() ? "." : dir);
-      std::ofstream out(save_scene);
+      // Written beside the target and renamed, so a failure leaves no partial file.
+      const std::string temporary = save_scene + ".tmp-" + std::to_string(::getpid());
+      std::ofstream out(temporary);
       out << app.config_to_str(true, false);
-      if (!out) throw InputError("--save-scene: cannot write " + save_scene);
+      out.close();
+      std::error_code ec;
+      if (out.fail() || (std::filesystem::rename(temporary, save_scene, ec), ec)) {
+        std::filesystem::remove(temporary, ec);
+        throw InputError("--save-scene: cannot write " + save_scene);
+      }
     }
     return status;
   } catch (const std::exception& e) {
