@@ -1,20 +1,17 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (tests/fuzz/fuzz_*.cpp; clang-14 with
-# -fsanitize=fuzzer,address,undefined) in build-fuzz/ and runs each for a
+# -fsanitize=fuzzer,address,undefined) in the sanitized build
+# (tools/sanitized_build.sh, build-asan/) and runs each for a
 # bounded time from its seed corpus (tests/fuzz/corpus/<name>/). Fails on the
 # first crash, sanitizer report, leak, uncaught exception or timeout; the
-# input that did it is kept in build-fuzz/findings/ (turn it into a
+# input that did it is kept in build-asan/findings/ (turn it into a
 # regression test).
 #
 #   bash tools/fuzz.sh [SECONDS_PER_TARGET]     (default 30)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-30}
-BUILD_DIR=${BUILD_DIR:-build-fuzz}
-JOBS=${JOBS:-$(nproc)}
-CC=${CC:-clang-14} CXX=${CXX:-clang++-14} cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCLRENDER_BUILD_FUZZERS=ON -DCLRENDER_BUILD_TESTS=OFF -DCLRENDER_BUILD_BENCH=OFF >/dev/null
-cmake --build "$BUILD_DIR" -j"$JOBS"
+source tools/sanitized_build.sh
 
 # teem's gzip reader leaks its gzFile on decoding errors (tools/lsan.supp).
 export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0"

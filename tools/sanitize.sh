@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the host library, the CLI and every test with AddressSanitizer and
-# UndefinedBehaviorSanitizer (-DCLRENDER_SANITIZE=ON) in build-asan/ and runs
+# UndefinedBehaviorSanitizer (tools/sanitized_build.sh: clang, build-asan/) and runs
 # the ctest suite under them. Any sanitizer report fails the run: UBSan
 # halts on the first finding, LeakSanitizer is on, with suppressions only
 # for third-party libraries' own leaks (tools/lsan.supp, each one explained).
@@ -8,11 +8,7 @@
 #   bash tools/sanitize.sh [CTEST_ARGS...]     e.g. -R unit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUILD_DIR=${BUILD_DIR:-build-asan}
-JOBS=${JOBS:-$(nproc)}
-cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLRENDER_SANITIZE=ON \
-  -DCLRENDER_BUILD_BENCH=OFF >/dev/null
-cmake --build "$BUILD_DIR" -j"$JOBS"
+source tools/sanitized_build.sh
 # use_sigaltstack=0: LLVM inside PoCL installs its own alternate signal stack
 # on the threads that build kernels, and ASan then fails to unmap its own
 # when such a thread exits ("failed to deallocate ... UnsetAlternateSignalStack").
