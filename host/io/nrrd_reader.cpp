@@ -158,7 +158,7 @@ void check_named_data_files(const std::string& path) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (n > 0 && line.empty()) return;  // end of the header; attached data follows
     const auto colon = line.find(':');
-    const std::string key = lower(line.substr(0, colon));
+    const std::string key = io::lower(line.substr(0, colon));
     if (colon == std::string::npos || line[0] == '#' || (key != "data file" && key != "datafile")) {
       continue;
     }

@@ -452,6 +452,8 @@ TEST_F(Cli, BadTurntables) {
                         "frame rate");
   expect_one_line_error(run_cli("--turntable 2 --size 8x8 -o " + out("no/dir/x.png")), "x_0000");
   EXPECT_TRUE(fs::is_empty(dir_));
+}
+
 TEST_F(Cli, NonFiniteAndAbsurdValues) {
   const std::string o = " -o " + out("x.png");
   expect_one_line_error(run_cli("--size 100000x100000" + o), "100000x100000");
