@@ -214,6 +214,31 @@ CLR_INLINE vf sample_normalised(VOLUME_ARG, const RenderParams* P, v3 idx, v3* g
   return (s - P->value_lo) * P->value_scale;
 }
 
+/* Empty-space skipping at segment i of the `active` lanes: lanes inside an
+ * empty macro-cell jump to its last segment boundary (segments i .. resume
+ * - 1 add nothing; pre-integration is additive, math.md §8.5) and stop if
+ * that is the end; when `resample`, those still marching re-sample the
+ * front value there (what the next segment, or isosurface crossing, starts
+ * from). */
+CLR_INLINE void skip_and_restart(VOLUME_ARG, __global const uchar* restrict skip,
+                                 const RenderParams* P, v3 o_idx, v3 u_idx, vf x_near, float d,
+                                 vi segments, int resample, vi* i, vi* active, Segment* S,
+                                 vi* count) {
+  const vi resume = skip_empty(skip, P, o_idx, u_idx, x_near, d, *i);
+  const vi skipped = *active & (resume > *i);
+  if (!ANY(skipped)) return;
+  *i = select(*i, resume, skipped);
+  *active &= *i < segments;
+  const vi restart = skipped & *active;
+  if (resample && ANY(restart)) {
+    v3 g;
+    const vf s = sample_normalised(VOLUME_PASS, P, v3_mad(x_near + to_vf(*i) * d, u_idx, o_idx), &g);
+    S->s_b = select(S->s_b, s, restart);
+    S->g_b = v3_select(S->g_b, g, restart);
+    *count += mask_to_01(restart);
+  }
+}
+
 /* The sample at distance x along the rays (index space). */
 #define SAMPLE_AT(x, grad) sample_normalised(VOLUME_PASS, &P, v3_mad((x), u_idx, o_idx), (grad))
 
@@ -266,23 +291,9 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   count += mask_to_01(active);
   while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
-    const vi resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
-    const vi skipped = active & (resume > i);
-    if (ANY(skipped)) {
-      /* Segments i .. resume - 1 add nothing; restart at boundary
-       * `resume` (pre-integration is additive, math.md §8.5). */
-      i = select(i, resume, skipped);
-      active &= i < segments;
-      const vi restart = skipped & active;
-      if (ANY(restart)) {
-        v3 g;
-        const vf s = SAMPLE_AT(x_near + to_vf(i) * d, &g);
-        S.s_b = select(S.s_b, s, restart);
-        S.g_b = v3_select(S.g_b, g, restart);
-        count += mask_to_01(restart);
-      }
-      if (!ANY(active)) break;
-    }
+    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, x_near, d, segments, 1, &i, &active, &S,
+                     &count);
+    if (!ANY(active)) break;
 #endif
     const vf xa = x_near + to_vf(i) * d;
     const vf xb = fmin(xa + d, x_far);
@@ -331,22 +342,10 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   }
   while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
-    const vi resume = skip_empty(skip, &P, o_idx, u_idx, x_near, d, i);
-    const vi skipped = active & (resume > i);
-    if (ANY(skipped)) {
-      i = select(i, resume, skipped);
-      active &= i < segments;
-      const vi restart = skipped & active;
-      if (iso_count > 0 && ANY(restart)) {
-        /* The value isosurface crossings are measured from. */
-        v3 g;
-        const vf s = SAMPLE_AT(x_near + to_vf(i) * d, &g);
-        S.s_b = select(S.s_b, s, restart);
-        S.g_b = v3_select(S.g_b, g, restart);
-        count += mask_to_01(restart);
-      }
-      if (!ANY(active)) break;
-    }
+    /* Without isosurfaces no front value is needed after a skip. */
+    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, x_near, d, segments, iso_count > 0, &i,
+                     &active, &S, &count);
+    if (!ANY(active)) break;
 #endif
     const vf xa = x_near + to_vf(i) * d;
     const vf len = fmin(xa + d, x_far) - xa;

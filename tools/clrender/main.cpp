@@ -55,6 +55,7 @@ struct Options {
   bool output_given = false;
   int frames = 0;
   double termination = 0.99;
+  int rays_per_item = 0;
   bool no_skipping = false;
   std::string title;
   std::string slice;
@@ -301,6 +302,7 @@ int run(const Options& o) {
   settings.field_evaluation = parse_field_evaluation(o.field);
   settings.step_voxels = o.step;
   settings.termination_opacity = o.termination;
+  settings.rays_per_item = o.rays_per_item;
   settings.empty_space_skipping = !o.no_skipping;
   settings.validate();
 
@@ -351,10 +353,12 @@ int run(const Options& o) {
     SliceSettings ss;
     const auto colon = o.slice.find(':');
     const std::string axis = o.slice.substr(0, colon);
-    const std::optional<double> pos =
-        colon == std::string::npos ? std::optional<double>(0.5) : to_number(o.slice.substr(colon + 1));
+    const std::optional<double> pos = colon == std::string::npos
+                                          ? std::optional<double>(0.5)
+                                          : to_number(o.slice.substr(colon + 1));
     if ((axis != "x" && axis != "y" && axis != "z") || !pos) {
-      throw InputError("--slice: '" + o.slice + "' is not AXIS[:POSITION] (x, y or z; position in [0, 1])");
+      throw InputError("--slice: '" + o.slice +
+                       "' is not AXIS[:POSITION] (x, y or z; position in [0, 1])");
     }
     ss.axis = axis[0] - 'x';
     ss.position = *pos;
@@ -447,6 +451,10 @@ int main(int argc, char** argv) {
   app.add_option("--step", o.step, "sampling distance in voxels")->capture_default_str();
   app.add_option("--size", o.size, "image size WxH")->capture_default_str();
   app.add_option("--termination", o.termination, "early ray termination opacity (1 = off)")
+      ->capture_default_str();
+  app.add_option("--rays-per-item", o.rays_per_item,
+                 "rays each work-item marches as vector lanes: 1, 4, 8, 16 (0 = 16 on CPUs, 1 "
+                 "elsewhere)")
       ->capture_default_str();
   app.add_option("--slice", o.slice,
                  "draw the slice AXIS[:POSITION] (x|y|z, fraction of the box, default 0.5) with "
