@@ -530,6 +530,18 @@ int main(int argc, char** argv) {
   o.output_given = output->count() > 0;
   o.scene = nlohmann::ordered_json::parse(app.config_to_str(true, false));  // absolute paths
   o.scene.erase("output");
+  if (!save_scene.empty()) {
+    // Checked before rendering, like the image path: a render whose scene
+    // cannot be saved is not started.
+    const std::filesystem::path dir = std::filesystem::path(save_scene).parent_path();
+    const std::string folder = dir.empty() ? "." : dir.string();
+    std::error_code ec;
+    if (!std::filesystem::is_directory(folder, ec) || ::access(folder.c_str(), W_OK) != 0) {
+      std::cerr << "clrender: --save-scene: cannot write " << save_scene << " (folder " << folder
+                << " does not exist or is not writable)" << std::endl;
+      return 1;
+    }
+  }
   try {
     const int status = run(o);
     if (status == 0 && !save_scene.empty()) {
