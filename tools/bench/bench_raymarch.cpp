@@ -274,6 +274,9 @@ void register_raymarch_benchmarks() {
   // The headline variants at every size, one ray and the device's lanes.
   for (Variant v : {Variant{SI, POST, V::UInt16}, Variant{SI, PRE, V::UInt16}})
     add_raymarch(v, {{128, 256, 512}, {0}, {1, 0}});
+  // Every lane width on the same scene (0 above is the device's choice).
+  for (Variant v : {Variant{SI, POST, V::UInt16}, Variant{SI, PRE, V::UInt16}})
+    add_raymarch(v, {{256}, {0}, {4, 8, 16}});
   add_raymarch({SI, PRE, V::UInt16}, {{256}, {1024}, {1, 0}});
   // Without empty-space skipping: the work of the native reference loop.
   add_raymarch({SI, POST, V::UInt16, GRID, false, Shading::None, Silhouette::Off, false},
