@@ -146,19 +146,15 @@ CLR_INLINE void composite_segment(rgba* acc, __global const float4* restrict tab
     const vf inv = 1.0f / (s_b - s_f); /* unused where s_f = s_b: nothing crosses */
     const vi rising = s_b > s_f;
     for (int k = 0; k < iso_count; ++k) {
-      const vi i = select((vi)(iso_count - 1 - k), (vi)(k), rising);
-      vf v, opacity;
-      v3 color;
-      FOR_LANES(j) {
-        const float4 a = iso[2 * LANE_I(i, j)], c = iso[2 * LANE_I(i, j) + 1];
-        LANE(v, j) = a.x;
-        LANE(opacity, j) = a.y;
-        LANE(color.x, j) = c.x;
-        LANE(color.y, j) = c.y;
-        LANE(color.z, j) = c.z;
-      }
+      /* The k-th isosurface crossed is k from the bottom where s rises and
+       * k from the top where it falls: two uniform loads, no per-lane gather. */
+      const float4 up = iso[2 * k], down = iso[2 * (iso_count - 1 - k)];
+      const vf v = select((vf)(down.x), (vf)(up.x), rising);
       const vi cross = active & (v > lo) & (v <= hi);
       if (ANY(cross)) {
+        const vf opacity = select((vf)(down.y), (vf)(up.y), rising);
+        const v3 color = v3_select(v3_splat(iso[2 * (iso_count - 1 - k) + 1]),
+                                   v3_splat(iso[2 * k + 1]), rising);
         const vf t = (v - s_f) * inv;
         composite_span(acc, table, n, S, from, v, t_from, t, cross, P, lights);
         composite_isosurface(acc, opacity, color, S, t, cross, P, lights);
