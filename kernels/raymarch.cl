@@ -134,9 +134,8 @@ CLR_INLINE void composite_isosurface(rgba* acc, vf opacity, v3 color, const Segm
 /* The segment s_f -> s_b, cut at every isosurface it crosses
  * (min < s_iso <= max, so a crossing at a sample counts once), in the order
  * crossed: span, isosurface, span, ..., span; in the lanes of `active`. */
-CLR_INLINE void composite_segment(rgba* acc, __global const float4* restrict table, int n,
-                                  ISO_ARGS, const Segment* S, vi active, const RenderParams* P,
-                                  LIGHT_ARGS) {
+CLR_INLINE void composite_segment(rgba* acc, __global const float4* restrict table, int n, ISO_ARGS,
+                                  const Segment* S, vi active, const RenderParams* P, LIGHT_ARGS) {
   const vf s_f = S->s_f, s_b = S->s_b;
   vf from = s_f, t_from = 0.0f;
   if (iso_count > 0) {
@@ -153,8 +152,8 @@ CLR_INLINE void composite_segment(rgba* acc, __global const float4* restrict tab
       const vi cross = active & (v > lo) & (v <= hi);
       if (ANY(cross)) {
         const vf opacity = select((vf)(down.y), (vf)(up.y), rising);
-        const v3 color = v3_select(v3_splat(iso[2 * (iso_count - 1 - k) + 1]),
-                                   v3_splat(iso[2 * k + 1]), rising);
+        const v3 color =
+            v3_select(v3_splat(iso[2 * (iso_count - 1 - k) + 1]), v3_splat(iso[2 * k + 1]), rising);
         const vf t = (v - s_f) * inv;
         composite_span(acc, table, n, S, from, v, t_from, t, cross, P, lights);
         composite_isosurface(acc, opacity, color, S, t, cross, P, lights);
@@ -170,35 +169,40 @@ CLR_INLINE void composite_segment(rgba* acc, __global const float4* restrict tab
 #define EMPTY_SPACE_SKIP 0
 #endif
 
+/* 1 / u, with +-1e-30 standing in for a zero component. */
+CLR_INLINE vf inverse_nonzero(vf u) {
+  return 1.0f / select(u, copysign((vf)(1e-30f), u), fabs(u) < 1e-30f);
+}
+
 /* Empty-space skipping. skip[c] is 1 when macro-cell c (CLR_MACRO_CELL
  * voxels per axis, sharing its faces' voxels with its neighbours) holds
  * values only where the transfer function has zero attenuation, with a
  * margin for table interpolation, and no isosurface: every segment inside
- * it contributes exactly nothing, in either integral. Returns, per lane, the
- * index of the first segment boundary the march may resume at: the last
- * boundary inside the cell that contains point x_i = x_near + i d, or i. */
+ * it contributes exactly nothing, in either integral. For the lanes `look`,
+ * at segment boundary x_i = x_near + i d: returns the last boundary inside
+ * the cell that contains x_i where that cell is empty (the march resumes
+ * there), else i; and sets `next_check` to the first boundary past the
+ * cell, since until then the lane is inside a cell already looked at. */
 CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams* P, v3 o, v3 u,
-                         vf x_near, float d, vi i) {
+                         v3 inv_u, vf x_near, float d, vi i, vi look, vi* next_check) {
   const v3 p = v3_mad(x_near + to_vf(i) * d, u, o);
-  const float inv_cell = 1.0f / (float)CLR_MACRO_CELL;
+  const float size = (float)CLR_MACRO_CELL;
+  const float inv_cell = 1.0f / size;
   const vi cx = clamp(to_vi(p.x * inv_cell), 0, P->macro_dims.x - 1);
   const vi cy = clamp(to_vi(p.y * inv_cell), 0, P->macro_dims.y - 1);
   const vi cz = clamp(to_vi(p.z * inv_cell), 0, P->macro_dims.z - 1);
   const vi cell = (cz * P->macro_dims.y + cy) * P->macro_dims.x + cx;
   vi empty;
   FOR_LANES(k) { LANE_I(empty, k) = skip[LANE_I(cell, k)]; }
-  if (!ANY(empty != 0)) return i;
   /* Exit distance from the cell's box along the ray. */
-  const float size = (float)CLR_MACRO_CELL;
   const vf lx = to_vf(cx) * size, ly = to_vf(cy) * size, lz = to_vf(cz) * size;
-  const vf ux = select(u.x, copysign((vf)(1e-30f), u.x), fabs(u.x) < 1e-30f);
-  const vf uy = select(u.y, copysign((vf)(1e-30f), u.y), fabs(u.y) < 1e-30f);
-  const vf uz = select(u.z, copysign((vf)(1e-30f), u.z), fabs(u.z) < 1e-30f);
-  const vf tx = (select(lx, lx + size, ux > 0.0f) - o.x) / ux;
-  const vf ty = (select(ly, ly + size, uy > 0.0f) - o.y) / uy;
-  const vf tz = (select(lz, lz + size, uz > 0.0f) - o.z) / uz;
+  const vf tx = (select(lx, lx + size, inv_u.x > 0.0f) - o.x) * inv_u.x;
+  const vf ty = (select(ly, ly + size, inv_u.y > 0.0f) - o.y) * inv_u.y;
+  const vf tz = (select(lz, lz + size, inv_u.z > 0.0f) - o.z) * inv_u.z;
   const vf x_exit = fmin(fmin(tx, ty), tz);
-  return select(i, max(i, to_vi(floor((x_exit - x_near) / d))), empty != 0);
+  const vi last = max(i, to_vi(floor((x_exit - x_near) * (1.0f / d))));
+  *next_check = select(*next_check, last + 1, look);
+  return select(i, last, look & (empty != 0));
 }
 
 /* Value normalised to the transfer-function domain, and the world gradient
@@ -210,17 +214,22 @@ CLR_INLINE vf sample_normalised(VOLUME_ARG, const RenderParams* P, v3 idx, v3* g
   return (s - P->value_lo) * P->value_scale;
 }
 
-/* Empty-space skipping at segment i of the `active` lanes: lanes inside an
- * empty macro-cell jump to its last segment boundary (segments i .. resume
- * - 1 add nothing; pre-integration is additive, math.md §8.5) and stop if
- * that is the end; when `resample`, those still marching re-sample the
- * front value there (what the next segment, or isosurface crossing, starts
- * from). */
+/* Empty-space skipping at segment i of the `active` lanes (skip_empty):
+ * lanes inside an empty macro-cell jump to its last segment boundary
+ * (segments i .. resume - 1 add nothing; pre-integration is additive,
+ * math.md §8.5) and stop if that is the end; when `resample`, those still
+ * marching re-sample the front value there (what the next segment, or
+ * isosurface crossing, starts from). */
 CLR_INLINE void skip_and_restart(VOLUME_ARG, __global const uchar* restrict skip,
-                                 const RenderParams* P, v3 o_idx, v3 u_idx, vf x_near, float d,
-                                 vi segments, int resample, vi* i, vi* active, Segment* S,
-                                 vi* count) {
-  const vi resume = skip_empty(skip, P, o_idx, u_idx, x_near, d, *i);
+                                 const RenderParams* P, v3 o_idx, v3 u_idx, v3 inv_u, vf x_near,
+                                 float d, vi segments, int resample, vi* i, vi* active,
+                                 vi* next_check, Segment* S, vi* count) {
+  /* A look costs about a third of a sample and lanes leave their cells at
+   * different steps, so the lanes look together, once three quarters of
+   * those marching are due; the rest look early, which only re-reads a
+   * known cell. (Every lane due: 2 % slower; any lane: 40 % slower.) */
+  if (4 * count_lanes(*active & (*i >= *next_check)) < 3 * count_lanes(*active)) return;
+  const vi resume = skip_empty(skip, P, o_idx, u_idx, inv_u, x_near, d, *i, *active, next_check);
   const vi skipped = *active & (resume > *i);
   if (!ANY(skipped)) return;
   *i = select(*i, resume, skipped);
@@ -228,7 +237,8 @@ CLR_INLINE void skip_and_restart(VOLUME_ARG, __global const uchar* restrict skip
   const vi restart = skipped & *active;
   if (resample && ANY(restart)) {
     v3 g;
-    const vf s = sample_normalised(VOLUME_PASS, P, v3_mad(x_near + to_vf(*i) * d, u_idx, o_idx), &g);
+    const vf s =
+        sample_normalised(VOLUME_PASS, P, v3_mad(x_near + to_vf(*i) * d, u_idx, o_idx), &g);
     S->s_b = select(S->s_b, s, restart);
     S->g_b = v3_select(S->g_b, g, restart);
     *count += mask_to_01(restart);
@@ -278,6 +288,11 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   /* Segment i of a ray is [x_near + i d, min(x_near + (i + 1) d, x_far)]. */
   vi i = 0;
   vi active = hit;
+  vi next_check = 0; /* empty-space skipping: see skip_empty */
+#if EMPTY_SPACE_SKIP
+  const v3 inv_u =
+      v3_make(inverse_nonzero(u_idx.x), inverse_nonzero(u_idx.y), inverse_nonzero(u_idx.z));
+#endif
   Segment S;
   S.dir = dir;
   S.s_f = S.s_b = 0.0f;
@@ -287,8 +302,8 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   count += mask_to_01(active);
   while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
-    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, x_near, d, segments, 1, &i, &active, &S,
-                     &count);
+    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d, segments, 1, &i,
+                     &active, &next_check, &S, &count);
     if (!ANY(active)) break;
 #endif
     const vf xa = x_near + to_vf(i) * d;
@@ -339,8 +354,8 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
     /* Without isosurfaces no front value is needed after a skip. */
-    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, x_near, d, segments, iso_count > 0, &i,
-                     &active, &S, &count);
+    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d, segments, iso_count > 0,
+                     &i, &active, &next_check, &S, &count);
     if (!ANY(active)) break;
 #endif
     const vf xa = x_near + to_vf(i) * d;

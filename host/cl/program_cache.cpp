@@ -1,6 +1,7 @@
 #include "cl/program_cache.hpp"
 
 #include <clrender/error.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <set>
@@ -84,6 +85,12 @@ const cl::Program& ProgramCache::get(const std::string& file, const std::string&
     throw BuildError("clBuildProgram failed for " + file + " with options '" + full_options +
                          "': " + cl_error_name(e.err()) + "\n" + log,
                      e.err());
+  }
+  // For kernel work: the compiler's warnings of every successful build.
+  if (const char* show = std::getenv("CLRENDER_BUILD_LOG"); show && *show) {
+    const std::string log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_);
+    std::fprintf(stderr, "clrender: build log of %s (%s):\n%s\n", file.c_str(),
+                 full_options.c_str(), log.c_str());
   }
   return programs_.emplace(key, std::move(program)).first->second;
 }

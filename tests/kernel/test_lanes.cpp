@@ -1,10 +1,13 @@
 // Several rays per work-item (kernels/lanes.clh) against one ray per
 // work-item: the fast path against the plain one. Both run the same code on
 // the same rays, so images agree to float rounding (vector and scalar
-// builtins may differ in the last bits) and sample counts exactly, for every
-// part of the marcher: both classifications and integrals, isosurfaces,
-// shading, silhouettes, empty-space skipping and image sizes that are not
-// multiples of a tile.
+// builtins may differ in the last bits), for every part of the marcher: both
+// classifications and integrals, isosurfaces, shading, silhouettes,
+// empty-space skipping and image sizes that are not multiples of a tile.
+// Without skipping the sample counts agree exactly. With it the lanes of a
+// work-item look up macro-cells together, when most of them are due
+// (raymarch.cl, skip_and_restart), so some lanes look late and take a few
+// more samples than one ray per work-item; never fewer.
 #include <gtest/gtest.h>
 
 #include <clrender/error.hpp>
@@ -57,17 +60,28 @@ TEST_P(LanesMatchOneRayPerItem, SameImageAndSampleCount) {
   Renderer renderer(test::shared_device());
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
-  settings.rays_per_item = 1;
-  const Image plain = renderer.render(camera, settings);
-  const auto plain_samples = renderer.last_stats().samples;
-  ASSERT_GT(test::max_alpha(plain), 0.05) << "test scene is blank";
-  for (int lanes : {16, 8, 4}) {
-    settings.rays_per_item = lanes;
-    const Image fast = renderer.render(camera, settings);
-    const test::Difference d = test::compare(fast, plain, 1e-5);
-    EXPECT_LT(d.max_abs, 1e-5) << lanes << " lanes: " << d.describe();
-    EXPECT_EQ(renderer.last_stats().samples, plain_samples) << lanes << " lanes";
-    if (c.name != "pre_si") break;  // every width once; the rest at 16 only
+  for (bool skipping : {false, true}) {
+    settings.empty_space_skipping = skipping;
+    settings.rays_per_item = 1;
+    const Image plain = renderer.render(camera, settings);
+    const auto plain_samples = renderer.last_stats().samples;
+    ASSERT_GT(test::max_alpha(plain), 0.05) << "test scene is blank";
+    for (int lanes : {16, 8, 4}) {
+      settings.rays_per_item = lanes;
+      const Image fast = renderer.render(camera, settings);
+      const auto samples = renderer.last_stats().samples;
+      const std::string what =
+          std::to_string(lanes) + " lanes, skipping " + (skipping ? "on" : "off");
+      const test::Difference d = test::compare(fast, plain, 1e-5);
+      EXPECT_LT(d.max_abs, 1e-5) << what << ": " << d.describe();
+      if (skipping) {
+        EXPECT_GE(samples, plain_samples) << what;
+        EXPECT_LE(double(samples), 1.25 * double(plain_samples)) << what;
+      } else {
+        EXPECT_EQ(samples, plain_samples) << what;
+      }
+      if (c.name != "pre_si") break;  // every width once; the rest at 16 only
+    }
   }
 }
 
