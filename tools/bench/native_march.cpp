@@ -11,12 +11,49 @@ namespace {
 constexpr int kPacket = 16;  // rays per packet: a 4 x 4 tile, as the kernel's lanes
 constexpr int kTile = 4;
 
+// 16 lanes in GCC's vector extensions: arithmetic, comparisons (masks of 0
+// or -1) and ?: work lane-wise; -march=native maps them to AVX-512 (or two
+// AVX2 halves). GCC 12 does not vectorise the plain per-ray loop on its own
+// ("no vectype" for the load that feeds the termination mask), so the
+// packet is written on these types directly, like the kernel's lanes.
+using vf = float __attribute__((vector_size(4 * kPacket)));
+using vi = int __attribute__((vector_size(4 * kPacket)));
+
+inline vf vmin(vf a, vf b) { return a < b ? a : b; }
+inline vf vmax(vf a, vf b) { return a > b ? a : b; }
+inline vi vclamp(vi a, int lo, int hi) { return a < lo ? lo : (a > hi ? hi : a); }
+inline vf vclamp(vf a, float lo, float hi) { return vmin(vmax(a, vf{} + lo), vf{} + hi); }
+inline vf vabs(vf a) { return a < 0.0f ? -a : a; }
+inline vf to_float(vi a) { return __builtin_convertvector(a, vf); }
+inline vi to_int(vf a) { return __builtin_convertvector(a, vi); }  // truncates
+
+// exp(x) for x <= 0 (optical depths): x = n ln 2 + r, |r| <= ln 2 / 2, a
+// degree-6 Taylor polynomial for e^r (relative error below 2e-7), 2^n from
+// the exponent bits; below -87 the result is 0.
+inline vf vexp_neg(vf x) {
+  const vi underflow = x < -87.0f;
+  x = vmax(x, vf{} - 87.0f);
+  const vf n = to_float(to_int(x * 1.44269504f - 0.5f));  // round to nearest; x <= 0
+  const vf r = (x - n * 0.693359375f) + n * 2.12194440e-4f;
+  vf p = vf{} + (1.0f / 720.0f);
+  p = p * r + (1.0f / 120.0f);
+  p = p * r + (1.0f / 24.0f);
+  p = p * r + (1.0f / 6.0f);
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  const vi bits = (to_int(n) + 127) << 23;
+  vf scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return underflow ? vf{} : p * scale;
+}
+
 struct Packet {
-  float ox[kPacket], oy[kPacket], oz[kPacket];  // index-space origin
-  float ux[kPacket], uy[kPacket], uz[kPacket];  // index-space direction per world length
-  float dx[kPacket], dy[kPacket], dz[kPacket];  // world direction
-  float x_near[kPacket], x_far[kPacket];
-  int segments[kPacket];
+  vf ox, oy, oz;  // index-space origin
+  vf ux, uy, uz;  // index-space direction per world length
+  vf dx, dy, dz;  // world direction
+  vf x_near, x_far;
+  vi segments;
 };
 
 void march_tile(const std::uint16_t* vol, const detail::RenderParams& P, const float* tf, int tx,
@@ -25,6 +62,7 @@ void march_tile(const std::uint16_t* vol, const detail::RenderParams& P, const f
   const int nx = P.dims.x, nxy = P.dims.x * P.dims.y;
   const float hx = float(P.dims.x - 1), hy = float(P.dims.y - 1), hz = float(P.dims.z - 1);
   const float d = P.step_world;
+  // Ray set-up, once per ray: scalar.
   for (int k = 0; k < kPacket; ++k) {
     const int px = tx * kTile + k % kTile, py = ty * kTile + k / kTile;
     const float su = 2.0f * (float(px) + 0.5f) / float(P.width) - 1.0f;
@@ -67,60 +105,87 @@ void march_tile(const std::uint16_t* vol, const detail::RenderParams& P, const f
     const bool in = px < P.width && py < P.height && t_far > t_near;
     R.segments[k] = in ? int(std::ceil((t_far - t_near) / d)) : 0;
   }
-  float ar[kPacket] = {}, ag[kPacket] = {}, ab[kPacket] = {}, aa[kPacket] = {};
-  const int max_segments = *std::max_element(R.segments, R.segments + kPacket);
+  vf ar{}, ag{}, ab{}, aa{};
+  // Counted here and added once: the threads' totals share a cache line.
+  std::uint64_t marched = 0;
   const float tf_max = float(P.tf_size - 1);
-  for (int i = 0; i < max_segments; ++i) {
-    int live = 0;
-    // One sample per lane. Written for the vectoriser, but GCC 12 leaves this
-    // loop scalar ("no vectype" for the opacity load that feeds the
-    // termination mask), so the reference is scalar code at -O3.
-    for (int k = 0; k < kPacket; ++k) {
-      // Branch-free, so that the loop vectorises.
-      const int active = int(i < R.segments[k]) & int(aa[k] < P.termination_opacity);
-      live += active;
-      const float xa = R.x_near[k] + float(i) * d;
-      const float len = std::fmin(xa + d, R.x_far[k]) - xa;
-      const float x = xa + 0.5f * len;
-      const float px = R.ox[k] + x * R.ux[k], py = R.oy[k] + x * R.uy[k],
-                  pz = R.oz[k] + x * R.uz[k];
-      const int ix = std::min(std::max(int(px), 0), P.dims.x - 2);
-      const int iy = std::min(std::max(int(py), 0), P.dims.y - 2);
-      const int iz = std::min(std::max(int(pz), 0), P.dims.z - 2);
-      const float fx = std::fmin(std::fmax(px - float(ix), 0.0f), 1.0f);
-      const float fy = std::fmin(std::fmax(py - float(iy), 0.0f), 1.0f);
-      const float fz = std::fmin(std::fmax(pz - float(iz), 0.0f), 1.0f);
-      const int b = ix + nx * iy + nxy * iz;
-      const float c000 = vol[b], c100 = vol[b + 1], c010 = vol[b + nx], c110 = vol[b + nx + 1];
-      const float c001 = vol[b + nxy], c101 = vol[b + nxy + 1], c011 = vol[b + nxy + nx],
-                  c111 = vol[b + nxy + nx + 1];
-      const float a00 = c000 + fx * (c100 - c000), a10 = c010 + fx * (c110 - c010);
-      const float a01 = c001 + fx * (c101 - c001), a11 = c011 + fx * (c111 - c011);
-      const float b0 = a00 + fy * (a10 - a00), b1 = a01 + fy * (a11 - a01);
-      const float d0 = (c100 - c000) + fy * ((c110 - c010) - (c100 - c000));
-      const float d1 = (c101 - c001) + fy * ((c111 - c011) - (c101 - c001));
-      const float e0 = a10 - a00, e1 = a11 - a01;
-      const float gx = (d0 + fz * (d1 - d0)) * P.inv_spacing.x;
-      const float gy = (e0 + fz * (e1 - e0)) * P.inv_spacing.y;
-      const float gz = (b1 - b0) * P.inv_spacing.z;
-      const float s = ((b0 + fz * (b1 - b0)) - P.value_lo) * P.value_scale;
-      const float t = std::fmin(std::fmax(s, 0.0f), 1.0f) * tf_max;
-      const int ti = std::min(int(t), P.tf_size - 2);
-      const float tw = t - float(ti);
-      const float* lo = tf + 4 * ti;  // entries ti and ti + 1: (r, g, b, tau)
-      const float* hi = lo + 4;
-      const float along = std::fabs(gx * R.dx[k] + gy * R.dy[k] + gz * R.dz[k]) * P.value_scale;
-      const float tau = lo[3] + tw * (hi[3] - lo[3]);
-      const float alpha = float(active) * (1.0f - std::exp(-tau * along * len));
-      const float w = (1.0f - aa[k]) * alpha;
-      ar[k] += w * (lo[0] + tw * (hi[0] - lo[0]));
-      ag[k] += w * (lo[1] + tw * (hi[1] - lo[1]));
-      ab[k] += w * (lo[2] + tw * (hi[2] - lo[2]));
-      aa[k] += w;
+  // Voxels b and b + 1 of every lane, as one 32-bit load per lane.
+  const auto pair = [vol](vi b, vf& lo, vf& hi) {
+    vi w;
+    for (int k = 0; k < kPacket; ++k) std::memcpy(&w[k], vol + b[k], 4);
+    lo = to_float(w & 0xffff);
+    hi = to_float((w >> 16) & 0xffff);
+  };
+  // Entries ti and ti + 1 of every lane, one vector per component (rows
+  // 0-3: entry ti's r, g, b, tau; rows 4-7: entry ti + 1's), as the kernel
+  // does it (classify.clh): each lane's 8 floats loaded as half a row, the 8
+  // rows (lanes j and j + 8) transposed in three stages of shuffles.
+  const auto entries = [tf](vi ti, vf rows[8]) {
+    for (int j = 0; j < 8; ++j) {
+      std::memcpy(&rows[j][0], tf + 4 * ti[j], 32);
+      std::memcpy(&rows[j][8], tf + 4 * ti[j + 8], 32);
     }
+    // Stage k swaps bit k of the row index with bit k of the position.
+    const vi lo[3] = {{0, 16, 2, 18, 4, 20, 6, 22, 8, 24, 10, 26, 12, 28, 14, 30},
+                      {0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29},
+                      {0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27}};
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 8; ++j) {
+        if (j & (1 << k)) continue;
+        const vf a = rows[j], b = rows[j | (1 << k)];
+        rows[j] = __builtin_shuffle(a, b, lo[k]);
+        rows[j | (1 << k)] = __builtin_shuffle(a, b, lo[k] + (1 << k));
+      }
+    }
+  };
+  for (int i = 0;; ++i) {
+    // One sample per lane.
+    const vi active = (vi{} + i < R.segments) & (aa < P.termination_opacity);
+    int live = 0;
+    for (int k = 0; k < kPacket; ++k) live -= active[k];
     if (live == 0) break;
-    samples += std::uint64_t(live);
+    marched += std::uint64_t(live);
+    const vf xa = R.x_near + float(i) * d;
+    const vf len = vmin(xa + d, R.x_far) - xa;
+    const vf x = xa + 0.5f * len;
+    const vf px = R.ox + x * R.ux, py = R.oy + x * R.uy, pz = R.oz + x * R.uz;
+    const vi ix = vclamp(to_int(px), 0, P.dims.x - 2);
+    const vi iy = vclamp(to_int(py), 0, P.dims.y - 2);
+    const vi iz = vclamp(to_int(pz), 0, P.dims.z - 2);
+    const vf fx = vclamp(px - to_float(ix), 0.0f, 1.0f);
+    const vf fy = vclamp(py - to_float(iy), 0.0f, 1.0f);
+    const vf fz = vclamp(pz - to_float(iz), 0.0f, 1.0f);
+    const vi b = ix + nx * iy + nxy * iz;
+    vf c000, c100, c010, c110, c001, c101, c011, c111;
+    pair(b, c000, c100);
+    pair(b + nx, c010, c110);
+    pair(b + nxy, c001, c101);
+    pair(b + (nxy + nx), c011, c111);
+    const vf a00 = c000 + fx * (c100 - c000), a10 = c010 + fx * (c110 - c010);
+    const vf a01 = c001 + fx * (c101 - c001), a11 = c011 + fx * (c111 - c011);
+    const vf b0 = a00 + fy * (a10 - a00), b1 = a01 + fy * (a11 - a01);
+    const vf d0 = (c100 - c000) + fy * ((c110 - c010) - (c100 - c000));
+    const vf d1 = (c101 - c001) + fy * ((c111 - c011) - (c101 - c001));
+    const vf e0 = a10 - a00, e1 = a11 - a01;
+    const vf gx = (d0 + fz * (d1 - d0)) * P.inv_spacing.x;
+    const vf gy = (e0 + fz * (e1 - e0)) * P.inv_spacing.y;
+    const vf gz = (b1 - b0) * P.inv_spacing.z;
+    const vf s = ((b0 + fz * (b1 - b0)) - P.value_lo) * P.value_scale;
+    const vf t = vclamp(s, 0.0f, 1.0f) * tf_max;
+    const vi ti = vclamp(to_int(t), 0, P.tf_size - 2);
+    const vf tw = t - to_float(ti);
+    const vf along = vabs(gx * R.dx + gy * R.dy + gz * R.dz) * P.value_scale;
+    vf e[8];
+    entries(ti, e);
+    const vf tau = e[3] + tw * (e[7] - e[3]);
+    const vf alpha = active ? 1.0f - vexp_neg(-(tau * along * len)) : vf{};
+    const vf w = (1.0f - aa) * alpha;
+    ar += w * (e[0] + tw * (e[4] - e[0]));
+    ag += w * (e[1] + tw * (e[5] - e[1]));
+    ab += w * (e[2] + tw * (e[6] - e[2]));
+    aa += w;
   }
+  samples += marched;
   for (int k = 0; k < kPacket; ++k) {
     const int px = tx * kTile + k % kTile, py = ty * kTile + k / kTile;
     if (px >= P.width || py >= P.height) continue;

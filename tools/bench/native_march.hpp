@@ -1,9 +1,9 @@
 #pragma once
 // The native reference loop: the unshaded, post-classified scale-invariant
-// ray march of kernels/raymarch.cl written as plain C++ (16-ray packets in
-// structure-of-arrays loops meant for the vectoriser, -O3 -march=native,
-// one thread per core), so the kernels' efficiency is a ratio measured on
-// the same machine in the same run. Same rays, same segments, same 1D table.
+// ray march of kernels/raymarch.cl written as C++ (16-ray packets on GCC's
+// vector extensions, -O3 -march=native, one thread per core), so the
+// kernels' efficiency is a ratio measured on the same machine in the same
+// run. Same rays, same segments, same 1D table.
 #include <clrender/volume.hpp>
 #include <cstdint>
 #include <vector>
