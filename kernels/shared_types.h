@@ -53,8 +53,10 @@ struct alignas(16) Int4 {
 #define CLR_SILHOUETTE_EXACT 1
 #define CLR_SILHOUETTE_APPROX 2
 
-/* Empty-space skipping: a macro-cell spans this many voxels per axis. */
-#define CLR_MACRO_CELL 8
+/* Empty-space skipping: a macro-cell spans this many voxels per axis. 16
+ * beat 8 (more looks, 10-25 % slower frames at 256^3-512^3) and 32 (skips
+ * less, slower at 256^3) on the bench scenes (docs/performance.md). */
+#define CLR_MACRO_CELL 16
 
 /* Largest silhouette factor g (clrender::kMaxSilhouetteFactor). */
 #define CLR_MAX_SILHOUETTE_FACTOR 64.0f
