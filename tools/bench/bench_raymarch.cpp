@@ -138,9 +138,12 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
 
 // The native reference loop (native_march.hpp) on the scene of
 // post_scale_invariant_uint16_no_skip, all cores; wall time per frame. Its
-// image is checked against the kernel's (counter max_diff_vs_kernel: about
-// 4e-3 on this narrow transfer function, where both are about 4e-3 from the
-// double-precision reference: float rounding of sample positions).
+// image is checked against the kernel's (counter max_diff_vs_kernel: 9e-3
+// at 256^3, where both are about 1e-2 from the double-precision reference;
+// 0.048 at 128^3, at one pixel whose sample falls exactly on a cell face:
+// the trilinear gradient jumps there, 4.7x in y, and the two codes' rounding
+// (the kernel fuses multiply-adds) picks different sides. The reference
+// picks the native loop's side).
 void BM_NativeReference(benchmark::State& state) {
   const int n = int(state.range(0));
   RenderSettings settings;
