@@ -174,7 +174,7 @@ CLR_INLINE vf inverse_nonzero(vf u) {
   return 1.0f / select(u, copysign((vf)(1e-30f), u), fabs(u) < 1e-30f);
 }
 
-/* Empty-space skipping. skip[c] is 1 when macro-cell c (CLR_MACRO_CELL
+/* Empty-space skipping. skip[c] is 1 when macro-cell c (macro_dims.w
  * voxels per axis, sharing its faces' voxels with its neighbours) holds
  * values only where the transfer function has zero attenuation, with a
  * margin for table interpolation, and no isosurface: every segment inside
@@ -186,7 +186,7 @@ CLR_INLINE vf inverse_nonzero(vf u) {
 CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams* P, v3 o, v3 u,
                          v3 inv_u, vf x_near, float d, vi i, vi look, vi* next_check) {
   const v3 p = v3_mad(x_near + to_vf(i) * d, u, o);
-  const float size = (float)CLR_MACRO_CELL;
+  const float size = (float)P->macro_dims.w;
   const float inv_cell = 1.0f / size;
   const vi cx = clamp(to_vi(p.x * inv_cell), 0, P->macro_dims.x - 1);
   const vi cy = clamp(to_vi(p.y * inv_cell), 0, P->macro_dims.y - 1);

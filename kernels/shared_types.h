@@ -53,11 +53,6 @@ struct alignas(16) Int4 {
 #define CLR_SILHOUETTE_EXACT 1
 #define CLR_SILHOUETTE_APPROX 2
 
-/* Empty-space skipping: a macro-cell spans this many voxels per axis. 16
- * beat 8 (more looks, 10-25 % slower frames at 256^3-512^3) and 32 (skips
- * less, slower at 256^3) on the bench scenes (docs/performance.md). */
-#define CLR_MACRO_CELL 16
-
 /* Largest silhouette factor g (clrender::kMaxSilhouetteFactor). */
 #define CLR_MAX_SILHOUETTE_FACTOR 64.0f
 
@@ -90,7 +85,8 @@ typedef struct {
   CLR_INT light_count; /* lights in the light buffer (shading) */
   CLR_FLOAT ambient;   /* ambient intensity I_amb */
   CLR_FLOAT4 specular; /* rgb: specular colour C_spec, w: exponent p */
-  CLR_INT4 macro_dims; /* empty-space skipping: macro-cells per axis */
+  CLR_INT4 macro_dims; /* empty-space skipping: macro-cells per axis (xyz) and
+                          voxels per axis of a cell (w) */
 } RenderParams;
 
 #ifndef __OPENCL_C_VERSION__

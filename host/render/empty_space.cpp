@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include "shared_types.h"
-
 namespace clrender::detail {
 namespace {
 
@@ -19,13 +17,21 @@ double max_attenuation(const TransferFunction& tf, double a, double b) {
 
 }  // namespace
 
+int macro_cell_size(glm::ivec3 dims) {
+  const int largest = std::max(dims.x, std::max(dims.y, dims.z));
+  int cell = 8;
+  while (cell < 32 && largest > 24 * cell) cell *= 2;
+  return cell;
+}
+
 glm::ivec3 macro_dims(const Volume& volume) {
-  return (volume.dims() - 2) / CLR_MACRO_CELL + 1;  // ceil((dims - 1) / cell)
+  return (volume.dims() - 2) / macro_cell_size(volume.dims()) + 1;  // ceil((dims - 1) / cell)
 }
 
 MacroGrid build_macro_grid(const Volume& volume) {
   MacroGrid g;
   g.dims = macro_dims(volume);
+  g.cell = macro_cell_size(volume.dims());
   const std::size_t cells = std::size_t(g.dims.x) * g.dims.y * g.dims.z;
   g.lo.assign(cells, 0.0f);
   g.hi.assign(cells, 0.0f);
@@ -33,8 +39,8 @@ MacroGrid build_macro_grid(const Volume& volume) {
   for (int cz = 0; cz < g.dims.z; ++cz)
     for (int cy = 0; cy < g.dims.y; ++cy)
       for (int cx = 0; cx < g.dims.x; ++cx) {
-        const glm::ivec3 c0 = glm::ivec3(cx, cy, cz) * CLR_MACRO_CELL;
-        const glm::ivec3 c1 = glm::min(c0 + CLR_MACRO_CELL, n - 1);
+        const glm::ivec3 c0 = glm::ivec3(cx, cy, cz) * g.cell;
+        const glm::ivec3 c1 = glm::min(c0 + g.cell, n - 1);
         double lo = volume.voxel(c0.x, c0.y, c0.z), hi = lo;
         for (int k = c0.z; k <= c1.z; ++k)
           for (int j = c0.y; j <= c1.y; ++j)

@@ -13,10 +13,18 @@ namespace clrender::detail {
 
 struct MacroGrid {
   glm::ivec3 dims{0};
+  int cell = 0;               ///< voxels per axis of a cell (macro_cell_size)
   std::vector<float> lo, hi;  ///< value range per cell (x fastest), data units
 };
 
-/// Macro-cells per axis for a volume (CLR_MACRO_CELL voxels each).
+/// Voxels per axis of a macro-cell for a volume of `dims`: 8, 16 or 32, growing with
+/// the largest dimension (8 up to 192 voxels, 16 up to 384, then 32), since
+/// features span more voxels in finer volumes while a cell costs a look per
+/// ray crossing it. Measured on the bench scenes at 128^3, 256^3 and 512^3
+/// (docs/performance.md): each size was fastest where this picks it.
+int macro_cell_size(glm::ivec3 dims);
+
+/// Macro-cells per axis for a volume (macro_cell_size voxels each).
 glm::ivec3 macro_dims(const Volume& volume);
 
 /// The value range of each macro-cell, over its voxels including those on

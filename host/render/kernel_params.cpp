@@ -148,7 +148,7 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   p.ambient = float(settings.ambient);
   p.specular = f4(settings.specular, settings.shininess);
   const glm::ivec3 m = macro_dims(volume);
-  p.macro_dims = {m.x, m.y, m.z, 0};
+  p.macro_dims = {m.x, m.y, m.z, macro_cell_size(volume.dims())};
   return p;
 }
 

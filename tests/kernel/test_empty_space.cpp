@@ -2,7 +2,10 @@
 // taking fewer samples.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <clrender/renderer.hpp>
+#include <cmath>
+#include <cstdlib>
 #include <tuple>
 
 #include "device_fixture.hpp"
@@ -55,6 +58,57 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Combine(::testing::Values(Integral::ScaleInvariant, Integral::Standard),
                        ::testing::Values(Classification::Post, Classification::Preintegrated),
                        ::testing::Values(Shading::None, Shading::Transmissive)));
+
+TEST(EmptySpaceSkipping, CellSizeGrowsWithTheVolume) {
+  const auto cell = [](glm::ivec3 dims) { return detail::macro_cell_size(dims); };
+  EXPECT_EQ(cell({2, 2, 2}), 8);
+  EXPECT_EQ(cell({128, 128, 128}), 8);
+  EXPECT_EQ(cell({181, 217, 181}), 16);  // the largest axis decides
+  EXPECT_EQ(cell({256, 256, 256}), 16);
+  EXPECT_EQ(cell({512, 512, 512}), 32);
+  EXPECT_EQ(cell({4096, 2, 2}), 32);
+}
+
+// Every cell size, on long thin volumes that pick 16 and 32: the march skips
+// and restarts exactly as with 8.
+TEST(EmptySpaceSkipping, EveryCellSizeChangesNoPixel) {
+  for (int length : {300, 500}) {
+    std::vector<float> v(std::size_t(length) * 20 * 20);
+    for (int z = 0; z < 20; ++z)
+      for (int y = 0; y < 20; ++y)
+        for (int x = 0; x < length; ++x) {
+          // Two blobs along x, empty in between.
+          const double dx = std::min(std::abs(x - length / 5), std::abs(x - 4 * length / 5));
+          v[(std::size_t(z) * 20 + y) * length + x] =
+              float(std::exp(-(dx * dx + (y - 10) * (y - 10) + (z - 10) * (z - 10)) / 30.0));
+        }
+    const Volume volume = Volume::from_floats({length, 20, 20}, {1, 1, 1}, {0, 0, 0}, v);
+    ASSERT_EQ(detail::macro_cell_size(volume.dims()), length == 300 ? 16 : 32);
+    const TransferFunction tf({{0.0, {1.0, 0.8, 0.6}}},
+                              {{0.0, 0.0}, {0.3, 0.0}, {0.6, 2.0}, {1.0, 4.0}});
+    Camera camera;
+    camera.azimuth_deg = 80.0;  // looking nearly along x, through both blobs
+    camera.elevation_deg = 10.0;
+    RenderSettings settings;
+    settings.width = settings.height = 32;
+    settings.termination_opacity = 1.0;
+    for (auto classification : {Classification::Post, Classification::Preintegrated}) {
+      settings.classification = classification;
+      Renderer renderer(test::shared_device());
+      renderer.set_volume(volume);
+      renderer.set_transfer_function(tf);
+      settings.empty_space_skipping = false;
+      const Image plain = renderer.render(camera, settings);
+      const auto plain_samples = renderer.last_stats().samples;
+      settings.empty_space_skipping = true;
+      const Image skipped = renderer.render(camera, settings);
+      ASSERT_GT(test::max_alpha(plain), 0.1);
+      const test::Difference d = test::compare(plain, skipped, 1e-5);
+      EXPECT_LT(d.max_abs, 1e-5) << length << ": " << d.describe();
+      EXPECT_LT(double(renderer.last_stats().samples), 0.8 * double(plain_samples)) << length;
+    }
+  }
+}
 
 TEST(EmptySpaceSkipping, CellsNearAttenuationOrIsosurfacesAreKept) {
   // Values 0..1 in one cell column; attenuation only above 0.8.
