@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <clrender/renderer.hpp>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <tuple>
 
@@ -13,6 +14,31 @@
 #include "render/empty_space.hpp"
 
 using namespace clrender;
+
+namespace {
+
+struct WithAndWithout {
+  Image plain;
+  std::uint64_t plain_samples;
+  Image skipped;
+  std::uint64_t skipped_samples;
+};
+
+// The same render without empty-space skipping and with it.
+WithAndWithout render_both(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                           RenderSettings settings) {
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(tf);
+  settings.empty_space_skipping = false;
+  Image plain = renderer.render(camera, settings);
+  const std::uint64_t plain_samples = renderer.last_stats().samples;
+  settings.empty_space_skipping = true;
+  Image skipped = renderer.render(camera, settings);
+  return {std::move(plain), plain_samples, std::move(skipped), renderer.last_stats().samples};
+}
+
+}  // namespace
 
 using SkipCase = std::tuple<Integral, Classification, Shading>;
 class EmptySpaceSkipping : public ::testing::TestWithParam<SkipCase> {};
@@ -35,15 +61,8 @@ TEST_P(EmptySpaceSkipping, ChangesNoPixelAndSavesSamples) {
   settings.classification = classification;
   settings.shading = shading;
   settings.termination_opacity = 1.0;
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  settings.empty_space_skipping = false;
-  const Image plain = renderer.render(camera, settings);
-  const auto plain_samples = renderer.last_stats().samples;
-  settings.empty_space_skipping = true;
-  const Image skipped = renderer.render(camera, settings);
-  const auto skipped_samples = renderer.last_stats().samples;
+  const auto [plain, plain_samples, skipped, skipped_samples] =
+      render_both(volume, tf, camera, settings);
   ASSERT_GT(test::max_alpha(plain), 0.3);
   const test::Difference d = test::compare(plain, skipped, 1e-5);
   // Restarts re-sample the same positions up to float rounding of x_near +
@@ -94,18 +113,12 @@ TEST(EmptySpaceSkipping, EveryCellSizeChangesNoPixel) {
     settings.termination_opacity = 1.0;
     for (auto classification : {Classification::Post, Classification::Preintegrated}) {
       settings.classification = classification;
-      Renderer renderer(test::shared_device());
-      renderer.set_volume(volume);
-      renderer.set_transfer_function(tf);
-      settings.empty_space_skipping = false;
-      const Image plain = renderer.render(camera, settings);
-      const auto plain_samples = renderer.last_stats().samples;
-      settings.empty_space_skipping = true;
-      const Image skipped = renderer.render(camera, settings);
+      const auto [plain, plain_samples, skipped, skipped_samples] =
+          render_both(volume, tf, camera, settings);
       ASSERT_GT(test::max_alpha(plain), 0.1);
       const test::Difference d = test::compare(plain, skipped, 1e-5);
       EXPECT_LT(d.max_abs, 1e-5) << length << ": " << d.describe();
-      EXPECT_LT(double(renderer.last_stats().samples), 0.8 * double(plain_samples)) << length;
+      EXPECT_LT(double(skipped_samples), 0.8 * double(plain_samples)) << length;
     }
   }
 }
