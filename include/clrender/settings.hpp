@@ -68,7 +68,9 @@ struct RenderSettings {
   double iso_peak_width = 0.02;
   /// Rays each work-item marches together as vector lanes: 1, 4, 8 or 16;
   /// 0 chooses for the device (16 on CPUs, where it is how the kernels get
-  /// SIMD; 1 elsewhere). Every value gives the same image up to rounding.
+  /// SIMD; 1 elsewhere). Every value gives the same image up to rounding;
+  /// with empty-space skipping, wider lanes may take a few more samples
+  /// (the lanes look up macro-cells together).
   int rays_per_item = 0;
 
   Silhouette silhouette = Silhouette::Off;
