@@ -48,6 +48,33 @@ inline vf vexp_neg(vf x) {
   return underflow ? vf{} : p * scale;
 }
 
+// Stage K of the 8-row transpose (kernels/lanes.clh, transpose_stage): rows
+// whose index differs in bit K swap it with bit K of the element position.
+// __builtin_shufflevector is in GCC 12 and clang.
+template <int K>
+void transpose_stage(vf rows[8]) {
+  for (int j = 0; j < 8; ++j) {
+    if (j & (1 << K)) continue;
+    const vf a = rows[j], b = rows[j | (1 << K)];
+    if constexpr (K == 0) {
+      rows[j] =
+          __builtin_shufflevector(a, b, 0, 16, 2, 18, 4, 20, 6, 22, 8, 24, 10, 26, 12, 28, 14, 30);
+      rows[j | 1] =
+          __builtin_shufflevector(a, b, 1, 17, 3, 19, 5, 21, 7, 23, 9, 25, 11, 27, 13, 29, 15, 31);
+    } else if constexpr (K == 1) {
+      rows[j] =
+          __builtin_shufflevector(a, b, 0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29);
+      rows[j | 2] =
+          __builtin_shufflevector(a, b, 2, 3, 18, 19, 6, 7, 22, 23, 10, 11, 26, 27, 14, 15, 30, 31);
+    } else {
+      rows[j] =
+          __builtin_shufflevector(a, b, 0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27);
+      rows[j | 4] =
+          __builtin_shufflevector(a, b, 4, 5, 6, 7, 20, 21, 22, 23, 12, 13, 14, 15, 28, 29, 30, 31);
+    }
+  }
+}
+
 struct Packet {
   vf ox, oy, oz;  // index-space origin
   vf ux, uy, uz;  // index-space direction per world length
@@ -112,7 +139,11 @@ void march_tile(const std::uint16_t* vol, const detail::RenderParams& P, const f
   // Voxels b and b + 1 of every lane, as one 32-bit load per lane.
   const auto pair = [vol](vi b, vf& lo, vf& hi) {
     vi w;
-    for (int k = 0; k < kPacket; ++k) std::memcpy(&w[k], vol + b[k], 4);
+    for (int k = 0; k < kPacket; ++k) {
+      std::uint32_t word;
+      std::memcpy(&word, vol + b[k], 4);
+      w[k] = int(word);
+    }
     lo = to_float(w & 0xffff);
     hi = to_float((w >> 16) & 0xffff);
   };
@@ -122,21 +153,14 @@ void march_tile(const std::uint16_t* vol, const detail::RenderParams& P, const f
   // rows (lanes j and j + 8) transposed in three stages of shuffles.
   const auto entries = [tf](vi ti, vf rows[8]) {
     for (int j = 0; j < 8; ++j) {
-      std::memcpy(&rows[j][0], tf + 4 * ti[j], 32);
-      std::memcpy(&rows[j][8], tf + 4 * ti[j + 8], 32);
+      float row[kPacket];
+      std::memcpy(row, tf + 4 * ti[j], 32);
+      std::memcpy(row + 8, tf + 4 * ti[j + 8], 32);
+      std::memcpy(&rows[j], row, sizeof row);
     }
-    // Stage k swaps bit k of the row index with bit k of the position.
-    const vi lo[3] = {{0, 16, 2, 18, 4, 20, 6, 22, 8, 24, 10, 26, 12, 28, 14, 30},
-                      {0, 1, 16, 17, 4, 5, 20, 21, 8, 9, 24, 25, 12, 13, 28, 29},
-                      {0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27}};
-    for (int k = 0; k < 3; ++k) {
-      for (int j = 0; j < 8; ++j) {
-        if (j & (1 << k)) continue;
-        const vf a = rows[j], b = rows[j | (1 << k)];
-        rows[j] = __builtin_shuffle(a, b, lo[k]);
-        rows[j | (1 << k)] = __builtin_shuffle(a, b, lo[k] + (1 << k));
-      }
-    }
+    transpose_stage<0>(rows);
+    transpose_stage<1>(rows);
+    transpose_stage<2>(rows);
   };
   for (int i = 0;; ++i) {
     // One sample per lane.
