@@ -288,8 +288,8 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   /* Segment i of a ray is [x_near + i d, min(x_near + (i + 1) d, x_far)]. */
   vi i = 0;
   vi active = hit;
-  vi next_check = 0; /* empty-space skipping: see skip_empty */
 #if EMPTY_SPACE_SKIP
+  vi next_check = 0; /* see skip_empty */
   const v3 inv_u =
       v3_make(inverse_nonzero(u_idx.x), inverse_nonzero(u_idx.y), inverse_nonzero(u_idx.z));
 #endif
