@@ -8,9 +8,24 @@
 # regression test).
 #
 #   bash tools/fuzz.sh [SECONDS_PER_TARGET]     (default 30)
+#   FUZZ_RUNS=N bash tools/fuzz.sh              (N inputs per target, fixed seed)
+#
+# The timed form explores: each run mutates differently and for as long as
+# the machine allows, so it is for hunting new bugs. FUZZ_RUNS replays the
+# seeds (every regression_* input a hunt found) and then N mutations starting
+# from seed 1 with an empty working corpus: the same start and budget on every
+# machine, which is what CI uses. (Coverage feedback still lets later inputs
+# drift slightly between runs; the seeds' replay is exact.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-30}
+if [[ -n "${FUZZ_RUNS:-}" ]]; then
+  budget=(-seed=1 -runs="$FUZZ_RUNS")
+  budget_text="$FUZZ_RUNS inputs from seed 1"
+else
+  budget=(-max_total_time="$SECONDS_EACH")
+  budget_text="${SECONDS_EACH}s"
+fi
 source tools/sanitized_build.sh
 
 # teem's gzip reader leaks its gzFile on decoding errors (tools/lsan.supp).
@@ -24,10 +39,13 @@ for source in tests/fuzz/fuzz_*.cpp; do
   name=$(basename "$source" .cpp)
   seeds="tests/fuzz/corpus/${name#fuzz_}"
   corpus="$BUILD_DIR/corpus/${name#fuzz_}"  # grows between runs; the seeds stay small
+  if [[ -n "${FUZZ_RUNS:-}" ]]; then
+    rm -rf "$corpus"  # the same start every time
+  fi
   mkdir -p "$corpus"
-  echo "fuzz.sh: $name for ${SECONDS_EACH}s (seeds: $seeds)"
+  echo "fuzz.sh: $name for $budget_text (seeds: $seeds)"
   # stdin from /dev/null: a detached header naming /dev/stdin must not block.
-  if ! "$BUILD_DIR/tests/fuzz/$name" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2048 \
+  if ! "$BUILD_DIR/tests/fuzz/$name" "${budget[@]}" -timeout=10 -rss_limit_mb=2048 \
       -max_len=4096 -print_final_stats=1 -artifact_prefix="$findings/$name-" "$corpus" "$seeds" \
       </dev/null >"$BUILD_DIR/$name.log" 2>&1; then
     echo "fuzz.sh: $name FAILED; log $BUILD_DIR/$name.log, input in $findings/" >&2

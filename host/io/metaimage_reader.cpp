@@ -6,6 +6,7 @@
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -99,6 +100,49 @@ std::string met_type_name(MET_ValueEnumType met) {
   return "unknown";
 }
 
+// The first 64 KiB of the file: all of any real header.
+std::string file_head(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(64 * 1024, '\0');
+  in.read(&head[0], std::streamsize(head.size()));
+  head.resize(std::size_t(in.gcount()));
+  return head;
+}
+
+// MetaIO reads NDims values for DimSize, ElementSpacing and the like without
+// bounding NDims, so a header saying NDims = 2147483647 (or -5) keeps it
+// reading for minutes. The NDims line is checked here before MetaIO sees the
+// file; anything that is not a plain number is left for MetaIO to refuse.
+void check_ndims_line(const std::string& path, const std::string& head) {
+  std::istringstream lines(head);
+  for (std::string line; std::getline(lines, line);) {
+    const std::size_t eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const auto trim = [](std::string t) {
+      const char* space = " \t\r\v\f";
+      const std::size_t a = t.find_first_not_of(space);
+      if (a == std::string::npos) return std::string();
+      return t.substr(a, t.find_last_not_of(space) - a + 1);
+    };
+    const std::string key = trim(line.substr(0, eq));
+    if (key == "ElementDataFile") return;  // data follows
+    if (key != "NDims") continue;
+    const std::string value = trim(line.substr(eq + 1));
+    char* end = nullptr;
+    const double n = std::strtod(value.c_str(), &end);
+    if (end == value.c_str()) return;
+    if (!(n >= 1.0 && n <= 16.0)) {
+      std::string shown = value.substr(0, 40);
+      for (char& c : shown) {
+        if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+      }
+      io::fail(path, "NDims is " + shown + (value.size() > 40 ? "..." : "") +
+                         " (need a 3-D volume)");
+    }
+    return;
+  }
+}
+
 // MetaIO reads short or missing uncompressed data with only a note on
 // stderr, so the bytes are counted here first: LOCAL data follows the
 // ElementDataFile line, a detached file holds HeaderSize bytes and then the
@@ -110,10 +154,7 @@ void check_uncompressed_size(const std::string& path, const MetaImage& header, s
   std::error_code ec;
   std::uint64_t have = 0;
   if (file == "LOCAL") {
-    std::ifstream in(path, std::ios::binary);
-    std::string head(64 * 1024, '\0');
-    in.read(&head[0], std::streamsize(head.size()));
-    head.resize(std::size_t(in.gcount()));
+    const std::string head = file_head(path);
     const std::size_t key = head.find("ElementDataFile");
     const std::size_t eol = key == std::string::npos ? key : head.find('\n', key);
     if (eol == std::string::npos) return;
@@ -144,6 +185,8 @@ Volume read_metaimage(const std::string& path) {
   io::check_readable_file(path);
   std::unique_lock<std::mutex> lock(metaio_mutex());
   std::optional<CaptureCerr> capture(std::in_place);
+
+  check_ndims_line(path, file_head(path));
 
   // Pass 1: the header only, so sizes are checked before anything is allocated.
   MetaImage header;

@@ -398,6 +398,12 @@ TEST(MetaImage, RefusesBadHeaders) {
       "ObjectType = Image\nNDims = 2\nDimSize = 4 6\nElementType = MET_USHORT\n"
       "ElementDataFile = LOCAL\n",
       {path, "NDims is 2"});
+  // MetaIO would read this many DimSize values (minutes); refused first.
+  for (const char* n : {"2147483647", "-5", "1e9", "666666666666666666666666666666666663"}) {
+    expect(std::string("ObjectType = Image\nNDims = ") + n +
+               "\nDimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n",
+           {path, std::string("NDims is ") + std::string(n).substr(0, 40), "need a 3-D volume"});
+  }
   expect(mha_header("MET_USHORT", "ElementNumberOfChannels = 3\nElementDataFile = LOCAL\n"),
          {path, "ElementNumberOfChannels is 3"});
   for (const char* s : {"0", "-1"}) {
