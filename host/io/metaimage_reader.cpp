@@ -143,14 +143,30 @@ void check_ndims_line(const std::string& path, const std::string& head) {
   }
 }
 
-// MetaIO reads short or missing uncompressed data with only a note on
-// stderr, so the bytes are counted here first: LOCAL data follows the
-// ElementDataFile line, a detached file holds HeaderSize bytes and then the
-// data (lists and slice patterns are left to MetaIO).
-void check_uncompressed_size(const std::string& path, const MetaImage& header, std::uint64_t need) {
+// MetaIO's header, with the one field it keeps to itself.
+class MetaHeader : public MetaImage {
+ public:
+  std::int64_t compressed_data_size() const { return std::int64_t(m_CompressedDataSize); }
+};
+
+// MetaIO trusts the header's sizes: it reads short or missing uncompressed
+// data with only a note on stderr, and allocates whatever CompressedDataSize
+// says before reading it. So the bytes are counted here first: LOCAL data
+// follows the ElementDataFile line, a detached file holds HeaderSize bytes
+// and then the data (lists and slice patterns are left to MetaIO). `need` is
+// the uncompressed size; compressed data must hold CompressedDataSize bytes
+// where the header gives one (without it MetaIO reads to the end).
+void check_data_size(const std::string& path, const MetaHeader& header, std::uint64_t need) {
   namespace fs = std::filesystem;
-  if (header.CompressedData()) return;
   const std::string file = header.ElementDataFileName();
+  if (file.empty()) {
+    io::fail(path, "ElementDataFile is missing (it names the data file, or LOCAL)");
+  }
+  const std::int64_t compressed = header.CompressedData() ? header.compressed_data_size() : 0;
+  if (compressed < 0) {
+    io::fail(path, "CompressedDataSize is " + std::to_string(compressed) + " (must be >= 0)");
+  }
+  if (header.CompressedData() && compressed == 0) return;
   std::error_code ec;
   std::uint64_t have = 0;
   if (file == "LOCAL") {
@@ -172,9 +188,11 @@ void check_uncompressed_size(const std::string& path, const MetaImage& header, s
   } else {
     return;
   }
+  if (header.CompressedData()) need = std::uint64_t(compressed);
   if (!ec && have < need) {
     std::ostringstream m;
-    m << "cannot read data: truncated, " << have << " bytes where the header needs " << need;
+    m << "cannot read data: truncated, " << have << " bytes where "
+      << (header.CompressedData() ? "CompressedDataSize is " : "the header needs ") << need;
     io::fail(path, m.str());
   }
 }
@@ -189,7 +207,7 @@ Volume read_metaimage(const std::string& path) {
   check_ndims_line(path, file_head(path));
 
   // Pass 1: the header only, so sizes are checked before anything is allocated.
-  MetaImage header;
+  MetaHeader header;
   if (!header.Read(path.c_str(), false)) {
     io::fail(path, "not a readable MetaImage header: " + capture->last_line());
   }
@@ -224,7 +242,7 @@ Volume read_metaimage(const std::string& path) {
     placement.origin[a] = header.Offset(a);
   }
 
-  check_uncompressed_size(path, header, dims[0] * dims[1] * dims[2] * io::sample_size(type));
+  check_data_size(path, header, dims[0] * dims[1] * dims[2] * io::sample_size(type));
 
   // Pass 2: the data; MetaIO decompresses. It notes short or corrupt data on
   // stderr only, so anything it says now is an error.

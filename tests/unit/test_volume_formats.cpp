@@ -373,6 +373,22 @@ TEST(MetaImage, RefusesTruncatedAndCorruptData) {
                            "ElementDataFile = LOCAL\n") +
                     std::string(20, 'q'));
   expect_input_error([&] { clrender::read_metaimage(z); }, {z, "cannot read compressed data"});
+  // MetaIO allocates CompressedDataSize bytes before reading them.
+  write_file(z, mha_header("MET_USHORT",
+                           "CompressedData = True\nCompressedDataSize = 99999999999999\n"
+                           "ElementDataFile = LOCAL\n") +
+                    std::string(20, 'q'));
+  expect_input_error([&] { clrender::read_metaimage(z); },
+                     {z, "truncated, 20 bytes where CompressedDataSize is 99999999999999"});
+  write_file(z, mha_header("MET_USHORT",
+                           "CompressedData = True\nCompressedDataSize = -5\n"
+                           "ElementDataFile = LOCAL\n") +
+                    std::string(20, 'q'));
+  expect_input_error([&] { clrender::read_metaimage(z); }, {z, "CompressedDataSize is -5"});
+  // An ElementDataFile key naming nothing: MetaIO would size the data from
+  // a failed stream.
+  write_file(z, mha_header("MET_USHORT", "CompressedData = True\nElementDataFile =\n"));
+  expect_input_error([&] { clrender::read_metaimage(z); }, {z, "ElementDataFile is missing"});
 
   const std::string missing = dir.file("m.mhd");
   write_file(missing, mha_header("MET_USHORT", "ElementDataFile = nowhere.raw\n"));
