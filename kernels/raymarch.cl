@@ -174,15 +174,19 @@ CLR_INLINE vf inverse_nonzero(vf u) {
   return 1.0f / select(u, copysign((vf)(1e-30f), u), fabs(u) < 1e-30f);
 }
 
-/* Empty-space skipping. skip[c] is 1 when macro-cell c (macro_dims.w
- * voxels per axis, sharing its faces' voxels with its neighbours) holds
+/* Empty-space skipping. A macro-cell (macro_dims.w voxels per axis,
+ * sharing its faces' voxels with its neighbours) is empty when it holds
  * values only where the transfer function has zero attenuation, with a
  * margin for table interpolation, and no isosurface: every segment inside
- * it contributes exactly nothing, in either integral. For the lanes `look`,
- * at segment boundary x_i = x_near + i d: returns the last boundary inside
- * the cell that contains x_i where that cell is empty (the march resumes
- * there), else i; and sets `next_check` to the first boundary past the
- * cell, since until then the lane is inside a cell already looked at. */
+ * it contributes exactly nothing, in either integral. skip[c] is cell c's
+ * chessboard distance to the nearest cell that is not empty (0 for those;
+ * host/render/empty_space.hpp): for k = skip[c] >= 1 the cube of cells
+ * c - (k - 1) .. c + (k - 1) is empty. For the lanes `look`, at segment
+ * boundary x_i = x_near + i d: returns the last boundary inside that cube
+ * where the cell that contains x_i is empty (the march resumes there), else
+ * i; and sets `next_check` to the first boundary past the cube (the cell
+ * itself where it is not empty), since until then the lane is inside cells
+ * already looked at. */
 CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams* P, v3 o, v3 u,
                          v3 inv_u, vf x_near, float d, vi i, vi look, vi* next_check) {
   const v3 p = v3_mad(x_near + to_vf(i) * d, u, o);
@@ -194,11 +198,16 @@ CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams
   const vi cell = (cz * P->macro_dims.y + cy) * P->macro_dims.x + cx;
   vi empty;
   FOR_LANES(k) { LANE_I(empty, k) = skip[LANE_I(cell, k)]; }
-  /* Exit distance from the cell's box along the ray. */
-  const vf lx = to_vf(cx) * size, ly = to_vf(cy) * size, lz = to_vf(cz) * size;
-  const vf tx = (select(lx, lx + size, inv_u.x > 0.0f) - o.x) * inv_u.x;
-  const vf ty = (select(ly, ly + size, inv_u.y > 0.0f) - o.y) * inv_u.y;
-  const vf tz = (select(lz, lz + size, inv_u.z > 0.0f) - o.z) * inv_u.z;
+  /* Exit distance from the cube along the ray. It spans cells
+   * cx - below .. cx + below on x (likewise y, z): faces at
+   * (cx - below) size and (cx + below + 1) size. */
+  const vi below = max(empty, 1) - 1, above = below + 1;
+  const vf tx = (to_vf(select(cx - below, cx + above, inv_u.x > 0.0f)) * size - o.x) *
+                inv_u.x;
+  const vf ty = (to_vf(select(cy - below, cy + above, inv_u.y > 0.0f)) * size - o.y) *
+                inv_u.y;
+  const vf tz = (to_vf(select(cz - below, cz + above, inv_u.z > 0.0f)) * size - o.z) *
+                inv_u.z;
   const vf x_exit = fmin(fmin(tx, ty), tz);
   const vi last = max(i, to_vi(floor((x_exit - x_near) * (1.0f / d))));
   *next_check = select(*next_check, last + 1, look);

@@ -1,6 +1,7 @@
 #include "render/empty_space.hpp"
 
 #include <algorithm>
+#include <cstddef>
 
 namespace clrender::detail {
 namespace {
@@ -69,6 +70,44 @@ std::vector<std::uint8_t> empty_cells(const MacroGrid& grid, const TransferFunct
     empty[i] = crossed ? 0 : 1;
   }
   return empty;
+}
+
+std::vector<std::uint8_t> empty_distances(glm::ivec3 dims,
+                                          const std::vector<std::uint8_t>& empty) {
+  // Breadth-first from every non-empty cell over the 26 neighbours: path
+  // length on that graph is the chessboard distance.
+  constexpr std::uint8_t kFar = 255;
+  std::vector<std::uint8_t> dist(empty.size(), kFar);
+  std::vector<std::size_t> front, next;
+  for (std::size_t i = 0; i < empty.size(); ++i) {
+    if (!empty[i]) {
+      dist[i] = 0;
+      front.push_back(i);
+    }
+  }
+  const auto index = [&](int x, int y, int z) {
+    return (std::size_t(z) * std::size_t(dims.y) + std::size_t(y)) * std::size_t(dims.x) +
+           std::size_t(x);
+  };
+  for (int d = 1; d < kFar && !front.empty(); ++d) {
+    next.clear();
+    for (const std::size_t i : front) {
+      const int x = int(i % std::size_t(dims.x));
+      const int y = int(i / std::size_t(dims.x) % std::size_t(dims.y));
+      const int z = int(i / (std::size_t(dims.x) * std::size_t(dims.y)));
+      for (int k = std::max(z - 1, 0); k <= std::min(z + 1, dims.z - 1); ++k)
+        for (int j = std::max(y - 1, 0); j <= std::min(y + 1, dims.y - 1); ++j)
+          for (int h = std::max(x - 1, 0); h <= std::min(x + 1, dims.x - 1); ++h) {
+            const std::size_t n = index(h, j, k);
+            if (dist[n] == kFar) {
+              dist[n] = std::uint8_t(d);
+              next.push_back(n);
+            }
+          }
+    }
+    front.swap(next);
+  }
+  return dist;
 }
 
 }  // namespace clrender::detail

@@ -40,4 +40,11 @@ std::vector<std::uint8_t> empty_cells(const MacroGrid& grid, const TransferFunct
                                       const std::vector<double>& iso_values, double value_lo,
                                       double value_scale, double margin);
 
+/// For each cell of a grid of `dims` cells, its chessboard distance (in cells,
+/// at most 255) to the nearest cell that is not `empty`: 0 for those, and
+/// k >= 1 where every cell less than k away on each axis is empty, so a ray
+/// inside the cell may skip to where it leaves that (2k - 1)-cell cube.
+/// Cells outside the grid count as empty (rays end at the volume's box).
+std::vector<std::uint8_t> empty_distances(glm::ivec3 dims, const std::vector<std::uint8_t>& empty);
+
 }  // namespace clrender::detail

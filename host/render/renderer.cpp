@@ -108,7 +108,9 @@ struct RendererImpl {
     }
     const std::vector<std::uint8_t> flags =
         empty_cells(macro, effective(), isos, key.lo, 1.0 / (key.hi - key.lo), skip_margin(s));
-    skip_buffer = make_buffer(dev->context, flags.data(), flags.size(), "clCreateBuffer (skip)");
+    const std::vector<std::uint8_t> distances = empty_distances(macro.dims, flags);
+    skip_buffer =
+        make_buffer(dev->context, distances.data(), distances.size(), "clCreateBuffer (skip)");
     empty_fraction = double(std::count(flags.begin(), flags.end(), 1)) / double(flags.size());
     skip_key = key;
   }

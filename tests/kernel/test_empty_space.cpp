@@ -143,3 +143,66 @@ TEST(EmptySpaceSkipping, CellsNearAttenuationOrIsosurfacesAreKept) {
   EXPECT_EQ(detail::empty_cells(grid, above, {}, 0.0, 0.45, 0.0)[0], 1);  // range 0..0.45
   EXPECT_EQ(detail::empty_cells(grid, above, {}, 0.0, 0.45, 0.1)[0], 0);  // margin reaches it
 }
+
+// The chessboard distance to the nearest kept cell, against brute force.
+TEST(EmptySpaceSkipping, DistancesMatchBruteForce) {
+  std::srand(7);
+  for (const glm::ivec3 dims : {glm::ivec3(1, 1, 1), glm::ivec3(5, 3, 7), glm::ivec3(17, 9, 4)}) {
+    for (const int keep_one_in : {3, 40, 0}) {  // 0: every cell empty
+      const std::size_t cells = std::size_t(dims.x) * dims.y * dims.z;
+      std::vector<std::uint8_t> empty(cells, 1);
+      for (auto& e : empty) e = keep_one_in && std::rand() % keep_one_in == 0 ? 0 : 1;
+      const std::vector<std::uint8_t> dist = detail::empty_distances(dims, empty);
+      ASSERT_EQ(dist.size(), cells);
+      for (std::size_t c = 0; c < cells; ++c) {
+        const glm::ivec3 p(int(c % dims.x), int(c / dims.x % dims.y), int(c / (dims.x * dims.y)));
+        int best = 255;
+        for (std::size_t o = 0; o < cells; ++o) {
+          if (empty[o]) continue;
+          const glm::ivec3 q(int(o % dims.x), int(o / dims.x % dims.y),
+                             int(o / (dims.x * dims.y)));
+          const glm::ivec3 a = glm::abs(p - q);
+          best = std::min(best, std::max(a.x, std::max(a.y, a.z)));
+        }
+        ASSERT_EQ(int(dist[c]), best) << "cell " << c << " of " << dims.x << "x" << dims.y << "x"
+                                      << dims.z;
+      }
+    }
+  }
+}
+
+// One small blob in a corner of a large empty volume: rays jump across
+// cubes of several cells at once, and no pixel changes.
+TEST(EmptySpaceSkipping, JumpsAcrossEmptyCubesChangeNoPixel) {
+  const int n = 96;
+  std::vector<float> v(std::size_t(n) * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double r2 = (x - 70) * (x - 70) + (y - 64) * (y - 64) + (z - 60) * (z - 60);
+        v[(std::size_t(z) * n + y) * n + x] = float(std::exp(-r2 / 60.0));
+      }
+  const Volume volume = Volume::from_floats({n, n, n}, {1, 1, 1}, {0, 0, 0}, v);
+  const TransferFunction tf({{0.0, {1.0, 0.8, 0.6}}},
+                            {{0.0, 0.0}, {0.2, 0.0}, {0.5, 3.0}, {1.0, 6.0}},
+                            {{0.1, 0.5, {0.2, 0.6, 1.0}}});
+  const detail::MacroGrid grid = detail::build_macro_grid(volume);
+  const std::vector<std::uint8_t> dist = detail::empty_distances(
+      grid.dims, detail::empty_cells(grid, tf, {0.1}, 0.0, 1.0, 0.02));
+  ASSERT_GE(*std::max_element(dist.begin(), dist.end()), 4);  // cubes of 7 cells and more
+  Camera camera;
+  camera.azimuth_deg = 200.0;  // in through the empty side
+  camera.elevation_deg = 25.0;
+  RenderSettings settings;
+  settings.width = settings.height = 40;
+  settings.termination_opacity = 1.0;
+  for (auto classification : {Classification::Post, Classification::Preintegrated}) {
+    settings.classification = classification;
+    const auto [plain, plain_samples, skipped, skipped_samples] =
+        render_both(volume, tf, camera, settings);
+    ASSERT_GT(test::max_alpha(plain), 0.3);
+    const test::Difference d = test::compare(plain, skipped, 1e-5);
+    EXPECT_LT(d.max_abs, 1e-5) << d.describe();
+    EXPECT_LT(double(skipped_samples), 0.5 * double(plain_samples));
+  }
+}
