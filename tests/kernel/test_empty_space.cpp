@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <string>
 #include <tuple>
 
 #include "device_fixture.hpp"
@@ -36,6 +37,26 @@ WithAndWithout render_both(const Volume& volume, const TransferFunction& tf, con
   settings.empty_space_skipping = true;
   Image skipped = renderer.render(camera, settings);
   return {std::move(plain), plain_samples, std::move(skipped), renderer.last_stats().samples};
+}
+
+// Unshaded, post-classified and pre-integrated: skipping changes no pixel
+// (1e-5) and takes less than `sample_fraction` of the samples.
+void expect_no_pixel_changes(const Volume& volume, const TransferFunction& tf,
+                             const Camera& camera, int size, double min_alpha,
+                             double sample_fraction, const std::string& label) {
+  RenderSettings settings;
+  settings.width = settings.height = size;
+  settings.termination_opacity = 1.0;
+  for (auto classification : {Classification::Post, Classification::Preintegrated}) {
+    settings.classification = classification;
+    const auto [plain, plain_samples, skipped, skipped_samples] =
+        render_both(volume, tf, camera, settings);
+    ASSERT_GT(test::max_alpha(plain), min_alpha) << label;
+    const test::Difference d = test::compare(plain, skipped, 1e-5);
+    EXPECT_LT(d.max_abs, 1e-5) << label << ": " << d.describe();
+    EXPECT_LT(double(skipped_samples), sample_fraction * double(plain_samples))
+        << label << ": " << plain_samples << " -> " << skipped_samples;
+  }
 }
 
 }  // namespace
@@ -108,18 +129,7 @@ TEST(EmptySpaceSkipping, EveryCellSizeChangesNoPixel) {
     Camera camera;
     camera.azimuth_deg = 80.0;  // looking nearly along x, through both blobs
     camera.elevation_deg = 10.0;
-    RenderSettings settings;
-    settings.width = settings.height = 32;
-    settings.termination_opacity = 1.0;
-    for (auto classification : {Classification::Post, Classification::Preintegrated}) {
-      settings.classification = classification;
-      const auto [plain, plain_samples, skipped, skipped_samples] =
-          render_both(volume, tf, camera, settings);
-      ASSERT_GT(test::max_alpha(plain), 0.1);
-      const test::Difference d = test::compare(plain, skipped, 1e-5);
-      EXPECT_LT(d.max_abs, 1e-5) << length << ": " << d.describe();
-      EXPECT_LT(double(skipped_samples), 0.8 * double(plain_samples)) << length;
-    }
+    expect_no_pixel_changes(volume, tf, camera, 32, 0.1, 0.8, "length " + std::to_string(length));
   }
 }
 
@@ -193,16 +203,5 @@ TEST(EmptySpaceSkipping, JumpsAcrossEmptyCubesChangeNoPixel) {
   Camera camera;
   camera.azimuth_deg = 200.0;  // in through the empty side
   camera.elevation_deg = 25.0;
-  RenderSettings settings;
-  settings.width = settings.height = 40;
-  settings.termination_opacity = 1.0;
-  for (auto classification : {Classification::Post, Classification::Preintegrated}) {
-    settings.classification = classification;
-    const auto [plain, plain_samples, skipped, skipped_samples] =
-        render_both(volume, tf, camera, settings);
-    ASSERT_GT(test::max_alpha(plain), 0.3);
-    const test::Difference d = test::compare(plain, skipped, 1e-5);
-    EXPECT_LT(d.max_abs, 1e-5) << d.describe();
-    EXPECT_LT(double(skipped_samples), 0.5 * double(plain_samples));
-  }
+  expect_no_pixel_changes(volume, tf, camera, 40, 0.3, 0.5, "blob in a corner");
 }
