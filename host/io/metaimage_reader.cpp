@@ -3,6 +3,7 @@
 // order; this reader checks what it gets before anything large is read.
 #include <metaImage.h>
 
+#include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <cmath>
@@ -111,8 +112,9 @@ std::string file_head(const std::string& path) {
 
 // MetaIO reads NDims values for DimSize, ElementSpacing and the like without
 // bounding NDims, so a header saying NDims = 2147483647 (or -5) keeps it
-// reading for minutes. The NDims line is checked here before MetaIO sees the
-// file; anything that is not a plain number is left for MetaIO to refuse.
+// reading for minutes. Every NDims line (MetaIO reads each one) is checked
+// here before MetaIO sees the file; anything that is not a plain number is
+// left for MetaIO to refuse.
 void check_ndims_line(const std::string& path, const std::string& head) {
   std::istringstream lines(head);
   for (std::string line; std::getline(lines, line);) {
@@ -130,16 +132,13 @@ void check_ndims_line(const std::string& path, const std::string& head) {
     const std::string value = trim(line.substr(eq + 1));
     char* end = nullptr;
     const double n = std::strtod(value.c_str(), &end);
-    if (end == value.c_str()) return;
+    if (end == value.c_str()) continue;
     if (!(n >= 1.0 && n <= 16.0)) {
-      std::string shown = value.substr(0, 40);
-      for (char& c : shown) {
-        if (static_cast<unsigned char>(c) < 0x20) c = ' ';
-      }
-      io::fail(path, "NDims is " + shown + (value.size() > 40 ? "..." : "") +
-                         " (need a 3-D volume)");
+      // The number as written (what strtod read), at most 40 characters.
+      const std::size_t length = std::size_t(end - value.c_str());
+      io::fail(path, "NDims is " + value.substr(0, std::min<std::size_t>(length, 40)) +
+                         (length > 40 ? "..." : "") + " (need a 3-D volume)");
     }
-    return;
   }
 }
 

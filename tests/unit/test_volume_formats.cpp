@@ -420,6 +420,9 @@ TEST(MetaImage, RefusesBadHeaders) {
                "\nDimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n",
            {path, std::string("NDims is ") + std::string(n).substr(0, 40), "need a 3-D volume"});
   }
+  // MetaIO reads every NDims line, so the second counts too.
+  expect(mha_header("MET_USHORT", "NDims = 2147483647\nElementDataFile = LOCAL\n"),
+         {path, "NDims is 2147483647"});
   expect(mha_header("MET_USHORT", "ElementNumberOfChannels = 3\nElementDataFile = LOCAL\n"),
          {path, "ElementNumberOfChannels is 3"});
   for (const char* s : {"0", "-1"}) {
