@@ -15,6 +15,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "io/volume_io.hpp"
 
@@ -142,6 +143,26 @@ void check_ndims_line(const std::string& path, const std::string& head) {
   }
 }
 
+// A slice pattern, "ElementDataFile = slice%03d.raw [MIN MAX STEP]", names
+// one file per slice. MetaIO divides by STEP, and with MIN and MAX but no
+// STEP (or a STEP that is not a non-zero integer) it dies of a division by
+// zero, so those are refused here.
+void check_slice_pattern(const std::string& path, const std::string& file) {
+  if (file.find('%') == std::string::npos || file.rfind("LIST", 0) == 0) return;
+  std::istringstream in(file);
+  std::vector<std::string> words;
+  for (std::string w; in >> w;) words.push_back(w);
+  if (words.size() < 3) return;  // the pattern alone, or with MIN: MetaIO's defaults
+  const auto fail_pattern = [&](const std::string& why) {
+    io::fail(path, "ElementDataFile '" + file + "': " + why +
+                       " (a slice pattern takes PATTERN MIN MAX STEP)");
+  };
+  if (words.size() == 3) fail_pattern("MIN and MAX without STEP");
+  char* end = nullptr;
+  const long step = std::strtol(words[3].c_str(), &end, 10);
+  if (*end != '\0' || step == 0) fail_pattern("STEP '" + words[3] + "' is not a non-zero integer");
+}
+
 // MetaIO's header, with the one field it keeps to itself.
 class MetaHeader : public MetaImage {
  public:
@@ -161,6 +182,7 @@ void check_data_size(const std::string& path, const MetaHeader& header, std::uin
   if (file.empty()) {
     io::fail(path, "ElementDataFile is missing (it names the data file, or LOCAL)");
   }
+  check_slice_pattern(path, file);
   const std::int64_t compressed = header.CompressedData() ? header.compressed_data_size() : 0;
   if (compressed < 0) {
     io::fail(path, "CompressedDataSize is " + std::to_string(compressed) + " (must be >= 0)");

@@ -329,6 +329,24 @@ TEST(MetaImage, ReadsDetachedRawData) {
   expect_pattern(v);
 }
 
+// One file per z slice, named by a pattern; then the patterns MetaIO would
+// divide by zero on.
+TEST(MetaImage, ReadsSlicePatternsAndRefusesAMissingOrZeroStep) {
+  TempDir dir;
+  const std::string all = bytes_of(pattern_values<std::uint16_t>(), false);
+  const std::size_t slice = all.size() / 2;  // DimSize 4 3 2
+  write_file(dir.file("s1.raw"), all.substr(0, slice));
+  write_file(dir.file("s2.raw"), all.substr(slice));
+  const std::string path = dir.file("p.mhd");
+  write_file(path, mha_header("MET_USHORT", "ElementDataFile = s%d.raw 1 2 1\n"));
+  expect_pattern(clrender::read_volume(path));
+  for (const char* bad : {"s%d.raw 1 2", "s%d.raw 1 2 0", "s%d.raw 1 2 x"}) {
+    write_file(path, mha_header("MET_USHORT", std::string("ElementDataFile = ") + bad + "\n"));
+    expect_input_error([&] { clrender::read_metaimage(path); },
+                       {path, std::string("ElementDataFile '") + bad + "'", "PATTERN MIN MAX STEP"});
+  }
+}
+
 TEST(MetaImage, ReadsCompressedDataWrittenByMetaIO) {
   TempDir dir;
   std::vector<double> values = pattern_values<double>();
