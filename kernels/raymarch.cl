@@ -182,14 +182,17 @@ CLR_INLINE vf inverse_nonzero(vf u) {
  * chessboard distance to the nearest cell that is not empty (0 for those;
  * host/render/empty_space.hpp): for k = skip[c] >= 1 the cube of cells
  * c - (k - 1) .. c + (k - 1) is empty. For the lanes `look`, at segment
- * boundary x_i = x_near + i d: returns the last boundary inside that cube
- * where the cell that contains x_i is empty (the march resumes there), else
- * i; and sets `next_check` to the first boundary past the cube (the cell
- * itself where it is not empty), since until then the lane is inside cells
- * already looked at. */
+ * boundary x_i = x_near + i d, from the point x_look <= x_i (where the
+ * front value the march holds was sampled): returns the last boundary
+ * inside that cube where the cell that contains x_look is empty (the march
+ * resumes there, and nothing from x_look on was missed), else i; and sets
+ * `next_check` to the first boundary past the cube (the cell itself where
+ * it is not empty), since until then the lane is inside cells already
+ * looked at. */
 CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams* P, v3 o, v3 u,
-                         v3 inv_u, vf x_near, float d, vi i, vi look, vi* next_check) {
-  const v3 p = v3_mad(x_near + to_vf(i) * d, u, o);
+                         v3 inv_u, vf x_near, vf x_look, float d, vi i, vi look,
+                         vi* next_check) {
+  const v3 p = v3_mad(x_look, u, o);
   const float size = (float)P->macro_dims.w;
   const float inv_cell = 1.0f / size;
   const vi cx = clamp(to_vi(p.x * inv_cell), 0, P->macro_dims.x - 1);
@@ -228,17 +231,23 @@ CLR_INLINE vf sample_normalised(VOLUME_ARG, const RenderParams* P, v3 idx, v3* g
  * (segments i .. resume - 1 add nothing; pre-integration is additive,
  * math.md §8.5) and stop if that is the end; when `resample`, those still
  * marching re-sample the front value there (what the next segment, or
- * isosurface crossing, starts from). */
+ * isosurface crossing, starts from). The front value was sampled `back`
+ * before boundary i (d / 2 where post-classification tracks isosurfaces:
+ * the previous segment's midpoint; at most x_near), and the cell is looked
+ * up there, so that a crossing between that sample and the boundary is not
+ * skipped. */
 CLR_INLINE void skip_and_restart(VOLUME_ARG, __global const uchar* restrict skip,
                                  const RenderParams* P, v3 o_idx, v3 u_idx, v3 inv_u, vf x_near,
-                                 float d, vi segments, int resample, vi* i, vi* active,
-                                 vi* next_check, Segment* S, vi* count) {
+                                 float d, float back, vi segments, int resample, vi* i,
+                                 vi* active, vi* next_check, Segment* S, vi* count) {
   /* A look costs about a third of a sample and lanes leave their cells at
    * different steps, so the lanes look together, once three quarters of
    * those marching are due; the rest look early, which only re-reads a
    * known cell. (Every lane due: 2 % slower; any lane: 40 % slower.) */
   if (4 * count_lanes(*active & (*i >= *next_check)) < 3 * count_lanes(*active)) return;
-  const vi resume = skip_empty(skip, P, o_idx, u_idx, inv_u, x_near, d, *i, *active, next_check);
+  const vf x_look = x_near + fmax(to_vf(*i) * d - back, 0.0f);
+  const vi resume =
+      skip_empty(skip, P, o_idx, u_idx, inv_u, x_near, x_look, d, *i, *active, next_check);
   const vi skipped = *active & (resume > *i);
   if (!ANY(skipped)) return;
   *i = select(*i, resume, skipped);
@@ -311,7 +320,7 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   count += mask_to_01(active);
   while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
-    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d, segments, 1, &i,
+    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d, 0.0f, segments, 1, &i,
                      &active, &next_check, &S, &count);
     if (!ANY(active)) break;
 #endif
@@ -363,7 +372,8 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
   while (ANY(active)) {
 #if EMPTY_SPACE_SKIP
     /* Without isosurfaces no front value is needed after a skip. */
-    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d, segments, iso_count > 0,
+    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d,
+                     iso_count > 0 ? 0.5f * d : 0.0f, segments, iso_count > 0,
                      &i, &active, &next_check, &S, &count);
     if (!ANY(active)) break;
 #endif

@@ -41,9 +41,9 @@ WithAndWithout render_both(const Volume& volume, const TransferFunction& tf, con
 
 // Unshaded, post-classified and pre-integrated: skipping changes no pixel
 // (1e-5) and takes less than `sample_fraction` of the samples.
-void expect_no_pixel_changes(const Volume& volume, const TransferFunction& tf,
-                             const Camera& camera, int size, double min_alpha,
-                             double sample_fraction, const std::string& label) {
+void expect_no_pixel_changes(const Volume& volume, const TransferFunction& tf, const Camera& camera,
+                             int size, double min_alpha, double sample_fraction,
+                             const std::string& label) {
   RenderSettings settings;
   settings.width = settings.height = size;
   settings.termination_opacity = 1.0;
@@ -169,13 +169,12 @@ TEST(EmptySpaceSkipping, DistancesMatchBruteForce) {
         int best = 255;
         for (std::size_t o = 0; o < cells; ++o) {
           if (empty[o]) continue;
-          const glm::ivec3 q(int(o % dims.x), int(o / dims.x % dims.y),
-                             int(o / (dims.x * dims.y)));
+          const glm::ivec3 q(int(o % dims.x), int(o / dims.x % dims.y), int(o / (dims.x * dims.y)));
           const glm::ivec3 a = glm::abs(p - q);
           best = std::min(best, std::max(a.x, std::max(a.y, a.z)));
         }
-        ASSERT_EQ(int(dist[c]), best) << "cell " << c << " of " << dims.x << "x" << dims.y << "x"
-                                      << dims.z;
+        ASSERT_EQ(int(dist[c]), best)
+            << "cell " << c << " of " << dims.x << "x" << dims.y << "x" << dims.z;
       }
     }
   }
@@ -197,11 +196,51 @@ TEST(EmptySpaceSkipping, JumpsAcrossEmptyCubesChangeNoPixel) {
                             {{0.0, 0.0}, {0.2, 0.0}, {0.5, 3.0}, {1.0, 6.0}},
                             {{0.1, 0.5, {0.2, 0.6, 1.0}}});
   const detail::MacroGrid grid = detail::build_macro_grid(volume);
-  const std::vector<std::uint8_t> dist = detail::empty_distances(
-      grid.dims, detail::empty_cells(grid, tf, {0.1}, 0.0, 1.0, 0.02));
+  const std::vector<std::uint8_t> dist =
+      detail::empty_distances(grid.dims, detail::empty_cells(grid, tf, {0.1}, 0.0, 1.0, 0.02));
   ASSERT_GE(*std::max_element(dist.begin(), dist.end()), 4);  // cubes of 7 cells and more
   Camera camera;
   camera.azimuth_deg = 200.0;  // in through the empty side
   camera.elevation_deg = 25.0;
   expect_no_pixel_changes(volume, tf, camera, 40, 0.3, 0.5, "blob in a corner");
+}
+
+// An isosurface crossed just before the ray enters an empty cell: the
+// crossing lies between the last sample and the look-up, and must still be
+// composited when the ray skips what follows.
+TEST(EmptySpaceSkipping, KeepsACrossingJustBeforeAnEmptyCell) {
+  const int nx = 32, ny = 8, nz = 8;
+  std::vector<float> v(std::size_t(nx) * ny * nz);
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        // Voxel 7 is 1, voxel 8 0.45 (0.5 is crossed at x = 7.91), then a
+        // gentle fall: only the first macro-cell (x 0..8) reaches 0.5.
+        const double s = x <= 7 ? 1.0 : 0.45 - (x - 8) * 0.01;
+        v[(std::size_t(z) * ny + y) * nx + x] = float(s);
+      }
+  const Volume volume = Volume::from_floats({nx, ny, nz}, {1, 1, 1}, {0, 0, 0}, v);
+  const TransferFunction tf({{0.0, {1.0, 1.0, 1.0}}}, {{0.0, 0.0}, {1.0, 0.0}},
+                            {{0.5, 0.6, {1, 0.5, 0}}});
+  for (double azimuth : {90.0, -90.0})
+    for (int lanes : {1, 16}) {
+      Camera camera;
+      camera.azimuth_deg = azimuth;
+      camera.projection = Projection::Orthographic;
+      RenderSettings settings;
+      settings.width = settings.height = 16;
+      settings.termination_opacity = 1.0;
+      settings.classification = Classification::Post;
+      // Boundaries every 0.45 voxels from x = 0: the first look past the
+      // first cell is at 8.1, while the sample before it is at 7.875, before
+      // the crossing.
+      settings.step_voxels = 0.45;
+      settings.rays_per_item = lanes;
+      const auto [plain, plain_samples, skipped, skipped_samples] =
+          render_both(volume, tf, camera, settings);
+      ASSERT_GT(test::max_alpha(plain), 0.3);
+      const test::Difference d = test::compare(plain, skipped, 1e-5);
+      EXPECT_LT(d.max_abs, 1e-5) << "azimuth " << azimuth << ", " << lanes
+                                 << " lanes: " << d.describe();
+    }
 }
