@@ -144,23 +144,29 @@ void check_ndims_line(const std::string& path, const std::string& head) {
 }
 
 // A slice pattern, "ElementDataFile = slice%03d.raw [MIN MAX STEP]", names
-// one file per slice. MetaIO divides by STEP, and with MIN and MAX but no
-// STEP (or a STEP that is not a non-zero integer) it dies of a division by
-// zero, so those are refused here.
+// one file per slice. MetaIO takes the step from the last word and divides
+// by it, so with MIN and MAX but no STEP, a STEP of 0 or more words than
+// these it can die of a division by zero. Only the pattern alone, with MIN,
+// or with MIN MAX STEP as integers and a non-zero STEP reach MetaIO.
 void check_slice_pattern(const std::string& path, const std::string& file) {
   if (file.find('%') == std::string::npos || file.rfind("LIST", 0) == 0) return;
   std::istringstream in(file);
   std::vector<std::string> words;
   for (std::string w; in >> w;) words.push_back(w);
-  if (words.size() < 3) return;  // the pattern alone, or with MIN: MetaIO's defaults
   const auto fail_pattern = [&](const std::string& why) {
     io::fail(path, "ElementDataFile '" + file + "': " + why +
-                       " (a slice pattern takes PATTERN MIN MAX STEP)");
+                       " (a slice pattern takes PATTERN [MIN MAX STEP], integers, STEP not 0)");
   };
-  if (words.size() == 3) fail_pattern("MIN and MAX without STEP");
-  char* end = nullptr;
-  const long step = std::strtol(words[3].c_str(), &end, 10);
-  if (*end != '\0' || step == 0) fail_pattern("STEP '" + words[3] + "' is not a non-zero integer");
+  if (words.size() == 3 || words.size() > 4) {
+    fail_pattern(std::to_string(words.size() - 1) + " words after the pattern");
+  }
+  for (std::size_t k = 1; k < words.size(); ++k) {
+    char* end = nullptr;
+    const long v = std::strtol(words[k].c_str(), &end, 10);
+    if (*end != '\0' || end == words[k].c_str())
+      fail_pattern("'" + words[k] + "' is not an integer");
+    if (k == 3 && v == 0) fail_pattern("STEP is 0");
+  }
 }
 
 // MetaIO's header, with the one field it keeps to itself.

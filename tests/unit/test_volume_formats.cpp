@@ -340,10 +340,13 @@ TEST(MetaImage, ReadsSlicePatternsAndRefusesAMissingOrZeroStep) {
   const std::string path = dir.file("p.mhd");
   write_file(path, mha_header("MET_USHORT", "ElementDataFile = s%d.raw 1 2 1\n"));
   expect_pattern(clrender::read_volume(path));
-  for (const char* bad : {"s%d.raw 1 2", "s%d.raw 1 2 0", "s%d.raw 1 2 x"}) {
+  // MetaIO takes STEP from the last word.
+  for (const char* bad : {"s%d.raw 1 2", "s%d.raw 1 2 0", "s%d.raw 1 2 x", "s%d.raw 1 2 1 0",
+                          "%LOCAL cing = 1 1 t2Ty"}) {
     write_file(path, mha_header("MET_USHORT", std::string("ElementDataFile = ") + bad + "\n"));
-    expect_input_error([&] { clrender::read_metaimage(path); },
-                       {path, std::string("ElementDataFile '") + bad + "'", "PATTERN MIN MAX STEP"});
+    expect_input_error(
+        [&] { clrender::read_metaimage(path); },
+        {path, std::string("ElementDataFile '") + bad + "'", "PATTERN [MIN MAX STEP]"});
   }
 }
 
