@@ -1,9 +1,10 @@
 // MetaImage volumes (.mhd + data file, .mha) through ITK's MetaIO library,
-// which handles the header, detached, listed and compressed data and byte
+// which handles the header, detached, slice-pattern and compressed data and byte
 // order; this reader checks what it gets before anything large is read.
 #include <metaImage.h>
 
 #include <algorithm>
+#include <cctype>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <cmath>
@@ -148,8 +149,11 @@ void check_ndims_line(const std::string& path, const std::string& head) {
 // by it, so with MIN and MAX but no STEP, a STEP of 0 or more words than
 // these it can die of a division by zero. Only the pattern alone, with MIN,
 // or with MIN MAX STEP as integers and a non-zero STEP reach MetaIO.
+// MetaIO also hands the pattern to sprintf with the slice number, so it
+// must hold exactly one integer conversion (%d, %03d, %i, %u) and no other
+// (%% is a literal percent sign).
 void check_slice_pattern(const std::string& path, const std::string& file) {
-  if (file.find('%') == std::string::npos || file.rfind("LIST", 0) == 0) return;
+  if (file.find('%') == std::string::npos) return;
   std::istringstream in(file);
   std::vector<std::string> words;
   for (std::string w; in >> w;) words.push_back(w);
@@ -157,6 +161,24 @@ void check_slice_pattern(const std::string& path, const std::string& file) {
     io::fail(path, "ElementDataFile '" + file + "': " + why +
                        " (a slice pattern takes PATTERN [MIN MAX STEP], integers, STEP not 0)");
   };
+  int conversions = 0;
+  const std::string& pattern = words.at(0);
+  for (std::size_t c = 0; c < pattern.size(); ++c) {
+    if (pattern[c] != '%') continue;
+    if (c + 1 < pattern.size() && pattern[c + 1] == '%') {
+      ++c;
+      continue;
+    }
+    std::size_t e = c + 1;
+    while (e < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[e]))) ++e;
+    if (e == pattern.size() || std::string("diu").find(pattern[e]) == std::string::npos ||
+        e - c > 4) {
+      fail_pattern("the pattern holds a conversion other than %d, %0Nd, %i or %u");
+    }
+    ++conversions;
+    c = e;
+  }
+  if (conversions != 1) fail_pattern("the pattern must number the slices exactly once");
   if (words.size() == 3 || words.size() > 4) {
     fail_pattern(std::to_string(words.size() - 1) + " words after the pattern");
   }
@@ -179,7 +201,7 @@ class MetaHeader : public MetaImage {
 // data with only a note on stderr, and allocates whatever CompressedDataSize
 // says before reading it. So the bytes are counted here first: LOCAL data
 // follows the ElementDataFile line, a detached file holds HeaderSize bytes
-// and then the data (lists and slice patterns are left to MetaIO). `need` is
+// and then the data (slice patterns are left to MetaIO). `need` is
 // the uncompressed size; compressed data must hold CompressedDataSize bytes
 // where the header gives one (without it MetaIO reads to the end).
 void check_data_size(const std::string& path, const MetaHeader& header, std::uint64_t need) {
@@ -187,6 +209,12 @@ void check_data_size(const std::string& path, const MetaHeader& header, std::uin
   const std::string file = header.ElementDataFileName();
   if (file.empty()) {
     io::fail(path, "ElementDataFile is missing (it names the data file, or LOCAL)");
+  }
+  if (file.rfind("LIST", 0) == 0) {
+    // MetaIO's list form crashes on malformed lists (found by fuzzing).
+    io::fail(path,
+             "ElementDataFile LIST (slice files listed below the header) is not supported; "
+             "use one data file or a slice pattern");
   }
   check_slice_pattern(path, file);
   const std::int64_t compressed = header.CompressedData() ? header.compressed_data_size() : 0;
@@ -203,7 +231,7 @@ void check_data_size(const std::string& path, const MetaHeader& header, std::uin
     if (eol == std::string::npos) return;
     const std::uint64_t size = fs::file_size(path, ec);
     have = size > eol + 1 ? size - (eol + 1) : 0;
-  } else if (file.find('%') == std::string::npos && file.rfind("LIST", 0) != 0) {
+  } else if (file.find('%') == std::string::npos) {
     fs::path data = file;
     if (data.is_relative()) data = fs::path(path).parent_path() / data;
     if (!fs::is_regular_file(data, ec)) {

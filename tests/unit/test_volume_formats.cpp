@@ -330,7 +330,7 @@ TEST(MetaImage, ReadsDetachedRawData) {
 }
 
 // One file per z slice, named by a pattern; then the patterns MetaIO would
-// divide by zero on.
+// divide by zero on or misuse as a format.
 TEST(MetaImage, ReadsSlicePatternsAndRefusesAMissingOrZeroStep) {
   TempDir dir;
   const std::string all = bytes_of(pattern_values<std::uint16_t>(), false);
@@ -340,14 +340,24 @@ TEST(MetaImage, ReadsSlicePatternsAndRefusesAMissingOrZeroStep) {
   const std::string path = dir.file("p.mhd");
   write_file(path, mha_header("MET_USHORT", "ElementDataFile = s%d.raw 1 2 1\n"));
   expect_pattern(clrender::read_volume(path));
-  // MetaIO takes STEP from the last word.
+  // MetaIO takes STEP from the last word, and passes the pattern to sprintf.
   for (const char* bad : {"s%d.raw 1 2", "s%d.raw 1 2 0", "s%d.raw 1 2 x", "s%d.raw 1 2 1 0",
-                          "%LOCAL cing = 1 1 t2Ty"}) {
+                          "%LOCAL cing = 1 1 t2Ty", "%sLOALC", "s%d_%d.raw", "s%x.raw", "s.raw%"}) {
     write_file(path, mha_header("MET_USHORT", std::string("ElementDataFile = ") + bad + "\n"));
     expect_input_error(
         [&] { clrender::read_metaimage(path); },
         {path, std::string("ElementDataFile '") + bad + "'", "PATTERN [MIN MAX STEP]"});
   }
+}
+
+TEST(MetaImage, RefusesSliceLists) {
+  TempDir dir;
+  const std::string path = dir.file("l.mhd");
+  write_file(dir.file("a.raw"), std::string(12, 'a'));
+  write_file(dir.file("b.raw"), std::string(12, 'b'));
+  write_file(path, mha_header("MET_UCHAR", "ElementDataFile = LIST\na.raw\nb.raw\n"));
+  expect_input_error([&] { clrender::read_metaimage(path); },
+                     {path, "ElementDataFile LIST", "not supported"});
 }
 
 TEST(MetaImage, ReadsCompressedDataWrittenByMetaIO) {
