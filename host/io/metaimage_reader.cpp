@@ -112,23 +112,29 @@ std::string file_head(const std::string& path) {
   return head;
 }
 
-// MetaIO reads NDims values for DimSize, ElementSpacing and the like without
-// bounding NDims, so a header saying NDims = 2147483647 (or -5) keeps it
-// reading for minutes. Every NDims line (MetaIO reads each one) is checked
-// here before MetaIO sees the file; anything that is not a plain number is
-// left for MetaIO to refuse.
-void check_ndims_line(const std::string& path, const std::string& head) {
+// What MetaIO trusts in the header lines, checked before it sees the file:
+// - it copies each key into a 255-byte name with strcpy, so a longer key
+//   overflows it (glibc aborts the process); keys (the text before '=', or
+//   a whole line without one) are limited to 200 characters;
+// - it reads NDims values for DimSize, ElementSpacing and the like without
+//   bounding NDims, so NDims = 2147483647 (or -5) keeps it reading for
+//   minutes. Every NDims line (MetaIO reads each one) must be 1..16;
+//   anything that is not a plain number is left for MetaIO to refuse.
+void check_header_lines(const std::string& path, const std::string& head) {
+  const auto trim = [](std::string t) {
+    const char* space = " \t\r\v\f";
+    const std::size_t a = t.find_first_not_of(space);
+    if (a == std::string::npos) return std::string();
+    return t.substr(a, t.find_last_not_of(space) - a + 1);
+  };
   std::istringstream lines(head);
   for (std::string line; std::getline(lines, line);) {
     const std::size_t eq = line.find('=');
-    if (eq == std::string::npos) continue;
-    const auto trim = [](std::string t) {
-      const char* space = " \t\r\v\f";
-      const std::size_t a = t.find_first_not_of(space);
-      if (a == std::string::npos) return std::string();
-      return t.substr(a, t.find_last_not_of(space) - a + 1);
-    };
     const std::string key = trim(line.substr(0, eq));
+    if (key.size() > 200) {
+      io::fail(path, "a header key of " + std::to_string(key.size()) + " characters (at most 200)");
+    }
+    if (eq == std::string::npos) continue;
     if (key == "ElementDataFile") return;  // data follows
     if (key != "NDims") continue;
     const std::string value = trim(line.substr(eq + 1));
@@ -259,7 +265,7 @@ Volume read_metaimage(const std::string& path) {
   std::unique_lock<std::mutex> lock(metaio_mutex());
   std::optional<CaptureCerr> capture(std::in_place);
 
-  check_ndims_line(path, file_head(path));
+  check_header_lines(path, file_head(path));
 
   // Pass 1: the header only, so sizes are checked before anything is allocated.
   MetaHeader header;
