@@ -113,9 +113,11 @@ std::string file_head(const std::string& path) {
 }
 
 // What MetaIO trusts in the header lines, checked before it sees the file:
-// - it copies each key into a 255-byte name with strcpy, so a longer key
-//   overflows it (glibc aborts the process); keys (the text before '=', or
-//   a whole line without one) are limited to 200 characters;
+// - it copies each key, and string values such as ElementDataFile, into
+//   255-byte buffers with strcpy, so longer ones overflow them (glibc
+//   aborted the process on a key; a long value corrupted the heap without
+//   a word); keys (the text before '=', or a whole line without one) and
+//   values are limited to 200 characters;
 // - it reads NDims values for DimSize, ElementSpacing and the like without
 //   bounding NDims, so NDims = 2147483647 (or -5) keeps it reading for
 //   minutes. Every NDims line (MetaIO reads each one) must be 1..16;
@@ -131,13 +133,15 @@ void check_header_lines(const std::string& path, const std::string& head) {
   for (std::string line; std::getline(lines, line);) {
     const std::size_t eq = line.find('=');
     const std::string key = trim(line.substr(0, eq));
-    if (key.size() > 200) {
-      io::fail(path, "a header key of " + std::to_string(key.size()) + " characters (at most 200)");
+    const std::string value = eq == std::string::npos ? "" : trim(line.substr(eq + 1));
+    if (key.size() > 200 || value.size() > 200) {
+      io::fail(path, "a header " + std::string(key.size() > 200 ? "key" : "value") + " of " +
+                         std::to_string(std::max(key.size(), value.size())) +
+                         " characters (at most 200)");
     }
     if (eq == std::string::npos) continue;
     if (key == "ElementDataFile") return;  // data follows
     if (key != "NDims") continue;
-    const std::string value = trim(line.substr(eq + 1));
     char* end = nullptr;
     const double n = std::strtod(value.c_str(), &end);
     if (end == value.c_str()) continue;

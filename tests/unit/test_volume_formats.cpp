@@ -451,9 +451,11 @@ TEST(MetaImage, RefusesBadHeaders) {
                "\nDimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n",
            {path, std::string("NDims is ") + std::string(n).substr(0, 40), "need a 3-D volume"});
   }
-  // MetaIO strcpy's keys into 255 bytes.
+  // MetaIO strcpy's keys and string values into 255 bytes.
   expect(mha_header("MET_USHORT", std::string(300, 'K') + " = 1\nElementDataFile = LOCAL\n"),
          {path, "a header key of 300 characters"});
+  expect(mha_header("MET_USHORT", "ElementDataFile = " + std::string(300, 'v') + "\n"),
+         {path, "a header value of 300 characters"});
   // MetaIO reads every NDims line, so the second counts too.
   expect(mha_header("MET_USHORT", "NDims = 2147483647\nElementDataFile = LOCAL\n"),
          {path, "NDims is 2147483647"});
