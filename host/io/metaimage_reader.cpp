@@ -123,17 +123,11 @@ std::string file_head(const std::string& path) {
 //   minutes. Every NDims line (MetaIO reads each one) must be 1..16;
 //   anything that is not a plain number is left for MetaIO to refuse.
 void check_header_lines(const std::string& path, const std::string& head) {
-  const auto trim = [](std::string t) {
-    const char* space = " \t\r\v\f";
-    const std::size_t a = t.find_first_not_of(space);
-    if (a == std::string::npos) return std::string();
-    return t.substr(a, t.find_last_not_of(space) - a + 1);
-  };
   std::istringstream lines(head);
   for (std::string line; std::getline(lines, line);) {
     const std::size_t eq = line.find('=');
-    const std::string key = trim(line.substr(0, eq));
-    const std::string value = eq == std::string::npos ? "" : trim(line.substr(eq + 1));
+    const std::string key = io::trim(line.substr(0, eq));
+    const std::string value = eq == std::string::npos ? "" : io::trim(line.substr(eq + 1));
     if (key.size() > 200 || value.size() > 200) {
       io::fail(path, "a header " + std::string(key.size() > 200 ? "key" : "value") + " of " +
                          std::to_string(std::max(key.size(), value.size())) +
@@ -201,6 +195,21 @@ void check_slice_pattern(const std::string& path, const std::string& file) {
   }
 }
 
+// The ElementDataFile forms MetaIO would fail on: none, LIST (its list
+// reader crashes on malformed lists, found by fuzzing), or a slice pattern
+// it would misuse.
+void check_data_file_name(const std::string& path, const std::string& file) {
+  if (file.empty()) {
+    io::fail(path, "ElementDataFile is missing (it names the data file, or LOCAL)");
+  }
+  if (file.rfind("LIST", 0) == 0) {
+    io::fail(path,
+             "ElementDataFile LIST (slice files listed below the header) is not supported; "
+             "use one data file or a slice pattern");
+  }
+  check_slice_pattern(path, file);
+}
+
 // MetaIO's header, with the one field it keeps to itself.
 class MetaHeader : public MetaImage {
  public:
@@ -213,20 +222,12 @@ class MetaHeader : public MetaImage {
 // follows the ElementDataFile line, a detached file holds HeaderSize bytes
 // and then the data (slice patterns are left to MetaIO). `need` is
 // the uncompressed size; compressed data must hold CompressedDataSize bytes
-// where the header gives one (without it MetaIO reads to the end).
-void check_data_size(const std::string& path, const MetaHeader& header, std::uint64_t need) {
+// where the header gives one (without it MetaIO reads to the end). `head` is
+// file_head(path).
+void check_data_size(const std::string& path, const std::string& head, const MetaHeader& header,
+                     std::uint64_t need) {
   namespace fs = std::filesystem;
   const std::string file = header.ElementDataFileName();
-  if (file.empty()) {
-    io::fail(path, "ElementDataFile is missing (it names the data file, or LOCAL)");
-  }
-  if (file.rfind("LIST", 0) == 0) {
-    // MetaIO's list form crashes on malformed lists (found by fuzzing).
-    io::fail(path,
-             "ElementDataFile LIST (slice files listed below the header) is not supported; "
-             "use one data file or a slice pattern");
-  }
-  check_slice_pattern(path, file);
   const std::int64_t compressed = header.CompressedData() ? header.compressed_data_size() : 0;
   if (compressed < 0) {
     io::fail(path, "CompressedDataSize is " + std::to_string(compressed) + " (must be >= 0)");
@@ -235,7 +236,6 @@ void check_data_size(const std::string& path, const MetaHeader& header, std::uin
   std::error_code ec;
   std::uint64_t have = 0;
   if (file == "LOCAL") {
-    const std::string head = file_head(path);
     const std::size_t key = head.find("ElementDataFile");
     const std::size_t eol = key == std::string::npos ? key : head.find('\n', key);
     if (eol == std::string::npos) return;
@@ -269,7 +269,8 @@ Volume read_metaimage(const std::string& path) {
   std::unique_lock<std::mutex> lock(metaio_mutex());
   std::optional<CaptureCerr> capture(std::in_place);
 
-  check_header_lines(path, file_head(path));
+  const std::string head = file_head(path);
+  check_header_lines(path, head);
 
   // Pass 1: the header only, so sizes are checked before anything is allocated.
   MetaHeader header;
@@ -307,7 +308,8 @@ Volume read_metaimage(const std::string& path) {
     placement.origin[a] = header.Offset(a);
   }
 
-  check_data_size(path, header, dims[0] * dims[1] * dims[2] * io::sample_size(type));
+  check_data_file_name(path, header.ElementDataFileName());
+  check_data_size(path, head, header, dims[0] * dims[1] * dims[2] * io::sample_size(type));
 
   // Pass 2: the data; MetaIO decompresses. It notes short or corrupt data on
   // stderr only, so anything it says now is an error.

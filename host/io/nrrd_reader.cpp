@@ -57,23 +57,16 @@ NrrdPtr new_nrrd() {
   return n;
 }
 
-std::string trim(const std::string& s) {
-  const char* ws = " \t\r\n";
-  const auto b = s.find_first_not_of(ws);
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(ws) - b + 1);
-}
-
 // Drops teem's "[nrrd] function: " prefix; the function name means nothing
 // to a user.
 std::string strip_teem_prefix(std::string line) {
-  line = trim(line);
-  if (line.rfind("[nrrd]", 0) == 0) line = trim(line.substr(6));
+  line = io::trim(line);
+  if (line.rfind("[nrrd]", 0) == 0) line = io::trim(line.substr(6));
   std::size_t i = 0;
   while (i < line.size() && (std::isalnum(static_cast<unsigned char>(line[i])) || line[i] == '_')) {
     ++i;
   }
-  if (i > 0 && line.compare(i, 1, ":") == 0) line = trim(line.substr(i + 1));
+  if (i > 0 && line.compare(i, 1, ":") == 0) line = io::trim(line.substr(i + 1));
   return line;
 }
 
@@ -167,7 +160,7 @@ void check_named_data_files(const std::string& path) {
     for (std::string word; words >> word;) w.push_back(word);
     if (w.empty()) return;
     if (w[0] == "LIST") {
-      while (std::getline(in, line)) check(trim(line));
+      while (std::getline(in, line)) check(io::trim(line));
     } else if (w.size() == 1) {
       check(w[0]);
     } else {

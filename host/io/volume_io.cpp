@@ -47,6 +47,13 @@ std::string lower(std::string s) {
   return s;
 }
 
+std::string trim(const std::string& s) {
+  const char* ws = " \t\r\n\v\f";
+  const auto b = s.find_first_not_of(ws);
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(ws) - b + 1);
+}
+
 void check_readable_file(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;

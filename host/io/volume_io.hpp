@@ -22,6 +22,9 @@ constexpr std::uint64_t kMaxVolumeBytes = std::uint64_t(16) << 30;
 
 std::string lower(std::string s);
 
+// `s` without leading and trailing whitespace (spaces, tabs, CR, LF, VT, FF).
+std::string trim(const std::string& s);
+
 // Throws InputError unless `path` is a readable, non-empty regular file.
 void check_readable_file(const std::string& path);
 
