@@ -1,6 +1,5 @@
-file(GLOB CLRENDER_HOST_SOURCES CONFIGURE_DEPENDS
-     ${CMAKE_CURRENT_SOURCE_DIR}/cl/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+# Every part of the library is one folder of host/ (cl, render, io, scene, ...).
+file(GLOB CLRENDER_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
 set_source_files_properties(${CLRENDER_EMBEDDED_KERNELS} PROPERTIES GENERATED TRUE)
 add_library(clrender STATIC ${CLRENDER_HOST_SOURCES} ${CLRENDER_EMBEDDED_KERNELS})
 add_library(clrender::clrender ALIAS clrender)
