@@ -13,7 +13,7 @@
  * (host/render/preintegration.cpp): for sub-step i of the normalised domain,
  * steps[i] = (int c tau, int tau) over it, in double then rounded once. */
 
-#ifdef LANES
+#ifdef CLR_LANES
 #error "the table builders are single-lane code"
 #endif
 #include "classify.clh"
@@ -43,7 +43,7 @@ __kernel void preintegrate_cells(const int n, const int substeps,
   const int k = get_global_id(0);
   if (k > n) return;
   __global const float4* s = steps + (size_t)k * (size_t)substeps;
-  rgba acc_up = RGBA_ZERO, acc_down = RGBA_ZERO;
+  rgba acc_up = CLR_RGBA_ZERO, acc_down = CLR_RGBA_ZERO;
   for (int j = 0; j < substeps; ++j) composite_step(&acc_up, s[j]);
   for (int j = substeps - 1; j >= 0; --j) composite_step(&acc_down, s[j]);
   up[k] = rgba_lane(acc_up, 0);
@@ -60,12 +60,12 @@ __kernel void preintegrate_rows(const int n, __global const float4* restrict up,
   if (f >= n) return;
   __global float4* row = table + (size_t)f * (size_t)(n + 2) + 1; /* row[b], b = -1 .. n */
   row[f] = (float4)(0.0f);
-  rgba acc = RGBA_ZERO;
+  rgba acc = CLR_RGBA_ZERO;
   for (int b = f + 1; b <= n; ++b) {
     composite_entry(&acc, up[b]);
     row[b] = rgba_lane(acc, 0);
   }
-  rgba back = RGBA_ZERO;
+  rgba back = CLR_RGBA_ZERO;
   for (int b = f - 1; b >= -1; --b) {
     composite_entry(&back, down[b + 1]);
     row[b] = rgba_lane(back, 0);
@@ -87,7 +87,7 @@ __kernel void preintegrate_standard(const int n, const int depth, const float d_
   if (b >= n || f >= n || k >= depth) return;
   const float d = depth > 1 ? d_max * (float)k / (float)(depth - 1) : d_max;
   const float s_f = (float)f / (float)(n - 1), s_b = (float)b / (float)(n - 1);
-  rgba acc = RGBA_ZERO;
+  rgba acc = CLR_RGBA_ZERO;
   if (f == b) {
     const rgba c = tf_lookup(tf, tf_size, s_f);
     const float alpha = 1.0f - exp(-c.a * d);

@@ -1,58 +1,344 @@
-/* Ray marching, front to back (math.md §1-5): LANES rays per work-item, a
- * TILE_W x TILE_H tile of pixels, marching together as vector lanes
- * (lanes.clh; LANES = 1 is one plain scalar ray per work-item).
+/* Ray marching, front to back (math.md §1-5): CLR_LANES rays per
+ * work-item, a CLR_TILE_W x CLR_TILE_H tile of pixels, marching together as
+ * vector lanes (lanes.clh; CLR_LANES = 1 is one plain scalar ray per
+ * work-item).
  *
- * Build options (host/render/kernel_params.cpp):
- *   LANES                        rays per work-item: 1, 4, 8 or 16
- *   FIELD                        CLR_FIELD_GRID or a procedural field id
- *   VOXEL_T                      uchar, short, ushort or float (grid only)
- *   INTEGRAL_SCALE_INVARIANT     1: data-space integral, 0: standard integral
- *   CLASSIFICATION_PREINTEGRATED 1: table lookups per segment, 0: per sample
- *   STANDARD_ALWAYS_3D           1: standard lookups always in the 3D table
- *                                (for comparisons), 0: 2D for full steps
- *   SHADING, SILHOUETTE          see shade.clh
- *   EMPTY_SPACE_SKIP             1: skip whole segments inside macro-cells
- *                                that cannot contribute (grid only)
+ * The file has two halves, in the way pbrt-v4's majorant iterator hands
+ * segments to its integrators:
+ *   - one TRAVERSAL (march_ray): clip the ray to the box, cut it into
+ *     segments of the step d from where it enters, the last one ending
+ *     exactly where it leaves (the lengths sum to the path length), jump
+ *     over empty macro-cells, stop at full opacity. It knows nothing of
+ *     transfer functions.
+ *   - INTEGRATORS that consume the segments through three calls,
+ *     integrate_begin (the ray's entry), integrate_segment ([xa, xb]) and
+ *     integrate_end (the exit), plus what the traversal must know of them
+ *     to skip empty space (the sample they carry from one segment to the
+ *     next, carried_sample_back). Two exist:
+ *       pre-integrated (pre_*): samples the segment ends and looks
+ *         (s_f, s_b) up: scale-invariant in the one 2D table that serves
+ *         every length; standard in the 3D table (s_f, s_b, len), whose
+ *         last slice is len = d;
+ *       post-classified (post_*): samples each segment at its midpoint:
+ *         standard:        alpha = 1 - exp(-tau_p(s) len)
+ *         scale-invariant: alpha = 1 - exp(-tau_d(s) |grad s . u| len) (K 8-11)
+ *     each for both integrals. Isosurfaces (scale-invariant only) are delta
+ *     peaks composited exactly at each crossing, in traversal order, by the
+ *     shared composite_segment. Every contribution goes through
+ *     shade_composite (silhouettes, illumination, compositing).
  *
- * The ray is cut into segments of length d from where it enters the box;
- * the last one ends where the ray leaves it, so the lengths sum to the exact
- * path length. Post-classification samples each segment at its midpoint:
- *   standard:        alpha = 1 - exp(-tau_p(s) len)
- *   scale-invariant: alpha = 1 - exp(-tau_d(s) |grad s . u| len)  (K 8-11)
- * Pre-integrated classification samples the segment ends and looks up
- * (s_f, s_b): scale-invariant in the one 2D table that serves every length;
- * standard in the 3D table (s_f, s_b, len), whose last slice is len = d.
- * Isosurfaces (scale-invariant only) are delta peaks composited exactly at
- * each crossing, in traversal order. Values are normalised to the
- * transfer-function domain throughout. Every contribution goes through
- * shade_composite (silhouettes, illumination, compositing). */
+ * A new mode is a new integrator (three functions and a case in each
+ * dispatch below), never a new copy of the loop. Values are normalised to
+ * the transfer-function domain throughout.
+ *
+ * Build options (host/render/kernel_params.cpp). Those that change no type
+ * are read by plain `if` on the constant, so every variant is compiled and
+ * type-checked by every build and the choice folds away:
+ *   CLR_LANES                        rays per work-item: 1, 4, 8 or 16 (types)
+ *   CLR_FIELD                        CLR_FIELD_GRID or a procedural field id
+ *   CLR_VOXEL_T, CLR_VOXEL_KIND      uchar, short, ushort or float (types)
+ *   CLR_INTEGRAL_SCALE_INVARIANT     1: data-space integral, 0: standard
+ *   CLR_CLASSIFICATION_PREINTEGRATED 1: table lookups per segment, 0: per sample
+ *   CLR_STANDARD_ALWAYS_3D           1: standard lookups always in the 3D
+ *                                    table (for comparisons), 0: 2D for full steps
+ *   CLR_SHADING, CLR_SILHOUETTE      see shade.clh
+ *   CLR_EMPTY_SPACE_SKIP             1: skip whole segments inside macro-cells
+ *                                    that cannot contribute (grid only) */
 
-#ifndef INTEGRAL_SCALE_INVARIANT
-#define INTEGRAL_SCALE_INVARIANT 1
+#ifndef CLR_INTEGRAL_SCALE_INVARIANT
+#define CLR_INTEGRAL_SCALE_INVARIANT 1
 #endif
-#ifndef CLASSIFICATION_PREINTEGRATED
-#define CLASSIFICATION_PREINTEGRATED 0
+#ifndef CLR_CLASSIFICATION_PREINTEGRATED
+#define CLR_CLASSIFICATION_PREINTEGRATED 0
 #endif
-#ifndef STANDARD_ALWAYS_3D
-#define STANDARD_ALWAYS_3D 0
+#ifndef CLR_STANDARD_ALWAYS_3D
+#define CLR_STANDARD_ALWAYS_3D 0
 #endif
-#ifndef SHADING
-#define SHADING CLR_SHADING_NONE
+#ifndef CLR_EMPTY_SPACE_SKIP
+#define CLR_EMPTY_SPACE_SKIP 0
 #endif
-#ifndef SILHOUETTE
-#define SILHOUETTE CLR_SILHOUETTE_OFF
-#endif
-#define NEED_SHAPE (SHADING != CLR_SHADING_NONE || SILHOUETTE != CLR_SILHOUETTE_OFF)
-/* Read by sampling.clh: scale-invariant post-classification needs the
- * gradient for the projected gradient, shading and silhouettes for |grad s|
- * and the normal. */
-#define NEED_GRADIENT ((INTEGRAL_SCALE_INVARIANT && !CLASSIFICATION_PREINTEGRATED) || NEED_SHAPE)
 
 #include "classify.clh"
 #include "lanes.clh"
-#include "sampling.clh"
 #include "shade.clh"
 #include "shared_types.h"
+/* Read by sampling.clh: scale-invariant post-classification needs the
+ * gradient for the projected gradient, shading and silhouettes for |grad s|
+ * and the normal. */
+#define CLR_NEED_GRADIENT \
+  ((CLR_INTEGRAL_SCALE_INVARIANT && !CLR_CLASSIFICATION_PREINTEGRATED) || CLR_NEED_SHAPE)
+#include "sampling.clh"
+
+/* ------------------------------------------------------------------------
+ * What the traversal and the integrators share. */
+
+/* The launch's read-only inputs. */
+typedef struct {
+  const RenderParams* P;
+  volume_ptr volume;
+  __global const float4* tf;    /* 1D transfer function (post-classification) */
+  __global const float4* table; /* pre-integration table(s) */
+  /* Isosurfaces: iso[2i] = (normalised value, opacity, 0, 0), iso[2i + 1] =
+   * (r, g, b, 0), sorted by value. */
+  __global const float4* iso;
+  int iso_count;
+  __global const float4* lights; /* shade.clh */
+  __global const uchar* skip;    /* empty-space skipping (skip_empty) */
+} Inputs;
+
+/* The rays of the lanes in voxel-index space, parameterised by world
+ * length x, and where they enter and leave the box. */
+typedef struct {
+  v3 o_idx, u_idx;
+  v3 dir; /* world, unit */
+  vf x_near, x_far;
+} Ray;
+
+/* One segment: its ends' values and world gradients, its length and the
+ * sign of v . grad s, which is that of s_f - s_b (math.md §7). */
+typedef struct {
+  vf s_f, s_b;
+  v3 g_f, g_b;
+  vf len;
+  vf vn;
+} Segment;
+
+/* An integrator's state along the rays: what is composited so far, the
+ * samples taken and the current segment, whose back end (s_b, g_b) is the
+ * sample an integrator carries to the next segment. */
+typedef struct {
+  rgba acc;
+  vi count;
+  Segment S;
+} March;
+
+/* Value normalised to the transfer-function domain, and the world gradient
+ * of the raw value (when CLR_NEED_GRADIENT), at distance x along the rays. */
+CLR_INLINE vf sample_at(const Inputs* in, const Ray* r, vf x, v3* grad) {
+  v3 grad_idx = v3_make(0.0f, 0.0f, 0.0f);
+  const vf s = sample_volume(in->volume, in->P, v3_mad(x, r->u_idx, r->o_idx), &grad_idx);
+  *grad = v3_mul(grad_idx, v3_splat(in->P->inv_spacing));
+  return (s - in->P->value_lo) * in->P->value_scale;
+}
+
+/* Sign of s_f - s_b: +1, -1 or 0. */
+CLR_INLINE vf falling_sign(vf s_f, vf s_b) {
+  return select(select((vf)(0.0f), (vf)(-1.0f), s_f < s_b), (vf)(1.0f), s_f > s_b);
+}
+
+/* ------------------------------------------------------------------------
+ * Isosurfaces and table spans: one segment cut at its crossings. */
+
+/* The continuous part of the span from -> to (fractions ta, tb of the
+ * segment), looked up in the 2D table, in the lanes of `mask`. Its
+ * silhouette factor uses |grad s . u| ~ |s_b - s_f| / len, its normal the
+ * gradient interpolated at the span's middle. Only scale-invariant
+ * pre-integration has spans; post-classification composites the samples
+ * themselves (post_segment). */
+CLR_INLINE void composite_span(March* m, const Inputs* in, const Ray* r, vf from, vf to, vf ta,
+                               vf tb, vi mask) {
+  if (!(CLR_CLASSIFICATION_PREINTEGRATED && CLR_INTEGRAL_SCALE_INVARIANT)) return;
+  const Segment* S = &m->S;
+  rgba c = table_lookup_sheared(in->table, in->P->table_size, from, to);
+  c.a = select((vf)(0.0f), c.a, mask);
+  c.rgb = v3_select(v3_make(0.0f, 0.0f, 0.0f), c.rgb, mask);
+  const v3 g = v3_mix(S->g_f, S->g_b, 0.5f * (ta + tb));
+  const vf factor =
+      silhouette_factor(v3_length(g) * in->P->value_scale, fabs(S->s_b - S->s_f) / S->len);
+  shade_composite(&m->acc, c.rgb, c.a, factor, g, S->vn, v3_scale(r->dir, -1.0f), in->P,
+                  in->lights);
+}
+
+/* Isosurface crossings at fraction t of the segment, in the lanes of
+ * `mask`: opacity and colour per lane, the gradient interpolated there. */
+CLR_INLINE void composite_isosurface(March* m, const Inputs* in, const Ray* r, vf opacity,
+                                     v3 color, vf t, vi mask) {
+  const Segment* S = &m->S;
+  const vf alpha = select((vf)(0.0f), opacity, mask);
+  const v3 assoc = v3_scale(color, alpha);
+  const v3 g = v3_mix(S->g_f, S->g_b, t);
+  const vf factor = silhouette_factor(v3_length(g), fabs(v3_dot(g, r->dir)));
+  shade_composite(&m->acc, assoc, alpha, factor, g, S->vn, v3_scale(r->dir, -1.0f), in->P,
+                  in->lights);
+}
+
+/* The segment s_f -> s_b, cut at every isosurface it crosses
+ * (min < s_iso <= max, so a crossing at a sample counts once), in the order
+ * crossed: span, isosurface, span, ..., span; in the lanes of `active`. */
+CLR_INLINE void composite_segment(March* m, const Inputs* in, const Ray* r, vi active) {
+  const vf s_f = m->S.s_f, s_b = m->S.s_b;
+  vf from = s_f, t_from = 0.0f;
+  const int iso_count = in->iso_count;
+  __global const float4* iso = in->iso;
+  if (iso_count > 0) {
+    /* The isosurfaces are sorted by value: walk them upwards where s rises
+     * along the ray, downwards where it falls. */
+    const vf lo = fmin(s_f, s_b), hi = fmax(s_f, s_b);
+    const vf inv = 1.0f / (s_b - s_f); /* unused where s_f = s_b: nothing crosses */
+    const vi rising = s_b > s_f;
+    for (int k = 0; k < iso_count; ++k) {
+      /* The k-th isosurface crossed is k from the bottom where s rises and
+       * k from the top where it falls: two uniform loads, no per-lane gather. */
+      const float4 up = iso[2 * k], down = iso[2 * (iso_count - 1 - k)];
+      const vf v = select((vf)(down.x), (vf)(up.x), rising);
+      const vi cross = active & (v > lo) & (v <= hi);
+      if (CLR_ANY(cross)) {
+        const vf opacity = select((vf)(down.y), (vf)(up.y), rising);
+        const v3 color =
+            v3_select(v3_splat(iso[2 * (iso_count - 1 - k) + 1]), v3_splat(iso[2 * k + 1]), rising);
+        const vf t = (v - s_f) * inv;
+        composite_span(m, in, r, from, v, t_from, t, cross);
+        composite_isosurface(m, in, r, opacity, color, t, cross);
+        from = select(from, v, cross);
+        t_from = select(t_from, t, cross);
+      }
+    }
+  }
+  composite_span(m, in, r, from, s_b, t_from, 1.0f, active);
+}
+
+/* ------------------------------------------------------------------------
+ * Integrator: pre-integrated classification. Carries the sample at the
+ * segment boundary. */
+
+CLR_INLINE void pre_begin(March* m, const Inputs* in, const Ray* r, vi active) {
+  m->S.s_b = sample_at(in, r, r->x_near, &m->S.g_b);
+  m->count += mask_to_01(active);
+}
+
+CLR_INLINE void pre_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf xb, vi active) {
+  const RenderParams* P = in->P;
+  Segment* S = &m->S;
+  S->s_f = S->s_b;
+  S->g_f = S->g_b;
+  S->s_b = sample_at(in, r, xb, &S->g_b);
+  S->len = xb - xa;
+  S->vn = falling_sign(S->s_f, S->s_b);
+  m->count += mask_to_01(active);
+  if (CLR_INTEGRAL_SCALE_INVARIANT) {
+    composite_segment(m, in, r, active);
+    return;
+  }
+  /* Standard: full steps read the 2D slice of length d; the exit's partial
+   * step needs the third dimension. */
+  const int n = P->table_size;
+  const float d = P->step_world;
+  const vf slice = S->len / d * (float)(P->table_depth - 1);
+  rgba c;
+  if (CLR_STANDARD_ALWAYS_3D) {
+    c = table_lookup_3d(in->table, n, P->table_depth, S->s_f, S->s_b, slice);
+  } else {
+    c = table_lookup_2d(in->table + (size_t)(P->table_depth - 1) * n * n, n, S->s_f, S->s_b);
+    const vi partial = active & (xa + d > r->x_far);
+    if (CLR_ANY(partial)) {
+      const rgba e = table_lookup_3d(in->table, n, P->table_depth, S->s_f, S->s_b, slice);
+      c.rgb = v3_select(c.rgb, e.rgb, partial);
+      c.a = select(c.a, e.a, partial);
+    }
+  }
+  c.a = select((vf)(0.0f), c.a, active);
+  c.rgb = v3_select(v3_make(0.0f, 0.0f, 0.0f), c.rgb, active);
+  const v3 g = v3_scale(v3_add(S->g_f, S->g_b), 0.5f);
+  const vf vn = select(S->vn, -sign(v3_dot(g, r->dir)), S->vn == 0.0f);
+  shade_composite(&m->acc, c.rgb, c.a, 1.0f, g, vn, v3_scale(r->dir, -1.0f), P, in->lights);
+}
+
+/* ------------------------------------------------------------------------
+ * Integrator: post-classification. Isosurfaces are composited between
+ * consecutive samples, so when any exist the entry and exit values are
+ * sampled too and the previous sample is carried. */
+
+CLR_INLINE void post_begin(March* m, const Inputs* in, const Ray* r, vi active) {
+  if (in->iso_count == 0) return;
+  m->S.s_b = sample_at(in, r, r->x_near, &m->S.g_b);
+  m->count += mask_to_01(active);
+}
+
+CLR_INLINE void post_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf xb, vi active) {
+  const RenderParams* P = in->P;
+  const vf len = xb - xa;
+  v3 g;
+  const vf s = sample_at(in, r, mad(0.5f, len, xa), &g);
+  m->count += mask_to_01(active);
+  if (in->iso_count > 0) {
+    Segment* S = &m->S;
+    S->s_f = select(S->s_f, S->s_b, active);
+    S->g_f = v3_select(S->g_f, S->g_b, active);
+    S->s_b = select(S->s_b, s, active);
+    S->g_b = v3_select(S->g_b, g, active);
+    S->vn = select((vf)(-1.0f), (vf)(1.0f), S->s_f > S->s_b);
+    composite_segment(m, in, r, active);
+  }
+  const rgba c = tf_lookup(in->tf, P->tf_size, s);
+  const vf along = fabs(v3_dot(g, r->dir)) * P->value_scale; /* |grad t . u| */
+  vf depth = CLR_INTEGRAL_SCALE_INVARIANT ? c.a * along * len : c.a * len;
+  vf factor = 1.0f;
+  if (CLR_SILHOUETTE == CLR_SILHOUETTE_EXACT) {
+    /* Exact silhouettes fold into the depth: tau |grad t| len (math.md §6). */
+    depth *= silhouette_factor(v3_length(g) * P->value_scale, along);
+  } else if (CLR_SILHOUETTE == CLR_SILHOUETTE_APPROX) {
+    factor = silhouette_factor(v3_length(g) * P->value_scale, along);
+  }
+  const vf alpha = select((vf)(0.0f), 1.0f - exp(-depth), active);
+  shade_composite(&m->acc, v3_scale(c.rgb, alpha), alpha, factor, g, -sign(v3_dot(g, r->dir)),
+                  v3_scale(r->dir, -1.0f), P, in->lights);
+}
+
+/* The exit's isosurface pass: from the last sample to where the ray leaves. */
+CLR_INLINE void post_end(March* m, const Inputs* in, const Ray* r, vi open) {
+  if (in->iso_count == 0 || !CLR_ANY(open)) return;
+  Segment* S = &m->S;
+  S->s_f = S->s_b;
+  S->g_f = S->g_b;
+  S->s_b = sample_at(in, r, r->x_far, &S->g_b);
+  S->vn = select((vf)(-1.0f), (vf)(1.0f), S->s_f > S->s_b);
+  m->count += mask_to_01(open);
+  composite_segment(m, in, r, open);
+}
+
+/* ------------------------------------------------------------------------
+ * The integrator interface the traversal calls. */
+
+/* At the ray's entry x_near, in the lanes `active`. */
+CLR_INLINE void integrate_begin(March* m, const Inputs* in, const Ray* r, vi active) {
+  if (CLR_CLASSIFICATION_PREINTEGRATED) {
+    pre_begin(m, in, r, active);
+  } else {
+    post_begin(m, in, r, active);
+  }
+}
+
+/* The segment [xa, xb] of the lanes `active`. */
+CLR_INLINE void integrate_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf xb,
+                                  vi active) {
+  if (CLR_CLASSIFICATION_PREINTEGRATED) {
+    pre_segment(m, in, r, xa, xb, active);
+  } else {
+    post_segment(m, in, r, xa, xb, active);
+  }
+}
+
+/* At the exit x_far, in the lanes `open` (hit and not terminated). */
+CLR_INLINE void integrate_end(March* m, const Inputs* in, const Ray* r, vi open) {
+  if (!CLR_CLASSIFICATION_PREINTEGRATED) post_end(m, in, r, open);
+}
+
+/* Whether the integrator carries a sample (m->S.s_b, g_b) into the next
+ * segment, and how far before the segment boundary it was taken (in world
+ * units): a jump over empty space must re-take it at the boundary where
+ * the march resumes, and must look the macro-cell up where it was taken,
+ * so that a crossing between that sample and the boundary is not lost.
+ * Pre-integration carries the boundary sample; post-classification, with
+ * isosurfaces, the previous segment's midpoint. */
+CLR_INLINE int carries_sample(const Inputs* in) {
+  return CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count > 0;
+}
+CLR_INLINE float carried_sample_back(const Inputs* in, float d) {
+  return CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count == 0 ? 0.0f : 0.5f * d;
+}
+
+/* ------------------------------------------------------------------------
+ * The traversal. */
 
 /* One slab of the box: the distances [lo, hi] along the rays where
  * 0 <= o + x u <= top. An axis-parallel component is inside the slab (faces
@@ -66,108 +352,18 @@ CLR_INLINE void clip_slab(vf o, vf u, float top, vf* lo, vf* hi, vi* outside) {
   *hi = select(fmax(t0, t1), (vf)(INFINITY), parallel);
 }
 
-/* Entry and exit distances of the rays o + x u with the box [0, dims - 1]
- * (index space; x is world length). Returns the lanes whose ray hits. */
-CLR_INLINE vi clip_to_box(v3 o, v3 u, int4 dims, vf* x_near, vf* x_far) {
+/* Entry and exit distances of the rays with the box [0, dims - 1] (index
+ * space; x is world length). Returns the lanes whose ray hits. */
+CLR_INLINE vi clip_to_box(Ray* r, int4 dims) {
   vf lx, hx, ly, hy, lz, hz;
   vi outside = 0;
-  clip_slab(o.x, u.x, (float)(dims.x - 1), &lx, &hx, &outside);
-  clip_slab(o.y, u.y, (float)(dims.y - 1), &ly, &hy, &outside);
-  clip_slab(o.z, u.z, (float)(dims.z - 1), &lz, &hz, &outside);
-  *x_near = fmax(fmax(fmax(lx, ly), lz), 0.0f);
-  *x_far = fmin(fmin(hx, hy), hz);
-  return (*x_far > *x_near) & (outside == 0);
+  clip_slab(r->o_idx.x, r->u_idx.x, (float)(dims.x - 1), &lx, &hx, &outside);
+  clip_slab(r->o_idx.y, r->u_idx.y, (float)(dims.y - 1), &ly, &hy, &outside);
+  clip_slab(r->o_idx.z, r->u_idx.z, (float)(dims.z - 1), &lz, &hz, &outside);
+  r->x_near = fmax(fmax(fmax(lx, ly), lz), 0.0f);
+  r->x_far = fmin(fmin(hx, hy), hz);
+  return (r->x_far > r->x_near) & (outside == 0);
 }
-
-/* Isosurfaces: iso[2i] = (normalised value, opacity, 0, 0), iso[2i + 1] =
- * (r, g, b, 0), sorted by value. */
-#define ISO_ARGS __global const float4 *restrict iso, const int iso_count
-
-/* What every part of one segment shares: its ends' values and world
- * gradients, its length, the ray direction, and the sign of v . grad s,
- * which is that of s_f - s_b (math.md §7). */
-typedef struct {
-  vf s_f, s_b;
-  v3 g_f, g_b;
-  vf len;
-  v3 dir;
-  vf vn;
-} Segment;
-
-/* The continuous part of the span from -> to (fractions ta, tb of the
- * segment), looked up in the 2D table, in the lanes of `mask`. Its
- * silhouette factor uses |grad s . u| ~ |s_b - s_f| / len, its normal the
- * gradient interpolated at the span's middle. */
-CLR_INLINE void composite_span(rgba* acc, __global const float4* restrict table, int n,
-                               const Segment* S, vf from, vf to, vf ta, vf tb, vi mask,
-                               const RenderParams* P, LIGHT_ARGS) {
-#if CLASSIFICATION_PREINTEGRATED && INTEGRAL_SCALE_INVARIANT
-  rgba c = table_lookup_sheared(table, n, from, to);
-  c.a = select((vf)(0.0f), c.a, mask);
-  c.rgb = v3_select(v3_make(0.0f, 0.0f, 0.0f), c.rgb, mask);
-#if NEED_SHAPE
-  const v3 g = v3_mix(S->g_f, S->g_b, 0.5f * (ta + tb));
-  const vf factor =
-      silhouette_factor(v3_length(g) * P->value_scale, fabs(S->s_b - S->s_f) / S->len);
-  shade_composite(acc, c.rgb, c.a, factor, g, S->vn, v3_scale(S->dir, -1.0f), P, lights);
-#else
-  composite(acc, c.rgb, c.a);
-#endif
-#endif
-}
-
-/* Isosurface crossings at fraction t of the segment, in the lanes of
- * `mask`: opacity and colour per lane, the gradient interpolated there. */
-CLR_INLINE void composite_isosurface(rgba* acc, vf opacity, v3 color, const Segment* S, vf t,
-                                     vi mask, const RenderParams* P, LIGHT_ARGS) {
-  const vf alpha = select((vf)(0.0f), opacity, mask);
-  const v3 assoc = v3_scale(color, alpha);
-#if NEED_SHAPE
-  const v3 g = v3_mix(S->g_f, S->g_b, t);
-  const vf factor = silhouette_factor(v3_length(g), fabs(v3_dot(g, S->dir)));
-  shade_composite(acc, assoc, alpha, factor, g, S->vn, v3_scale(S->dir, -1.0f), P, lights);
-#else
-  composite(acc, assoc, alpha);
-#endif
-}
-
-/* The segment s_f -> s_b, cut at every isosurface it crosses
- * (min < s_iso <= max, so a crossing at a sample counts once), in the order
- * crossed: span, isosurface, span, ..., span; in the lanes of `active`. */
-CLR_INLINE void composite_segment(rgba* acc, __global const float4* restrict table, int n, ISO_ARGS,
-                                  const Segment* S, vi active, const RenderParams* P, LIGHT_ARGS) {
-  const vf s_f = S->s_f, s_b = S->s_b;
-  vf from = s_f, t_from = 0.0f;
-  if (iso_count > 0) {
-    /* The isosurfaces are sorted by value: walk them upwards where s rises
-     * along the ray, downwards where it falls. */
-    const vf lo = fmin(s_f, s_b), hi = fmax(s_f, s_b);
-    const vf inv = 1.0f / (s_b - s_f); /* unused where s_f = s_b: nothing crosses */
-    const vi rising = s_b > s_f;
-    for (int k = 0; k < iso_count; ++k) {
-      /* The k-th isosurface crossed is k from the bottom where s rises and
-       * k from the top where it falls: two uniform loads, no per-lane gather. */
-      const float4 up = iso[2 * k], down = iso[2 * (iso_count - 1 - k)];
-      const vf v = select((vf)(down.x), (vf)(up.x), rising);
-      const vi cross = active & (v > lo) & (v <= hi);
-      if (ANY(cross)) {
-        const vf opacity = select((vf)(down.y), (vf)(up.y), rising);
-        const v3 color =
-            v3_select(v3_splat(iso[2 * (iso_count - 1 - k) + 1]), v3_splat(iso[2 * k + 1]), rising);
-        const vf t = (v - s_f) * inv;
-        composite_span(acc, table, n, S, from, v, t_from, t, cross, P, lights);
-        composite_isosurface(acc, opacity, color, S, t, cross, P, lights);
-        from = select(from, v, cross);
-        t_from = select(t_from, t, cross);
-      }
-    }
-  }
-  composite_span(acc, table, n, S, from, s_b, t_from, 1.0f, active, P, lights);
-}
-
-#ifndef EMPTY_SPACE_SKIP
-#define EMPTY_SPACE_SKIP 0
-#endif
 
 /* 1 / u, with +-1e-30 standing in for a zero component. */
 CLR_INLINE vf inverse_nonzero(vf u) {
@@ -189,10 +385,11 @@ CLR_INLINE vf inverse_nonzero(vf u) {
  * `next_check` to the first boundary past the cube (the cell itself where
  * it is not empty), since until then the lane is inside cells already
  * looked at. */
-CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams* P, v3 o, v3 u,
-                         v3 inv_u, vf x_near, vf x_look, float d, vi i, vi look,
-                         vi* next_check) {
-  const v3 p = v3_mad(x_look, u, o);
+CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, float d, vi i,
+                         vi look, vi* next_check) {
+  const RenderParams* P = in->P;
+  const v3 o = r->o_idx;
+  const v3 p = v3_mad(x_look, r->u_idx, o);
   const float size = (float)P->macro_dims.w;
   const float inv_cell = 1.0f / size;
   const vi cx = clamp(to_vi(p.x * inv_cell), 0, P->macro_dims.x - 1);
@@ -200,7 +397,7 @@ CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams
   const vi cz = clamp(to_vi(p.z * inv_cell), 0, P->macro_dims.z - 1);
   const vi cell = (cz * P->macro_dims.y + cy) * P->macro_dims.x + cx;
   vi empty;
-  FOR_LANES(k) { LANE_I(empty, k) = skip[LANE_I(cell, k)]; }
+  CLR_FOR_LANES(k) { CLR_LANE_I(empty, k) = in->skip[CLR_LANE_I(cell, k)]; }
   /* Exit distance from the cube along the ray. It spans cells
    * cx - below .. cx + below on x (likewise y, z): faces at
    * (cx - below) size and (cx + below + 1) size. */
@@ -212,73 +409,79 @@ CLR_INLINE vi skip_empty(__global const uchar* restrict skip, const RenderParams
   const vf tz = (to_vf(select(cz - below, cz + above, inv_u.z > 0.0f)) * size - o.z) *
                 inv_u.z;
   const vf x_exit = fmin(fmin(tx, ty), tz);
-  const vi last = max(i, to_vi(floor((x_exit - x_near) * (1.0f / d))));
+  const vi last = max(i, to_vi(floor((x_exit - r->x_near) * (1.0f / d))));
   *next_check = select(*next_check, last + 1, look);
   return select(i, last, look & (empty != 0));
-}
-
-/* Value normalised to the transfer-function domain, and the world gradient
- * of the raw value (when NEED_GRADIENT), at index-space points `idx`. */
-CLR_INLINE vf sample_normalised(VOLUME_ARG, const RenderParams* P, v3 idx, v3* grad) {
-  v3 grad_idx = v3_make(0.0f, 0.0f, 0.0f);
-  const vf s = sample_volume(VOLUME_PASS, P, idx, &grad_idx);
-  *grad = v3_mul(grad_idx, v3_splat(P->inv_spacing));
-  return (s - P->value_lo) * P->value_scale;
 }
 
 /* Empty-space skipping at segment i of the `active` lanes (skip_empty):
  * lanes inside an empty macro-cell jump to its last segment boundary
  * (segments i .. resume - 1 add nothing; pre-integration is additive,
- * math.md §8.5) and stop if that is the end; when `resample`, those still
- * marching re-sample the front value there (what the next segment, or
- * isosurface crossing, starts from). The front value was sampled `back`
- * before boundary i (d / 2 where post-classification tracks isosurfaces:
- * the previous segment's midpoint; at most x_near), and the cell is looked
- * up there, so that a crossing between that sample and the boundary is not
- * skipped. */
-CLR_INLINE void skip_and_restart(VOLUME_ARG, __global const uchar* restrict skip,
-                                 const RenderParams* P, v3 o_idx, v3 u_idx, v3 inv_u, vf x_near,
-                                 float d, float back, vi segments, int resample, vi* i,
-                                 vi* active, vi* next_check, Segment* S, vi* count) {
+ * math.md §8.5) and stop if that is the end; those still marching re-take
+ * the integrator's carried sample there (what the next segment, or
+ * isosurface crossing, starts from). */
+CLR_INLINE void skip_and_restart(March* m, const Inputs* in, const Ray* r, v3 inv_u, float d,
+                                 vi segments, vi* i, vi* active, vi* next_check) {
   /* A look costs about a third of a sample and lanes leave their cells at
    * different steps, so the lanes look together, once three quarters of
    * those marching are due; the rest look early, which only re-reads a
    * known cell. (Every lane due: 2 % slower; any lane: 40 % slower.) */
   if (4 * count_lanes(*active & (*i >= *next_check)) < 3 * count_lanes(*active)) return;
-  const vf x_look = x_near + fmax(to_vf(*i) * d - back, 0.0f);
-  const vi resume =
-      skip_empty(skip, P, o_idx, u_idx, inv_u, x_near, x_look, d, *i, *active, next_check);
+  const vf x_look = r->x_near + fmax(to_vf(*i) * d - carried_sample_back(in, d), 0.0f);
+  const vi resume = skip_empty(in, r, inv_u, x_look, d, *i, *active, next_check);
   const vi skipped = *active & (resume > *i);
-  if (!ANY(skipped)) return;
+  if (!CLR_ANY(skipped)) return;
   *i = select(*i, resume, skipped);
   *active &= *i < segments;
   const vi restart = skipped & *active;
-  if (resample && ANY(restart)) {
+  if (carries_sample(in) && CLR_ANY(restart)) {
     v3 g;
-    const vf s =
-        sample_normalised(VOLUME_PASS, P, v3_mad(x_near + to_vf(*i) * d, u_idx, o_idx), &g);
-    S->s_b = select(S->s_b, s, restart);
-    S->g_b = v3_select(S->g_b, g, restart);
-    *count += mask_to_01(restart);
+    const vf s = sample_at(in, r, r->x_near + to_vf(*i) * d, &g);
+    m->S.s_b = select(m->S.s_b, s, restart);
+    m->S.g_b = v3_select(m->S.g_b, g, restart);
+    m->count += mask_to_01(restart);
   }
 }
 
-/* The sample at distance x along the rays (index space). */
-#define SAMPLE_AT(x, grad) sample_normalised(VOLUME_PASS, &P, v3_mad((x), u_idx, o_idx), (grad))
-
-/* Sign of s_f - s_b: +1, -1 or 0. */
-CLR_INLINE vf falling_sign(vf s_f, vf s_b) {
-  return select(select((vf)(0.0f), (vf)(-1.0f), s_f < s_b), (vf)(1.0f), s_f > s_b);
+/* The whole march of the lanes `hit`: segment i of a ray is
+ * [x_near + i d, min(x_near + (i + 1) d, x_far)]. */
+CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
+  const float d = in->P->step_world;
+  const vf term = in->P->termination_opacity;
+  const vi segments = select((vi)(0), to_vi(ceil((r->x_far - r->x_near) / d)), hit);
+  vi i = 0;
+  vi active = hit;
+  vi next_check = 0; /* see skip_empty */
+  const v3 inv_u = v3_make(inverse_nonzero(r->u_idx.x), inverse_nonzero(r->u_idx.y),
+                           inverse_nonzero(r->u_idx.z));
+  integrate_begin(m, in, r, active);
+  while (CLR_ANY(active)) {
+    if (CLR_EMPTY_SPACE_SKIP) {
+      skip_and_restart(m, in, r, inv_u, d, segments, &i, &active, &next_check);
+      if (!CLR_ANY(active)) break;
+    }
+    const vf xa = r->x_near + to_vf(i) * d;
+    const vf xb = fmin(xa + d, r->x_far);
+    integrate_segment(m, in, r, xa, xb, active);
+    /* A ray's last segment ends it. */
+    i += 1;
+    active &= (i < segments) & (m->acc.a < term);
+  }
+  integrate_end(m, in, r, hit & (m->acc.a < term));
 }
 
-__kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* restrict tf,
-                       __global const float4* restrict table, ISO_ARGS, LIGHT_ARGS,
-                       __global const uchar* restrict skip, __global float4* restrict image,
-                       __global uint* restrict sample_counts) {
-  const vi px = (int)get_global_id(0) * TILE_W + LANE_IDS % TILE_W;
-  const vi py = (int)get_global_id(1) * TILE_H + LANE_IDS / TILE_W;
+/* The host binds these arguments by name (host/render/renderer.cpp, through
+ * clGetKernelArgInfo), so their order is this signature's alone. */
+__kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
+                       __global const float4* restrict tf, __global const float4* restrict table,
+                       __global const float4* restrict iso, const int iso_count,
+                       __global const float4* restrict lights, __global const uchar* restrict skip,
+                       __global float4* restrict image, __global uint* restrict sample_counts) {
+  const RenderParams P = params;
+  const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
+  const vi py = (int)get_global_id(1) * CLR_TILE_H + CLR_LANE_IDS / CLR_TILE_W;
   const vi inside = (px < P.width) & (py < P.height);
-  if (!ANY(inside)) return;
+  if (!CLR_ANY(inside)) return;
 
   const vf su = 2.0f * (to_vf(px) + 0.5f) / (float)P.width - 1.0f;
   const vf sv = 1.0f - 2.0f * (to_vf(py) + 0.5f) / (float)P.height;
@@ -291,147 +494,28 @@ __kernel void raymarch(const RenderParams P, VOLUME_ARG, __global const float4* 
     o = v3_mad(sv, v3_splat(P.up), v3_mad(su, v3_splat(P.right), v3_splat(P.eye)));
     dir = v3_splat(P.forward);
   }
-  /* The rays in voxel-index space, still parameterised by world length. */
-  const v3 o_idx = v3_mul(v3_sub(o, v3_splat(P.origin)), v3_splat(P.inv_spacing));
-  const v3 u_idx = v3_mul(dir, v3_splat(P.inv_spacing));
-  const int n = P.table_size;
-  const float d = P.step_world;
-  const vf term = P.termination_opacity;
+  const Inputs in = {&P, volume, tf, table, iso, iso_count, lights, skip};
+  Ray r;
+  r.o_idx = v3_mul(v3_sub(o, v3_splat(P.origin)), v3_splat(P.inv_spacing));
+  r.u_idx = v3_mul(dir, v3_splat(P.inv_spacing));
+  r.dir = dir;
+  const vi hit = inside & clip_to_box(&r, P.dims);
 
-  rgba acc = {v3_make(0.0f, 0.0f, 0.0f), 0.0f};
-  vi count = 0;
-  vf x_near, x_far;
-  const vi hit = inside & clip_to_box(o_idx, u_idx, P.dims, &x_near, &x_far);
-  const vi segments = select((vi)(0), to_vi(ceil((x_far - x_near) / d)), hit);
-  /* Segment i of a ray is [x_near + i d, min(x_near + (i + 1) d, x_far)]. */
-  vi i = 0;
-  vi active = hit;
-#if EMPTY_SPACE_SKIP
-  vi next_check = 0; /* see skip_empty */
-  const v3 inv_u =
-      v3_make(inverse_nonzero(u_idx.x), inverse_nonzero(u_idx.y), inverse_nonzero(u_idx.z));
-#endif
-  Segment S;
-  S.dir = dir;
-  S.s_f = S.s_b = 0.0f;
-  S.g_f = S.g_b = v3_make(0.0f, 0.0f, 0.0f);
-#if CLASSIFICATION_PREINTEGRATED
-  S.s_b = SAMPLE_AT(x_near, &S.g_b);
-  count += mask_to_01(active);
-  while (ANY(active)) {
-#if EMPTY_SPACE_SKIP
-    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d, 0.0f, segments, 1, &i,
-                     &active, &next_check, &S, &count);
-    if (!ANY(active)) break;
-#endif
-    const vf xa = x_near + to_vf(i) * d;
-    const vf xb = fmin(xa + d, x_far);
-    S.s_f = S.s_b;
-    S.g_f = S.g_b;
-    S.s_b = SAMPLE_AT(xb, &S.g_b);
-    S.len = xb - xa;
-    S.vn = falling_sign(S.s_f, S.s_b);
-    count += mask_to_01(active);
-#if INTEGRAL_SCALE_INVARIANT
-    composite_segment(&acc, table, n, iso, iso_count, &S, active, &P, lights);
-#else
-    /* Full steps read the 2D slice of length d; the exit's partial step
-     * needs the third dimension. */
-    const vf slice = S.len / d * (float)(P.table_depth - 1);
-#if STANDARD_ALWAYS_3D
-    rgba c = table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b, slice);
-#else
-    rgba c = table_lookup_2d(table + (size_t)(P.table_depth - 1) * n * n, n, S.s_f, S.s_b);
-    const vi partial = active & (xa + d > x_far);
-    if (ANY(partial)) {
-      const rgba e = table_lookup_3d(table, n, P.table_depth, S.s_f, S.s_b, slice);
-      c.rgb = v3_select(c.rgb, e.rgb, partial);
-      c.a = select(c.a, e.a, partial);
-    }
-#endif
-    c.a = select((vf)(0.0f), c.a, active);
-    c.rgb = v3_select(v3_make(0.0f, 0.0f, 0.0f), c.rgb, active);
-#if NEED_SHAPE
-    const v3 g = v3_scale(v3_add(S.g_f, S.g_b), 0.5f);
-    const vf vn = select(S.vn, -sign(v3_dot(g, dir)), S.vn == 0.0f);
-    shade_composite(&acc, c.rgb, c.a, 1.0f, g, vn, v3_scale(dir, -1.0f), &P, lights);
-#else
-    composite(&acc, c.rgb, c.a);
-#endif
-#endif
-    i += 1;
-    active &= (i < segments) & (acc.a < term);
-  }
-#else
-  /* Post-classification; isosurfaces are composited between consecutive
-   * samples, so the entry and exit values are sampled too when any exist. */
-  if (iso_count > 0) {
-    S.s_b = SAMPLE_AT(x_near, &S.g_b);
-    count += mask_to_01(active);
-  }
-  while (ANY(active)) {
-#if EMPTY_SPACE_SKIP
-    /* Without isosurfaces no front value is needed after a skip. */
-    skip_and_restart(VOLUME_PASS, skip, &P, o_idx, u_idx, inv_u, x_near, d,
-                     iso_count > 0 ? 0.5f * d : 0.0f, segments, iso_count > 0,
-                     &i, &active, &next_check, &S, &count);
-    if (!ANY(active)) break;
-#endif
-    const vf xa = x_near + to_vf(i) * d;
-    const vf len = fmin(xa + d, x_far) - xa;
-    v3 g;
-    const vf s = SAMPLE_AT(mad(0.5f, len, xa), &g);
-    count += mask_to_01(active);
-    if (iso_count > 0) {
-      S.s_f = select(S.s_f, S.s_b, active);
-      S.g_f = v3_select(S.g_f, S.g_b, active);
-      S.s_b = select(S.s_b, s, active);
-      S.g_b = v3_select(S.g_b, g, active);
-      S.vn = select((vf)(-1.0f), (vf)(1.0f), S.s_f > S.s_b);
-      composite_segment(&acc, table, n, iso, iso_count, &S, active, &P, lights);
-    }
-    const rgba c = tf_lookup(tf, P.tf_size, s);
-#if INTEGRAL_SCALE_INVARIANT
-    const vf along = fabs(v3_dot(g, dir)) * P.value_scale; /* |grad t . u| */
-    vf depth = c.a * along * len;
-#else
-    vf depth = c.a * len;
-#endif
-    vf factor = 1.0f;
-#if SILHOUETTE == CLR_SILHOUETTE_EXACT
-    /* Exact silhouettes fold into the depth: tau |grad t| len (math.md §6). */
-    depth *= silhouette_factor(v3_length(g) * P.value_scale, along);
-#elif SILHOUETTE == CLR_SILHOUETTE_APPROX
-    factor = silhouette_factor(v3_length(g) * P.value_scale, along);
-#endif
-    const vf alpha = select((vf)(0.0f), 1.0f - exp(-depth), active);
-#if NEED_SHAPE
-    shade_composite(&acc, v3_scale(c.rgb, alpha), alpha, factor, g, -sign(v3_dot(g, dir)),
-                    v3_scale(dir, -1.0f), &P, lights);
-#else
-    composite(&acc, v3_scale(c.rgb, alpha), alpha);
-#endif
-    /* A ray's last segment ends it; the exit's isosurface pass follows. */
-    i += 1;
-    active &= (i < segments) & (acc.a < term);
-  }
-  if (iso_count > 0) {
-    const vi open = hit & (acc.a < term);
-    if (ANY(open)) {
-      S.s_f = S.s_b;
-      S.g_f = S.g_b;
-      S.s_b = SAMPLE_AT(x_far, &S.g_b);
-      S.vn = select((vf)(-1.0f), (vf)(1.0f), S.s_f > S.s_b);
-      count += mask_to_01(open);
-      composite_segment(&acc, table, n, iso, iso_count, &S, open, &P, lights);
-    }
-  }
-#endif
-  FOR_LANES(k) {
-    if (LANE_I(inside, k)) {
-      const size_t pixel = (size_t)LANE_I(py, k) * (size_t)P.width + (size_t)LANE_I(px, k);
-      image[pixel] = rgba_lane(acc, k);
-      sample_counts[pixel] = (uint)LANE_I(count, k);
+  March m;
+  m.acc.rgb = v3_make(0.0f, 0.0f, 0.0f);
+  m.acc.a = 0.0f;
+  m.count = 0;
+  m.S.s_f = m.S.s_b = 0.0f;
+  m.S.g_f = m.S.g_b = v3_make(0.0f, 0.0f, 0.0f);
+  m.S.len = 1.0f;
+  m.S.vn = 0.0f;
+  march_ray(&m, &in, &r, hit);
+
+  CLR_FOR_LANES(k) {
+    if (CLR_LANE_I(inside, k)) {
+      const size_t pixel = (size_t)CLR_LANE_I(py, k) * (size_t)P.width + (size_t)CLR_LANE_I(px, k);
+      image[pixel] = rgba_lane(m.acc, k);
+      sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
     }
   }
 }

@@ -30,13 +30,13 @@ struct alignas(16) Int4 {
 #define CLR_INLINE inline __attribute__((always_inline))
 #endif
 
-/* Values of the VOXEL_KIND build option (grid storage; VOXEL_T is the type). */
+/* Values of the CLR_VOXEL_KIND build option (grid storage; CLR_VOXEL_T is the type). */
 #define CLR_VOXEL_U8 0
 #define CLR_VOXEL_S16 1
 #define CLR_VOXEL_U16 2
 #define CLR_VOXEL_F32 3
 
-/* Values of the FIELD build option: where samples come from. */
+/* Values of the CLR_FIELD build option: where samples come from. */
 #define CLR_FIELD_GRID 0
 #define CLR_FIELD_COULOMB 1
 #define CLR_FIELD_MARSCHNER_LOBB 2
@@ -61,33 +61,41 @@ struct alignas(16) Int4 {
 
 /* Per-launch parameters of the ray-march kernel. World-space camera frame
  * (see clrender::RayFrame), the volume's placement, the transfer-function
- * domain and the sampling. */
+ * domain and the sampling. The fields are listed once, here, as
+ * X(type, name); the struct below, the device's layout report
+ * (layout.cl) and the host's check of every field against it
+ * (tests/kernel/test_layout.cpp) are all made from this list. */
+#define CLR_RENDER_PARAMS_FIELDS(X)                                              \
+  X(CLR_FLOAT4, eye)         /* world */                                        \
+  X(CLR_FLOAT4, forward)     /* world, unit */                                  \
+  X(CLR_FLOAT4, right)       /* world, carries the image half-width */          \
+  X(CLR_FLOAT4, up)          /* world, carries the image half-height */         \
+  X(CLR_FLOAT4, origin)      /* world position of voxel (0,0,0) */              \
+  X(CLR_FLOAT4, inv_spacing) /* voxels per world unit, per axis */              \
+  X(CLR_FLOAT4, field_lo)    /* procedural fields: native coordinates of voxel 0 */ \
+  X(CLR_FLOAT4, field_step)  /* procedural fields: native units per voxel */    \
+  X(CLR_INT4, dims)          /* voxels per axis */                              \
+  X(CLR_FLOAT, value_lo)     /* transfer-function domain start, data units */   \
+  X(CLR_FLOAT, value_scale)  /* 1 / (domain end - domain start) */              \
+  X(CLR_FLOAT, step_world)   /* sampling distance d, world units */             \
+  X(CLR_FLOAT, termination_opacity)                                             \
+  X(CLR_INT, width)                                                             \
+  X(CLR_INT, height)                                                            \
+  X(CLR_INT, projection)                                                        \
+  X(CLR_INT, tf_size)        /* entries of the 1D transfer-function table */    \
+  X(CLR_INT, table_size)     /* n of the n x n pre-integration table(s) */      \
+  X(CLR_INT, table_depth)    /* slices of the standard 3D table (length 0 .. d) */ \
+  X(CLR_INT, light_count)    /* lights in the light buffer (shading) */         \
+  X(CLR_FLOAT, ambient)      /* ambient intensity I_amb */                      \
+  X(CLR_FLOAT4, specular)    /* rgb: specular colour C_spec, w: exponent p */   \
+  X(CLR_INT4, macro_dims)    /* empty-space skipping: macro-cells per axis (xyz) \
+                                and voxels per axis of a cell (w) */
+
+#define CLR_DECLARE_FIELD(type, name) type name;
 typedef struct {
-  CLR_FLOAT4 eye;         /* world */
-  CLR_FLOAT4 forward;     /* world, unit */
-  CLR_FLOAT4 right;       /* world, carries the image half-width */
-  CLR_FLOAT4 up;          /* world, carries the image half-height */
-  CLR_FLOAT4 origin;      /* world position of voxel (0,0,0) */
-  CLR_FLOAT4 inv_spacing; /* voxels per world unit, per axis */
-  CLR_FLOAT4 field_lo;    /* procedural fields: native coordinates of voxel 0 */
-  CLR_FLOAT4 field_step;  /* procedural fields: native units per voxel */
-  CLR_INT4 dims;          /* voxels per axis */
-  CLR_FLOAT value_lo;     /* transfer-function domain start, data units */
-  CLR_FLOAT value_scale;  /* 1 / (domain end - domain start) */
-  CLR_FLOAT step_world;   /* sampling distance d, world units */
-  CLR_FLOAT termination_opacity;
-  CLR_INT width;
-  CLR_INT height;
-  CLR_INT projection;
-  CLR_INT tf_size;     /* entries of the 1D transfer-function table */
-  CLR_INT table_size;  /* n of the n x n pre-integration table(s) */
-  CLR_INT table_depth; /* slices of the standard 3D table (length 0 .. d) */
-  CLR_INT light_count; /* lights in the light buffer (shading) */
-  CLR_FLOAT ambient;   /* ambient intensity I_amb */
-  CLR_FLOAT4 specular; /* rgb: specular colour C_spec, w: exponent p */
-  CLR_INT4 macro_dims; /* empty-space skipping: macro-cells per axis (xyz) and
-                          voxels per axis of a cell (w) */
+  CLR_RENDER_PARAMS_FIELDS(CLR_DECLARE_FIELD)
 } RenderParams;
+#undef CLR_DECLARE_FIELD
 
 #ifndef __OPENCL_C_VERSION__
 }  // namespace clrender::detail

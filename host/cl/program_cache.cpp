@@ -69,7 +69,8 @@ const cl::Program& ProgramCache::get(const std::string& file, const std::string&
   const std::string source = flattened_source(file);
   cl::Program program =
       cl_call("clCreateProgramWithSource", [&] { return cl::Program(context_, source); });
-  std::string full_options = "-cl-std=CL1.2 " + options;
+  // Argument names for binding by name (cl/kernel_args.hpp).
+  std::string full_options = "-cl-std=CL1.2 -cl-kernel-arg-info " + options;
   // For kernel experiments: extra options for every program.
   if (const char* extra = std::getenv("CLRENDER_CL_OPTIONS"))
     full_options += std::string(" ") + extra;

@@ -88,26 +88,26 @@ Tile lane_tile(int lanes) {
 
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings, bool skip_empty,
                              int lanes) {
-  std::string o = "-DFIELD=" + std::to_string(field_option(volume, settings));
-  o += " -DLANES=" + std::to_string(lanes);
-  o += std::string(" -DVOXEL_T=") + voxel_c_type(volume.type());
-  o += " -DVOXEL_KIND=" + std::to_string(voxel_kind(volume.type()));
-  o += std::string(" -DINTEGRAL_SCALE_INVARIANT=") +
+  std::string o = "-DCLR_FIELD=" + std::to_string(field_option(volume, settings));
+  o += " -DCLR_LANES=" + std::to_string(lanes);
+  o += std::string(" -DCLR_VOXEL_T=") + voxel_c_type(volume.type());
+  o += " -DCLR_VOXEL_KIND=" + std::to_string(voxel_kind(volume.type()));
+  o += std::string(" -DCLR_INTEGRAL_SCALE_INVARIANT=") +
        (settings.integral == Integral::ScaleInvariant ? "1" : "0");
-  o += std::string(" -DCLASSIFICATION_PREINTEGRATED=") +
+  o += std::string(" -DCLR_CLASSIFICATION_PREINTEGRATED=") +
        (settings.classification == Classification::Preintegrated ? "1" : "0");
   if (settings.integral == Integral::Standard && settings.standard_always_3d) {
-    o += " -DSTANDARD_ALWAYS_3D=1";
+    o += " -DCLR_STANDARD_ALWAYS_3D=1";
   }
-  if (skip_empty) o += " -DEMPTY_SPACE_SKIP=1";
+  if (skip_empty) o += " -DCLR_EMPTY_SPACE_SKIP=1";
   if (settings.shading != Shading::None) {
     const int mode = settings.shading == Shading::Phong          ? CLR_SHADING_PHONG
                      : settings.shading == Shading::Transmissive ? CLR_SHADING_TRANSMISSIVE
                                                                  : CLR_SHADING_TRANSMISSIVE_DIFFUSE;
-    o += " -DSHADING=" + std::to_string(mode);
+    o += " -DCLR_SHADING=" + std::to_string(mode);
   }
   if (settings.silhouette != Silhouette::Off) {
-    o += " -DSILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact
+    o += " -DCLR_SILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact
                                                ? CLR_SILHOUETTE_EXACT
                                                : CLR_SILHOUETTE_APPROX);
   }

@@ -13,18 +13,9 @@
 namespace clrender::detail {
 
 static_assert(sizeof(Float4) == 16 && sizeof(Int4) == 16, "vector types must be 16 bytes");
-static_assert(offsetof(RenderParams, eye) == 0);
-static_assert(offsetof(RenderParams, dims) == 128);
-static_assert(offsetof(RenderParams, value_lo) == 144);
-static_assert(offsetof(RenderParams, termination_opacity) == 156);
-static_assert(offsetof(RenderParams, width) == 160);
-static_assert(offsetof(RenderParams, tf_size) == 172);
-static_assert(offsetof(RenderParams, table_size) == 176);
-static_assert(offsetof(RenderParams, table_depth) == 180);
-static_assert(offsetof(RenderParams, light_count) == 184);
-static_assert(offsetof(RenderParams, specular) == 192);
-static_assert(offsetof(RenderParams, macro_dims) == 208);
-static_assert(sizeof(RenderParams) == 224);
+// Every field's offset is compared with the device's by
+// tests/kernel/test_layout.cpp (from the one list, CLR_RENDER_PARAMS_FIELDS).
+static_assert(sizeof(RenderParams) % 16 == 0, "the block is an array of 16-byte rows");
 
 /// Fills the kernel parameters for one render.
 RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,

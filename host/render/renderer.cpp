@@ -7,6 +7,7 @@
 
 #include "cl/device_impl.hpp"
 #include "cl/device_limits.hpp"
+#include "cl/kernel_args.hpp"
 #include "render/empty_space.hpp"
 #include "render/kernel_params.hpp"
 #include "render/preintegration.hpp"
@@ -14,18 +15,73 @@
 namespace clrender {
 namespace detail {
 
-// What a pre-integration table was built from; a table is rebuilt only when
-// this changes. The scale-invariant table depends on the transfer function
-// and n alone; the standard one also on the step (the paper's point).
-struct TableKey {
+// One key type per cached device resource: each holds every input its
+// resource is built from and nothing else, so a rebuild happens exactly when
+// one of them changes (an input forgotten in a key would serve a stale
+// buffer; a field in the wrong key, a needless rebuild). The transfer
+// function enters as its version number (Renderer::set_transfer_function).
+
+// The domain [lo, hi] the transfer function maps onto, in data units.
+struct Domain {
+  double lo = 0.0, hi = 0.0;
+  auto tie() const { return std::tie(lo, hi); }
+};
+
+// The transfer function the kernels see (effective_transfer_function):
+// under the standard integral its isosurfaces become peaks of this width.
+struct EffectiveTfKey {
   std::uint64_t tf_version = 0;
   Integral integral = Integral::ScaleInvariant;
-  int n = 0, depth = 0;
-  double step = 0.0, peak_width = 0.0, lo = 0.0, hi = 0.0;
-  bool operator==(const TableKey& o) const {
-    return std::tie(tf_version, integral, n, depth, step, peak_width, lo, hi) ==
-           std::tie(o.tf_version, o.integral, o.n, o.depth, o.step, o.peak_width, o.lo, o.hi);
+  double peak_width = 0.0;  // standard only
+  Domain domain;
+  auto tie() const { return std::tuple_cat(std::tie(tf_version, integral, peak_width), domain.tie()); }
+};
+
+// The 1D table of post-classification.
+struct TfTableKey {
+  EffectiveTfKey tf;
+  int entries = 0;
+  auto tie() const { return std::tuple_cat(tf.tie(), std::tie(entries)); }
+};
+
+// The isosurface block (scale-invariant only; normalised to the domain).
+struct IsosurfaceKey {
+  std::uint64_t tf_version = 0;
+  Integral integral = Integral::ScaleInvariant;
+  Domain domain;
+  auto tie() const { return std::tuple_cat(std::tie(tf_version, integral), domain.tie()); }
+};
+
+// The pre-integration table: the scale-invariant one depends on the
+// transfer function and n alone; the standard one also on the step and its
+// depth (the paper's point).
+struct PreintegrationKey {
+  EffectiveTfKey tf;
+  int n = 0;
+  int depth = 0;      // standard only
+  double step = 0.0;  // standard only
+  auto tie() const { return std::tuple_cat(tf.tie(), std::tie(n, depth, step)); }
+};
+
+// The empty macro-cells: the transfer function, and the margins of both
+// tables' interpolation (skip_margin). Per volume (reset by set_volume).
+struct SkipKey {
+  EffectiveTfKey tf;
+  int table_size = 0, tf_table_size = 0;
+  auto tie() const { return std::tuple_cat(tf.tie(), std::tie(table_size, tf_table_size)); }
+};
+
+// A device resource and the key it was built from.
+template <typename Key>
+struct Cached {
+  std::optional<Key> key;
+  cl::Buffer buffer;
+  bool holds(const Key& k) const { return key && buffer() && key->tie() == k.tie(); }
+  void store(const Key& k, cl::Buffer b) {
+    key = k;
+    buffer = std::move(b);
   }
+  void clear() { *this = Cached(); }
 };
 
 struct RendererImpl {
@@ -33,13 +89,14 @@ struct RendererImpl {
   std::optional<Volume> volume;
   std::optional<TransferFunction> tf;
   std::uint64_t tf_version = 0;
-  cl::Buffer volume_buffer;
-  cl::Buffer tf_buffer, iso_buffer, table_buffer, dummy_buffer;
-  TableKey tf_key, iso_key, table_key, skip_key;  // what each buffer holds
-  MacroGrid macro;                                // per volume
-  cl::Buffer skip_buffer;                         // per transfer function and table sizes
-  double empty_fraction = 0.0;                    // of the macro-cells, for skip_buffer
-  int iso_count = 0;
+  cl::Buffer volume_buffer, dummy_buffer;
+  Cached<TfTableKey> tf_table;
+  Cached<IsosurfaceKey> isosurfaces;
+  int iso_count = 0;  // of `isosurfaces`
+  Cached<PreintegrationKey> table;
+  MacroGrid macro;                 // per volume
+  Cached<SkipKey> skip;            // per volume
+  double empty_fraction = 0.0;     // of the macro-cells, for `skip`
   cl::Buffer image_buffer, count_buffer;
   std::size_t pixel_capacity = 0;
   RenderStats stats;
@@ -49,70 +106,69 @@ struct RendererImpl {
     dummy_buffer = make_buffer(dev->context, &zero, sizeof(zero), "clCreateBuffer (dummy)");
   }
 
-  TableKey key_for(const RenderSettings& s) const {
-    TableKey k;
+  Domain domain() const {
+    const auto [lo, hi] = tf->domain_or(volume->value_min(), volume->value_max());
+    return {lo, hi};
+  }
+
+  EffectiveTfKey effective_key(const RenderSettings& s) const {
+    EffectiveTfKey k;
     k.tf_version = tf_version;
     k.integral = s.integral;
-    k.n = s.table_size;
-    k.depth = s.table_depth;
-    const auto [lo, hi] = tf->domain_or(volume->value_min(), volume->value_max());
-    k.lo = lo;
-    k.hi = hi;
-    if (s.integral == Integral::Standard) {
-      k.step = step_world(*volume, s);
-      k.peak_width = s.iso_peak_width;
-    }
+    if (s.integral == Integral::Standard) k.peak_width = s.iso_peak_width;
+    k.domain = domain();
     return k;
   }
 
-  // The 1D table and the isosurfaces depend on fewer inputs than the 2D/3D
-  // tables: their keys leave the rest at zero.
   void ensure_tf_table(const std::function<const TransferFunction&()>& effective,
-                       const RenderSettings& s, TableKey key) {
-    key.n = s.tf_table_size;
-    key.depth = 0;
-    key.step = 0.0;
-    if (tf_buffer() && tf_key == key) return;
-    const std::vector<Float4> table = resample_transfer_function(effective(), s.tf_table_size);
-    tf_buffer = make_buffer(dev->context, table.data(), table.size() * sizeof(Float4),
-                            "clCreateBuffer (transfer function)");
-    tf_key = key;
+                       const RenderSettings& s) {
+    const TfTableKey key{effective_key(s), s.tf_table_size};
+    if (tf_table.holds(key)) return;
+    const std::vector<Float4> entries = resample_transfer_function(effective(), s.tf_table_size);
+    tf_table.store(key, make_buffer(dev->context, entries.data(), entries.size() * sizeof(Float4),
+                                    "clCreateBuffer (transfer function)"));
   }
 
-  void ensure_isosurfaces(const RenderSettings& s, TableKey key) {
-    key.n = key.depth = 0;
-    key.step = key.peak_width = 0.0;
-    if (iso_buffer() && iso_key == key) return;
+  void ensure_isosurfaces(const RenderSettings& s) {
+    const IsosurfaceKey key{tf_version, s.integral, domain()};
+    if (isosurfaces.holds(key)) return;
     std::vector<Float4> block;
     if (s.integral == Integral::ScaleInvariant) block = isosurface_block(*tf, *volume);
     iso_count = int(block.size() / 2);
-    iso_buffer = make_buffer(dev->context, block.data(), block.size() * sizeof(Float4),
-                             "clCreateBuffer (isosurfaces)");
-    iso_key = key;
+    isosurfaces.store(key, make_buffer(dev->context, block.data(), block.size() * sizeof(Float4),
+                                       "clCreateBuffer (isosurfaces)"));
   }
 
-  // The empty macro-cells for the current transfer function; rebuilt only
-  // when the transfer function, its domain or the table sizes change.
+  // The empty macro-cells for the current transfer function.
   void ensure_skip_flags(const std::function<const TransferFunction&()>& effective,
-                         const RenderSettings& s, TableKey key) {
+                         const RenderSettings& s) {
     if (!uses_empty_space_skipping(*volume, s)) return;
-    key.n = s.table_size * 65536 + s.tf_table_size;
-    key.depth = 0;
-    key.step = 0.0;
-    if (skip_buffer() && skip_key == key) return;
+    const SkipKey key{effective_key(s), s.table_size, s.tf_table_size};
+    if (skip.holds(key)) return;
+    const Domain d = key.tf.domain;
     std::vector<double> isos;
     if (s.integral == Integral::ScaleInvariant) {
       for (const Isosurface& iso : tf->isosurfaces()) {
-        if (iso.opacity > 0.0) isos.push_back((iso.value - key.lo) / (key.hi - key.lo));
+        if (iso.opacity > 0.0) isos.push_back((iso.value - d.lo) / (d.hi - d.lo));
       }
     }
     const std::vector<std::uint8_t> flags =
-        empty_cells(macro, effective(), isos, key.lo, 1.0 / (key.hi - key.lo), skip_margin(s));
+        empty_cells(macro, effective(), isos, d.lo, 1.0 / (d.hi - d.lo), skip_margin(s));
     const std::vector<std::uint8_t> distances = empty_distances(macro.dims, flags);
-    skip_buffer =
-        make_buffer(dev->context, distances.data(), distances.size(), "clCreateBuffer (skip)");
+    skip.store(key, make_buffer(dev->context, distances.data(), distances.size(),
+                                "clCreateBuffer (skip)"));
     empty_fraction = double(std::count(flags.begin(), flags.end(), 1)) / double(flags.size());
-    skip_key = key;
+  }
+
+  PreintegrationKey table_key(const RenderSettings& s) const {
+    PreintegrationKey k;
+    k.tf = effective_key(s);
+    k.n = s.table_size;
+    if (s.integral == Integral::Standard) {
+      k.depth = s.table_depth;
+      k.step = step_world(*volume, s);
+    }
+    return k;
   }
 
   // Everything a render with `s` holds on the device at once, checked
@@ -137,13 +193,12 @@ struct RendererImpl {
 
   // Builds the pre-integration table on the device; returns its kernel time.
   double build_table(const TransferFunction& effective, const RenderSettings& s,
-                     const TableKey& key) {
+                     const PreintegrationKey& key) {
     PreintegratedTable t =
         s.integral == Integral::ScaleInvariant
             ? build_scale_invariant_table(*dev, effective, s.table_size)
             : build_standard_table(*dev, effective, s.table_size, s.table_depth, key.step);
-    table_buffer = t.buffer;
-    table_key = key;
+    table.store(key, t.buffer);
     return t.kernel_ms;
   }
 
@@ -179,7 +234,7 @@ void Renderer::set_volume(const Volume& volume) {
       detail::make_buffer(r.dev->context, volume.bytes().data(), bytes, "clCreateBuffer (volume)");
   r.volume = volume;
   r.macro = detail::build_macro_grid(volume);
-  r.skip_buffer = cl::Buffer();
+  r.skip.clear();
 }
 
 void Renderer::set_transfer_function(const TransferFunction& tf) {
@@ -196,21 +251,23 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   const detail::RenderParams params =
       detail::make_render_params(*r.volume, *r.tf, camera, settings);
   r.check_memory(settings);
-  const detail::TableKey key = r.key_for(settings);
   const bool preintegrated = settings.classification == Classification::Preintegrated;
   std::optional<TransferFunction> effective;  // made only if a table is rebuilt
   const auto get_effective = [&]() -> const TransferFunction& {
     if (!effective) effective = detail::effective_transfer_function(*r.tf, *r.volume, settings);
     return *effective;
   };
-  r.ensure_tf_table(get_effective, settings, key);
-  r.ensure_isosurfaces(settings, key);
-  r.ensure_skip_flags(get_effective, settings, key);
+  r.ensure_tf_table(get_effective, settings);
+  r.ensure_isosurfaces(settings);
+  r.ensure_skip_flags(get_effective, settings);
   r.stats.table_ms = 0.0;
   r.stats.table_rebuilt = false;
-  if (preintegrated && !(r.table_buffer() && r.table_key == key)) {
-    r.stats.table_ms = r.build_table(get_effective(), settings, key);
-    r.stats.table_rebuilt = true;
+  if (preintegrated) {
+    const detail::PreintegrationKey key = r.table_key(settings);
+    if (!r.table.holds(key)) {
+      r.stats.table_ms = r.build_table(get_effective(), settings, key);
+      r.stats.table_rebuilt = true;
+    }
   }
   const std::size_t pixels = std::size_t(settings.width) * settings.height;
   r.ensure_pixels(pixels);
@@ -230,18 +287,22 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   cl::Buffer light_buffer =
       detail::make_buffer(r.dev->context, lights.data(), lights.size() * sizeof(detail::Float4),
                           "clCreateBuffer (lights)");
+  // By the names of kernels/raymarch.cl's signature; unused inputs get a
+  // one-element dummy.
+  detail::KernelArgs args(kernel);
+  args.set("params", params)
+      .set("volume", r.volume_buffer)
+      .set("tf", r.tf_table.buffer)
+      .set("table", preintegrated ? r.table.buffer : r.dummy_buffer)
+      .set("iso", r.isosurfaces.buffer)
+      .set("iso_count", cl_int(r.iso_count))
+      .set("lights", light_buffer)
+      .set("skip", skipping ? r.skip.buffer : r.dummy_buffer)
+      .set("image", r.image_buffer)
+      .set("sample_counts", r.count_buffer)
+      .check_complete();
   cl::Event done;
   detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
-    kernel.setArg(0, sizeof(params), &params);
-    kernel.setArg(1, r.volume_buffer);
-    kernel.setArg(2, r.tf_buffer);
-    kernel.setArg(3, preintegrated ? r.table_buffer : r.dummy_buffer);
-    kernel.setArg(4, r.iso_buffer);
-    kernel.setArg(5, r.iso_count);
-    kernel.setArg(6, light_buffer);
-    kernel.setArg(7, skipping ? r.skip_buffer : r.dummy_buffer);
-    kernel.setArg(8, r.image_buffer);
-    kernel.setArg(9, r.count_buffer);
     return r.dev->queue.enqueueNDRangeKernel(
         kernel, cl::NullRange,
         cl::NDRange(std::size_t((settings.width + tile.width - 1) / tile.width),
