@@ -151,8 +151,8 @@ CLR_INLINE void composite_span(March* m, const Inputs* in, const Ray* r, vf from
 
 /* Isosurface crossings at fraction t of the segment, in the lanes of
  * `mask`: opacity and colour per lane, the gradient interpolated there. */
-CLR_INLINE void composite_isosurface(March* m, const Inputs* in, const Ray* r, vf opacity,
-                                     v3 color, vf t, vi mask) {
+CLR_INLINE void composite_isosurface(March* m, const Inputs* in, const Ray* r, vf opacity, v3 color,
+                                     vf t, vi mask) {
   const Segment* S = &m->S;
   const vf alpha = select((vf)(0.0f), opacity, mask);
   const v3 assoc = v3_scale(color, alpha);
@@ -402,12 +402,9 @@ CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, fl
    * cx - below .. cx + below on x (likewise y, z): faces at
    * (cx - below) size and (cx + below + 1) size. */
   const vi below = max(empty, 1) - 1, above = below + 1;
-  const vf tx = (to_vf(select(cx - below, cx + above, inv_u.x > 0.0f)) * size - o.x) *
-                inv_u.x;
-  const vf ty = (to_vf(select(cy - below, cy + above, inv_u.y > 0.0f)) * size - o.y) *
-                inv_u.y;
-  const vf tz = (to_vf(select(cz - below, cz + above, inv_u.z > 0.0f)) * size - o.z) *
-                inv_u.z;
+  const vf tx = (to_vf(select(cx - below, cx + above, inv_u.x > 0.0f)) * size - o.x) * inv_u.x;
+  const vf ty = (to_vf(select(cy - below, cy + above, inv_u.y > 0.0f)) * size - o.y) * inv_u.y;
+  const vf tz = (to_vf(select(cz - below, cz + above, inv_u.z > 0.0f)) * size - o.z) * inv_u.z;
   const vf x_exit = fmin(fmin(tx, ty), tz);
   const vi last = max(i, to_vi(floor((x_exit - r->x_near) * (1.0f / d))));
   *next_check = select(*next_check, last + 1, look);
@@ -477,29 +474,29 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
                        __global const float4* restrict iso, const int iso_count,
                        __global const float4* restrict lights, __global const uchar* restrict skip,
                        __global float4* restrict image, __global uint* restrict sample_counts) {
-  const RenderParams P = params;
   const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
   const vi py = (int)get_global_id(1) * CLR_TILE_H + CLR_LANE_IDS / CLR_TILE_W;
-  const vi inside = (px < P.width) & (py < P.height);
+  const vi inside = (px < params.width) & (py < params.height);
   if (!CLR_ANY(inside)) return;
 
-  const vf su = 2.0f * (to_vf(px) + 0.5f) / (float)P.width - 1.0f;
-  const vf sv = 1.0f - 2.0f * (to_vf(py) + 0.5f) / (float)P.height;
+  const vf su = 2.0f * (to_vf(px) + 0.5f) / (float)params.width - 1.0f;
+  const vf sv = 1.0f - 2.0f * (to_vf(py) + 0.5f) / (float)params.height;
   v3 o, dir;
-  if (P.projection == CLR_PROJECTION_PERSPECTIVE) {
-    o = v3_splat(P.eye);
-    dir = v3_mad(sv, v3_splat(P.up), v3_mad(su, v3_splat(P.right), v3_splat(P.forward)));
+  if (params.projection == CLR_PROJECTION_PERSPECTIVE) {
+    o = v3_splat(params.eye);
+    dir = v3_mad(sv, v3_splat(params.up),
+                 v3_mad(su, v3_splat(params.right), v3_splat(params.forward)));
     dir = v3_scale(dir, rsqrt(v3_dot(dir, dir)));
   } else {
-    o = v3_mad(sv, v3_splat(P.up), v3_mad(su, v3_splat(P.right), v3_splat(P.eye)));
-    dir = v3_splat(P.forward);
+    o = v3_mad(sv, v3_splat(params.up), v3_mad(su, v3_splat(params.right), v3_splat(params.eye)));
+    dir = v3_splat(params.forward);
   }
-  const Inputs in = {&P, volume, tf, table, iso, iso_count, lights, skip};
+  const Inputs in = {&params, volume, tf, table, iso, iso_count, lights, skip};
   Ray r;
-  r.o_idx = v3_mul(v3_sub(o, v3_splat(P.origin)), v3_splat(P.inv_spacing));
-  r.u_idx = v3_mul(dir, v3_splat(P.inv_spacing));
+  r.o_idx = v3_mul(v3_sub(o, v3_splat(params.origin)), v3_splat(params.inv_spacing));
+  r.u_idx = v3_mul(dir, v3_splat(params.inv_spacing));
   r.dir = dir;
-  const vi hit = inside & clip_to_box(&r, P.dims);
+  const vi hit = inside & clip_to_box(&r, params.dims);
 
   March m;
   m.acc.rgb = v3_make(0.0f, 0.0f, 0.0f);
@@ -513,7 +510,8 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
 
   CLR_FOR_LANES(k) {
     if (CLR_LANE_I(inside, k)) {
-      const size_t pixel = (size_t)CLR_LANE_I(py, k) * (size_t)P.width + (size_t)CLR_LANE_I(px, k);
+      const size_t pixel =
+          (size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k);
       image[pixel] = rgba_lane(m.acc, k);
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
     }

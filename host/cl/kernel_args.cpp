@@ -5,7 +5,8 @@
 namespace clrender::detail {
 
 KernelArgs::KernelArgs(cl::Kernel& kernel) : kernel_(kernel) {
-  kernel_name_ = cl_call("clGetKernelInfo", [&] { return kernel.getInfo<CL_KERNEL_FUNCTION_NAME>(); });
+  kernel_name_ =
+      cl_call("clGetKernelInfo", [&] { return kernel.getInfo<CL_KERNEL_FUNCTION_NAME>(); });
   // Some platforms count the terminating NUL in the name.
   while (!kernel_name_.empty() && kernel_name_.back() == '\0') kernel_name_.pop_back();
   const cl_uint count =

@@ -34,7 +34,9 @@ struct EffectiveTfKey {
   Integral integral = Integral::ScaleInvariant;
   double peak_width = 0.0;  // standard only
   Domain domain;
-  auto tie() const { return std::tuple_cat(std::tie(tf_version, integral, peak_width), domain.tie()); }
+  auto tie() const {
+    return std::tuple_cat(std::tie(tf_version, integral, peak_width), domain.tie());
+  }
 };
 
 // The 1D table of post-classification.
@@ -94,9 +96,9 @@ struct RendererImpl {
   Cached<IsosurfaceKey> isosurfaces;
   int iso_count = 0;  // of `isosurfaces`
   Cached<PreintegrationKey> table;
-  MacroGrid macro;                 // per volume
-  Cached<SkipKey> skip;            // per volume
-  double empty_fraction = 0.0;     // of the macro-cells, for `skip`
+  MacroGrid macro;              // per volume
+  Cached<SkipKey> skip;         // per volume
+  double empty_fraction = 0.0;  // of the macro-cells, for `skip`
   cl::Buffer image_buffer, count_buffer;
   std::size_t pixel_capacity = 0;
   RenderStats stats;

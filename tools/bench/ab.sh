@@ -22,7 +22,7 @@ run() {  # run SPEC OUTFILE
   local bin=${1%@*} dir=""
   [[ $1 == *@* ]] && dir=${1#*@}
   CLRENDER_KERNEL_DIR="$dir" "$bin" --benchmark_filter="$FILTER" \
-    --benchmark_out="$2" --benchmark_out_format=json >/dev/null
+    --benchmark_out="$2" --benchmark_out_format=json >/dev/null 2>>"$OUT/log.txt"
 }
 for r in $(seq 1 "$ROUNDS"); do
   echo "ab: round $r of $ROUNDS" >&2
