@@ -4,7 +4,7 @@ include(GoogleTest)
 file(GLOB CLRENDER_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(clrender_test_support STATIC ${CLRENDER_TEST_SUPPORT})
 target_include_directories(clrender_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(clrender_test_support PUBLIC clrender GTest::gtest)
+target_link_libraries(clrender_test_support PUBLIC clrender clrender_analytic GTest::gtest)
 target_compile_definitions(clrender_test_support PUBLIC
   CLRENDER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   CLRENDER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

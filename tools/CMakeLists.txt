@@ -15,12 +15,20 @@ if(CLRENDER_BUILD_BENCH)
                               COMPILE_OPTIONS "-O3;-march=native")
 endif()
 
+# Closed-form answers (tools/analytic) shared by the claims and the tests,
+# which both depend on it: claims never reach into tests/.
+add_library(clrender_analytic INTERFACE)
+target_include_directories(clrender_analytic INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/analytic)
+target_link_libraries(clrender_analytic INTERFACE clrender)
+
 # The paper's claims as measurements: one library for the clrender_claims
 # command (run by tools/gallery.sh) and the render tests that assert them.
 add_library(clrender_claims_lib STATIC claims/claims.cpp)
-target_include_directories(clrender_claims_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/claims
-                           PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_link_libraries(clrender_claims_lib PUBLIC clrender)
+target_include_directories(clrender_claims_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/claims)
+target_link_libraries(clrender_claims_lib PUBLIC clrender PRIVATE clrender_analytic)
+# The measured scenes are the gallery's scene files, read through the library.
+target_compile_definitions(clrender_claims_lib PRIVATE
+  CLRENDER_GALLERY_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/gallery/scenes")
 add_executable(clrender_claims claims/main.cpp)
 target_link_libraries(clrender_claims PRIVATE clrender_claims_lib CLI11::CLI11
                       nlohmann_json::nlohmann_json)

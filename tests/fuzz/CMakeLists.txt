@@ -8,7 +8,6 @@ file(GLOB _fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp
 foreach(source ${_fuzz_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE clrender CLI11::CLI11 nlohmann_json::nlohmann_json)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tools/clrender)
+  target_link_libraries(${name} PRIVATE clrender)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()

@@ -2,30 +2,37 @@
 
 #include <algorithm>
 #include <clrender/error.hpp>
+#include <clrender/scene.hpp>
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <map>
 #include <utility>
 
-#include "analytic.hpp"  // tests/support: ray_box, shared with the tests
+#include "analytic.hpp"  // tools/analytic: ray_box, shared with the tests
 
 namespace clrender::claims {
 namespace {
 
-// The gallery's isosurfaces (tools/gallery/scenes): #ff2600 and #264dff.
-const Isosurface kRed{5.0, 0.55, {1.0, 38 / 255.0, 0.0}};
-const Isosurface kBlue{2.4, 0.35, {38 / 255.0, 77 / 255.0, 1.0}};
-constexpr int kGrid = 128;               // the CLI's default grid: it sets the step in world units
-constexpr double kHydrogenScale = 0.05;  // gallery 8(c, d): "spacing-scale"
+// A gallery scene (tools/gallery/scenes/NAME.json), read as clrender reads it.
+Scene gallery_scene(const std::string& name) {
+  return read_scene(std::string(CLRENDER_GALLERY_SCENES) + "/" + name + ".json");
+}
 
 // Small images of the gallery's scenes: closed-form field, no early ray
 // termination (so a ray's alpha is the whole product of its crossings).
-RenderSettings base_settings(int size) {
-  RenderSettings s;
+RenderSettings base_settings(RenderSettings s, int size) {
   s.width = s.height = size;
   s.field_evaluation = FieldEvaluation::Analytic;
   s.termination_opacity = 1.0;
   return s;
+}
+
+// The scene's one isosurface of this value.
+Isosurface iso_of(const Scene& scene, double value) {
+  for (const Isosurface& iso : scene.tf.iso) {
+    if (iso.value == value) return iso;
+  }
+  throw InputError("claims: the gallery scene has no isosurface " + std::to_string(value));
 }
 
 Image render(Device& device, const Volume& volume, const TransferFunction& tf, const Camera& camera,
@@ -154,12 +161,12 @@ std::vector<PixelCrossings> crossing_pixels(Device& device, const CrossingScene&
 }
 
 CopiesClaim measure_coulomb_copies(Device& device, int size) {
+  // Gallery 1(b, c): the red isosurface.
+  const Scene gallery = gallery_scene("fig1c_scale_invariant");
   const std::vector<CoulombCharge> charges = coulomb_charges();
-  CrossingScene scene{Volume::from_field(ProceduralField{FieldKind::Coulomb}, kGrid),
-                      kRed,
-                      {},
-                      base_settings(size),
-                      nullptr};
+  CrossingScene scene{
+      load_volume(gallery), iso_of(gallery, 5.0), {}, base_settings(gallery.settings, size),
+      nullptr};
   scene.settings.step_voxels = 0.25;  // the standard integral's narrow peak needs it (as 1(b))
   // A crossing belongs to the charge nearest in units of its scale.
   scene.label = [&](glm::dvec3 p) {
@@ -175,7 +182,7 @@ CopiesClaim measure_coulomb_copies(Device& device, int size) {
   const glm::dvec3 lo = scene.volume.box_min(), hi = scene.volume.box_max();
   const double diameter = glm::length(hi - lo);
   CopiesClaim claim;
-  claim.iso_opacity = kRed.opacity;
+  claim.iso_opacity = scene.iso.opacity;
   std::vector<std::map<std::pair<int, int>, PixelCrossings>> views;
   for (int k = 0; k < int(charges.size()); ++k) {
     // Orthographic, centred on charge k, a view 0.9 lambda high: the copies
@@ -217,13 +224,9 @@ CopiesClaim measure_coulomb_copies(Device& device, int size) {
 
 GradientClaim measure_marschner_lobb(Device& device, int size) {
   // Gallery 8(a, b): elevation 55, step 0.25 for the standard integral.
-  CrossingScene scene{Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, kGrid),
-                      {0.5, 0.35, {1.0, 0.6, 0.2}},
-                      {},
-                      base_settings(size),
-                      nullptr};
-  scene.camera.elevation_deg = 55.0;
-  scene.settings.step_voxels = 0.25;
+  const Scene gallery = gallery_scene("fig8a_ml_standard");
+  CrossingScene scene{load_volume(gallery), iso_of(gallery, 0.5), gallery.camera,
+                      base_settings(gallery.settings, size), nullptr};
   const std::vector<PixelCrossings> pixels = crossing_pixels(device, scene);
   std::vector<double> rendered, predicted;
   for (const PixelCrossings& p : pixels) {
@@ -239,15 +242,9 @@ RingClaim measure_hydrogen_ring(Device& device, int size) {
   // scaled to [-1, 1]³ like the other fields (at [-20, 20]³ the standard
   // integral's peak makes every crossing opaque). The density's angular
   // factor (3 cos²θ - 1)² = q² / r⁴ with q = 2z² - x² - y²: lobes are q > 0.
-  CrossingScene scene{
-      Volume::from_field(ProceduralField{FieldKind::Hydrogen}, kGrid).scaled(kHydrogenScale),
-      {0.05, 0.35, {0.27, 0.67, 1.0}},
-      {},
-      base_settings(size),
-      nullptr};
-  scene.camera.azimuth_deg = 90.0;
-  scene.camera.elevation_deg = 20.0;
-  scene.settings.step_voxels = 0.25;
+  const Scene gallery = gallery_scene("fig8c_hydrogen_standard");
+  CrossingScene scene{load_volume(gallery), iso_of(gallery, 0.05), gallery.camera,
+                      base_settings(gallery.settings, size), nullptr};
   scene.label = [](glm::dvec3 p) { return 2.0 * p.z * p.z - p.x * p.x - p.y * p.y > 0.0 ? 1 : 0; };
   const std::vector<PixelCrossings> pixels = crossing_pixels(device, scene);
   return {scene.iso.opacity, pair_of(pixels, 0), pair_of(pixels, 1)};
@@ -256,12 +253,13 @@ RingClaim measure_hydrogen_ring(Device& device, int size) {
 std::vector<StackError> measure_isosurface_stack(Device& device, int size,
                                                  const std::vector<int>& counts) {
   // Gallery 3(a): tools/gallery/scenes/constant_tf.json, tau = 4 on [0, 1/4].
-  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Coulomb}, kGrid);
-  const glm::dvec3 rgb{0.35, 0.45, 0.9};
-  const double tau = 4.0, top = 0.25;
-  const TransferFunction box({{0.0, rgb}}, {{0.0, tau}, {top, tau}, {top + 1e-4, 0.0}});
-  const RenderSettings settings = base_settings(size);
-  const Camera camera;
+  const Scene gallery = gallery_scene("fig3a_constant");
+  const Volume volume = load_volume(gallery);
+  const TransferFunction box = load_transfer_function(gallery, volume);
+  const glm::dvec3 rgb = box.color_points().at(0).rgb;
+  const double tau = box.attenuation_points().at(0).tau, top = box.attenuation_points().at(1).x;
+  const RenderSettings settings = base_settings(gallery.settings, size);
+  const Camera camera = gallery.camera;
   const Image target = render(device, volume, box, camera, settings);
   const double lo = volume.value_min(), hi = volume.value_max();
   std::vector<StackError> out;
@@ -289,21 +287,19 @@ std::vector<StackError> measure_isosurface_stack(Device& device, int size,
 
 BacklightClaim measure_backlight(Device& device, int size, glm::dvec3 light_direction) {
   // Gallery 6(b, d): exact silhouettes, one light behind the volume.
-  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Coulomb}, kGrid);
-  const TransferFunction tf = TransferFunction::isosurfaces_only({kBlue, kRed});
-  RenderSettings settings = base_settings(size);
-  settings.silhouette = Silhouette::Exact;
-  Light back;
-  back.direction = light_direction;
-  back.intensity = 0.0;  // first the ambient term alone
-  settings.lights = {back};
-  settings.shading = Shading::Phong;
-  const Camera camera;
+  const Scene gallery = gallery_scene("fig6b_backlight_phong");
+  const Volume volume = load_volume(gallery);
+  const TransferFunction tf = load_transfer_function(gallery, volume);
+  RenderSettings settings = base_settings(gallery.settings, size);
+  const double intensity = settings.lights.at(0).intensity;
+  settings.lights.at(0).direction = light_direction;
+  settings.lights.at(0).intensity = 0.0;  // first the ambient term alone
+  const Camera camera = gallery.camera;
   Renderer renderer(device);
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
   const Image ambient = renderer.render(camera, settings);
-  settings.lights[0].intensity = 1.0;
+  settings.lights[0].intensity = intensity;
   const Image phong = renderer.render(camera, settings);
   settings.shading = Shading::Transmissive;
   const Image transmissive = renderer.render(camera, settings);

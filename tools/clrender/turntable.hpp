@@ -1,49 +1,21 @@
 #pragma once
-// --turntable N: N frames around the volume, the camera turned by 360/N
-// degrees about its up axis each time, written as numbered images and an
-// animated GIF, with a progress bar when stderr is a terminal.
+// --turntable N: N frames around the volume (clrender::turntable_camera),
+// written as numbered images and an animated GIF, with a progress bar when
+// stderr is a terminal.
 #include <unistd.h>
 
+#include <algorithm>
 #include <clrender/io.hpp>
 #include <clrender/renderer.hpp>
-#include <cmath>
+#include <clrender/scene.hpp>
 #include <cstdio>
 #include <filesystem>
-#include <glm/geometric.hpp>
+#include <functional>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
-#include "scene_config.hpp"
-
 namespace clrender::cli {
-
-struct Turntable {
-  int frames;          ///< N
-  double fps;          ///< of the GIF
-  bool quiet;          ///< no progress bar, no notes
-  std::string output;  ///< -o: out.png gives out_0000.png ... and out.gif; out.gif the GIF alone
-};
-
-/// Frame i of n: the camera turned by 360 i / n degrees about the up axis (an
-/// orbit camera's azimuth; an explicit eye around its look-at point, by
-/// Rodrigues' rotation). `scene` records the frame's camera.
-inline Camera turntable_camera(const Camera& camera, int i, int n, nlohmann::ordered_json& scene) {
-  Camera frame = camera;
-  const double degrees = 360.0 * i / n;
-  if (!camera.explicit_eye) {
-    frame.azimuth_deg = camera.azimuth_deg + degrees;
-    scene["azimuth"] = frame.azimuth_deg;
-    return frame;
-  }
-  const double t = degrees * M_PI / 180.0;
-  const glm::dvec3 k = glm::normalize(camera.up), v = camera.eye - camera.look_at;
-  frame.eye = camera.look_at + v * std::cos(t) + glm::cross(k, v) * std::sin(t) +
-              k * glm::dot(k, v) * (1.0 - std::cos(t));
-  scene["eye"] = {frame.eye.x, frame.eye.y, frame.eye.z};
-  return frame;
-}
 
 /// out.png, frame 7 of 36 -> out_0007.png (more digits past 10000 frames).
 inline std::string numbered_path(const std::string& output, int i, int n) {
@@ -63,35 +35,42 @@ inline void show_progress(int done, int total) {
   std::fflush(stderr);
 }
 
-/// Renders and writes the frames; each frame's metadata holds its own scene
-/// (`scene` with the frame's camera), so `clrender --scene FRAME` renders it
-/// again. The output paths are checked before the first frame is rendered.
-inline void render_turntable(Renderer& renderer, const Camera& camera,
-                             const RenderSettings& settings, const Turntable& t,
-                             const nlohmann::ordered_json& scene,
-                             const std::optional<glm::dvec4>& background) {
-  const bool gif_only = lower_extension(t.output) == ".gif";
-  if (!gif_only) check_image_path(numbered_path(t.output, 0, t.frames));
+inline bool is_gif(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".gif";
+}
+
+/// Renders and writes scene.output.turntable frames (-o out.png gives
+/// out_0000.png ... and out.gif; out.gif the GIF alone). Each frame's
+/// metadata (`metadata_for`) holds its own scene, the frame's camera and no
+/// turntable, so `clrender --scene FRAME` renders it again. The output paths
+/// are checked before the first frame is rendered.
+inline void render_turntable(Renderer& renderer, const Scene& scene, bool quiet,
+                             const std::function<ImageMetadata(const Scene&)>& metadata_for) {
+  const SceneOutput& t = scene.output;
+  const bool gif_only = is_gif(t.path);
+  if (!gif_only) check_image_path(numbered_path(t.path, 0, t.turntable));
   std::optional<AnimationWriter> gif;
   if (gif_only || AnimationWriter::supported()) {
-    gif.emplace(std::filesystem::path(t.output).replace_extension(".gif").string(), t.fps,
-                background);
-  } else if (!t.quiet) {
+    gif.emplace(std::filesystem::path(t.path).replace_extension(".gif").string(), t.fps,
+                scene.background);
+  } else if (!quiet) {
     std::cerr << "clrender: this OpenImageIO writes no animated GIF; numbered frames only\n";
   }
-  const bool progress = !t.quiet && ::isatty(STDERR_FILENO);
-  for (int i = 0; i < t.frames; ++i) {
-    nlohmann::ordered_json frame_scene = scene;
-    frame_scene.erase("turntable");
-    frame_scene.erase("fps");
-    const Image image =
-        renderer.render(turntable_camera(camera, i, t.frames, frame_scene), settings);
+  const bool progress = !quiet && ::isatty(STDERR_FILENO);
+  for (int i = 0; i < t.turntable; ++i) {
+    Scene frame = scene;
+    frame.camera = turntable_camera(scene.camera, i, t.turntable);
+    frame.output.turntable = 0;
+    const Image image = renderer.render(frame.camera, frame.settings);
     if (!gif_only) {
-      write_image(numbered_path(t.output, i, t.frames), image, background,
-                  metadata_for(frame_scene));
+      write_image(numbered_path(t.path, i, t.turntable), image, scene.background,
+                  metadata_for(frame));
     }
     if (gif) gif->add_frame(image);
-    if (progress) show_progress(i + 1, t.frames);
+    if (progress) show_progress(i + 1, t.turntable);
   }
   if (gif) gif->finish();
 }
