@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <clrender/io.hpp>
+#include <clrender/scene.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -541,4 +542,12 @@ TEST_F(Cli, UnwritableOutputsFailBeforeRenderingAndLeaveNothing) {
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(dir_)) files += e.is_regular_file();
   EXPECT_EQ(files, 0u);
+}
+
+TEST_F(Cli, SaveSceneWithoutFlagsWritesTheDefaultScene) {
+  // The CLI's defaults are a default Scene's, and --save-scene writes it as
+  // the library does.
+  ASSERT_EQ(run_in(dir_, "--save-scene s.json --quiet"), 0);
+  EXPECT_EQ(slurp(out("s.json")), clrender::scene_to_json(clrender::Scene{}));
+  EXPECT_TRUE(fs::exists(out("clrender.png")));
 }
