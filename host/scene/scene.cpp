@@ -399,13 +399,18 @@ std::vector<KeyDef> key_table() {
   t.push_back({{"tf", K::Value,
                 "transfer-function JSON file: clrender's or a ParaView preset (FILE#Name picks "
                 "one from a list; a scene may hold it inline)"},
-               [](Scene& s, const Texts& v, const std::string&, const std::string& dir) {
+               [](Scene& s, const Texts& v, const std::string& label, const std::string& dir) {
                  const bool inline_tf = is_inline(v[0]);
+                 // Inline: refused here, as a file is when it is read.
+                 if (inline_tf) (void)parse_transfer_function(v[0], label + " (inline)");
                  s.tf.inline_json = inline_tf ? v[0] : "";
                  s.tf.path = inline_tf ? "" : resolve(v[0], dir);
                },
                [](const Scene& s, const std::string& rel) -> std::optional<Json> {
-                 if (!s.tf.inline_json.empty()) return Json::parse(s.tf.inline_json);
+                 if (!s.tf.inline_json.empty()) {
+                   Json j = Json::parse(s.tf.inline_json, nullptr, false);
+                   return j.is_discarded() ? Json(s.tf.inline_json) : j;
+                 }
                  if (s.tf.path.empty()) return std::nullopt;
                  return Json(path_out(s.tf.path, rel));
                }});

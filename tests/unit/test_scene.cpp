@@ -190,6 +190,8 @@ TEST(Scene, BadInputIsOneLineNamingTheSourceAndTheKey) {
   expect_one_line_error(R"({"raw-spacing": [1, 1, 1]})", "r.json", {"raw-spacing needs raw-dims"});
   expect_one_line_error(R"({"spacing-scale": -3})", "k.json", {"spacing-scale"});
   expect_one_line_error(R"({"slice": "w:0.5"})", "s.json", {"slice", "AXIS"});
+  expect_one_line_error(R"({"tf": {"colors": [[0, 1, 1, 1]], "attenuation": [[0, -1]]}})",
+                        "inline.json", {"tf (inline)", "attenuation"});
   try {
     (void)clrender::read_scene("/nonexistent/missing.json");
     ADD_FAILURE();
