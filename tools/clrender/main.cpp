@@ -247,7 +247,13 @@ int main(int argc, char** argv) {
     render(scene, c);
     // Every key, defaults included, so the file alone reproduces the render;
     // written after it, so a failed render leaves no scene either.
-    if (!c.save_scene.empty()) write_scene(c.save_scene, scene);
+    if (!c.save_scene.empty()) {
+      try {
+        write_scene(c.save_scene, scene);
+      } catch (const InputError& e) {
+        throw InputError(std::string("--save-scene: ") + e.what());
+      }
+    }
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "clrender: " << e.what() << std::endl;
