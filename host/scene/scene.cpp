@@ -1,13 +1,13 @@
 // The scene format (docs/scene_format.md): one table of keys, each with how
 // its text is read into a Scene and how the Scene writes it back. The JSON
 // reader, the writer, the CLI's flags and --help all go through the table.
-#include <clrender/error.hpp>
-#include <clrender/scene.hpp>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <clrender/error.hpp>
+#include <clrender/scene.hpp>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -55,8 +55,7 @@ double key_number(const std::string& text, const std::string& label) {
 int key_int(const std::string& text, const std::string& label) {
   char* end = nullptr;
   const long long v = text.empty() ? 0 : std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || end != text.c_str() + text.size() || v < -1000000000LL ||
-      v > 1000000000LL) {
+  if (text.empty() || end != text.c_str() + text.size() || v < -1000000000LL || v > 1000000000LL) {
     throw InputError(label + ": '" + text + "' is not an integer");
   }
   return int(v);
@@ -331,18 +330,18 @@ KeyDef number_key(const char* name, const char* help, Field field) {
 
 template <typename Field>
 KeyDef int_key(const char* name, const char* help, Field field, bool zero_is_off = false) {
-  return {{name, K::Value, help},
-          [field, zero_is_off](Scene& s, const Texts& v, const std::string& label,
-                               const std::string&) {
-            const int n = key_int(v[0], label);
-            if (zero_is_off && n < 0) throw InputError(label + ": " + v[0] + " is negative");
-            field(s) = n;
-          },
-          [field, zero_is_off](const Scene& s, const std::string&) -> std::optional<Json> {
-            const int n = field(s);
-            if (zero_is_off && n == 0) return std::nullopt;
-            return n;
-          }};
+  return {
+      {name, K::Value, help},
+      [field, zero_is_off](Scene& s, const Texts& v, const std::string& label, const std::string&) {
+        const int n = key_int(v[0], label);
+        if (zero_is_off && n < 0) throw InputError(label + ": " + v[0] + " is negative");
+        field(s) = n;
+      },
+      [field, zero_is_off](const Scene& s, const std::string&) -> std::optional<Json> {
+        const int n = field(s);
+        if (zero_is_off && n == 0) return std::nullopt;
+        return n;
+      }};
 }
 
 template <typename Field>
@@ -418,9 +417,8 @@ std::vector<KeyDef> key_table() {
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  const Texts parts = v.size() == 1 ? split(v[0], ',') : v;
                  if (parts.size() != 3) throw InputError(label + ": needs 3 integers X,Y,Z");
-                 s.volume.raw_dims =
-                     glm::ivec3(key_int(parts[0], label), key_int(parts[1], label),
-                                key_int(parts[2], label));
+                 s.volume.raw_dims = glm::ivec3(key_int(parts[0], label), key_int(parts[1], label),
+                                                key_int(parts[2], label));
                },
                [](const Scene& s, const std::string&) -> std::optional<Json> {
                  if (!s.volume.raw_dims) return std::nullopt;
@@ -473,16 +471,17 @@ std::vector<KeyDef> key_table() {
       [](const Scene& s) {
         return std::optional<std::string>(to_string(s.settings.classification));
       }));
-  t.push_back(int_key("table-size", "pre-integration table resolution n (2..4096)",
-                      [](auto& s) -> auto& { return s.settings.table_size; }));
+  t.push_back(int_key(
+      "table-size", "pre-integration table resolution n (2..4096)",
+      [](auto& s) -> auto& { return s.settings.table_size; }));
   t.push_back(list_key<Isosurface>(
       "iso", "isosurface VALUE:OPACITY:COLOR (data units; #rrggbb or r,g,b); repeatable",
-      [](auto& s) -> auto& { return s.tf.iso; }, parse_isosurface,
-      isosurface_text));
-  t.push_back(number_key("iso-width",
-                         "standard integral: an isosurface becomes an attenuation peak this wide "
-                         "(fraction of the domain)",
-                         [](auto& s) -> auto& { return s.settings.iso_peak_width; }));
+      [](auto& s) -> auto& { return s.tf.iso; }, parse_isosurface, isosurface_text));
+  t.push_back(number_key(
+      "iso-width",
+      "standard integral: an isosurface becomes an attenuation peak this wide "
+      "(fraction of the domain)",
+      [](auto& s) -> auto& { return s.settings.iso_peak_width; }));
   t.push_back(text_key(
       "field", "grid | analytic: sample a built-in field's grid, or evaluate it in the kernel",
       [](Scene& s, const std::string& v, const std::string&) {
@@ -496,32 +495,31 @@ std::vector<KeyDef> key_table() {
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.silhouette = parse_silhouette(v);
       },
-      [](const Scene& s) {
-        return std::optional<std::string>(to_string(s.settings.silhouette));
-      }));
+      [](const Scene& s) { return std::optional<std::string>(to_string(s.settings.silhouette)); }));
   t.push_back(text_key(
       "shading", "none | phong | transmissive",
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.shading = parse_shading(v);
       },
       [](const Scene& s) { return std::optional<std::string>(to_string(s.settings.shading)); }));
-  t.push_back(list_key<Light>("light",
-                              "light DX,DY,DZ[:COLOR][:INTENSITY][:camera|world], towards the "
-                              "light; repeatable (default: one headlight)",
-                              [](auto& s) -> auto& { return s.settings.lights; },
-                              parse_light, light_text));
-  t.push_back(number_key("ambient", "ambient intensity",
-                         [](auto& s) -> auto& { return s.settings.ambient; }));
+  t.push_back(list_key<Light>(
+      "light",
+      "light DX,DY,DZ[:COLOR][:INTENSITY][:camera|world], towards the "
+      "light; repeatable (default: one headlight)",
+      [](auto& s) -> auto& { return s.settings.lights; }, parse_light, light_text));
+  t.push_back(number_key(
+      "ambient", "ambient intensity", [](auto& s) -> auto& { return s.settings.ambient; }));
   t.push_back(text_key(
       "specular", "specular colour r,g,b or #rrggbb",
       [](Scene& s, const std::string& v, const std::string& label) {
         s.settings.specular = parse_color(v, label);
       },
       [](const Scene& s) { return std::optional<std::string>(color_text(s.settings.specular)); }));
-  t.push_back(number_key("shininess", "specular exponent",
-                         [](auto& s) -> auto& { return s.settings.shininess; }));
-  t.push_back(number_key("step", "sampling distance in voxels",
-                         [](auto& s) -> auto& { return s.settings.step_voxels; }));
+  t.push_back(number_key(
+      "shininess", "specular exponent", [](auto& s) -> auto& { return s.settings.shininess; }));
+  t.push_back(number_key(
+      "step", "sampling distance in voxels",
+      [](auto& s) -> auto& { return s.settings.step_voxels; }));
   t.push_back(text_key(
       "size", "image size WxH",
       [](Scene& s, const std::string& v, const std::string& label) {
@@ -531,13 +529,15 @@ std::vector<KeyDef> key_table() {
         return std::optional<std::string>(std::to_string(s.settings.width) + "x" +
                                           std::to_string(s.settings.height));
       }));
-  t.push_back(number_key("termination", "early ray termination opacity (1 = off)",
-                         [](auto& s) -> auto& { return s.settings.termination_opacity; }));
+  t.push_back(number_key(
+      "termination", "early ray termination opacity (1 = off)",
+      [](auto& s) -> auto& { return s.settings.termination_opacity; }));
   // The one key of the tuning fields (rays_per_item) the format has.
-  t.push_back(int_key("rays-per-item",
-                      "rays each work-item marches as vector lanes: 1, 4, 8, 16 (0 = 16 on "
-                      "CPUs, 1 elsewhere)",
-                      [](auto& s) -> auto& { return s.settings.rays_per_item; }));
+  t.push_back(int_key(
+      "rays-per-item",
+      "rays each work-item marches as vector lanes: 1, 4, 8, 16 (0 = 16 on "
+      "CPUs, 1 elsewhere)",
+      [](auto& s) -> auto& { return s.settings.rays_per_item; }));
   t.push_back(text_key(
       "slice",
       "draw the slice AXIS[:POSITION] (x|y|z, fraction of the box, default 0.5) with isolines "
@@ -549,8 +549,9 @@ std::vector<KeyDef> key_table() {
         if (!s.output.slice) return std::nullopt;
         return slice_text(*s.output.slice);
       }));
-  t.push_back(int_key("isolines", "slice view: equidistant isolines over the domain",
-                      [](auto& s) -> auto& { return s.output.isolines; }));
+  t.push_back(int_key(
+      "isolines", "slice view: equidistant isolines over the domain",
+      [](auto& s) -> auto& { return s.output.isolines; }));
   t.push_back(text_key(
       "title", "a label for the scene (kept in scene files; used by the gallery)",
       [](Scene& s, const std::string& v, const std::string&) { s.title = v; },
@@ -571,31 +572,32 @@ std::vector<KeyDef> key_table() {
         if (v != "perspective" && v != "orthographic") {
           throw InputError(label + ": '" + v + "' is not one of perspective, orthographic");
         }
-        s.camera.projection = v == "perspective" ? Projection::Perspective
-                                                 : Projection::Orthographic;
+        s.camera.projection =
+            v == "perspective" ? Projection::Perspective : Projection::Orthographic;
       },
       [](const Scene& s) {
         return std::optional<std::string>(
             s.camera.projection == Projection::Perspective ? "perspective" : "orthographic");
       }));
-  t.push_back(number_key("azimuth", "orbit azimuth, degrees",
-                         [](auto& s) -> auto& { return s.camera.azimuth_deg; }));
-  t.push_back(number_key("elevation", "orbit elevation, degrees",
-                         [](auto& s) -> auto& { return s.camera.elevation_deg; }));
-  t.push_back(
-      number_key("zoom", "zoom factor", [](auto& s) -> auto& { return s.camera.zoom; }));
-  t.push_back(number_key("fov", "vertical field of view, degrees",
-                         [](auto& s) -> auto& { return s.camera.fov_deg; }));
+  t.push_back(number_key(
+      "azimuth", "orbit azimuth, degrees", [](auto& s) -> auto& { return s.camera.azimuth_deg; }));
+  t.push_back(number_key(
+      "elevation", "orbit elevation, degrees",
+      [](auto& s) -> auto& { return s.camera.elevation_deg; }));
+  t.push_back(number_key(
+      "zoom", "zoom factor", [](auto& s) -> auto& { return s.camera.zoom; }));
+  t.push_back(number_key(
+      "fov", "vertical field of view, degrees", [](auto& s) -> auto& { return s.camera.fov_deg; }));
   t.push_back(vec3_key(
-      "eye", "explicit eye X,Y,Z (world)", [](auto& s) -> auto& { return s.camera.eye; },
+      "eye", "explicit eye X,Y,Z (world)", [](auto& s) -> auto& { return s.camera.eye; }, true));
+  t.push_back(vec3_key(
+      "look-at", "explicit look-at X,Y,Z", [](auto& s) -> auto& { return s.camera.look_at; },
       true));
-  t.push_back(vec3_key("look-at", "explicit look-at X,Y,Z",
-                       [](auto& s) -> auto& { return s.camera.look_at; }, true));
-  t.push_back(vec3_key("up", "explicit up X,Y,Z",
-                       [](auto& s) -> auto& { return s.camera.up; }, false));
-  t.push_back(number_key("spacing-scale",
-                         "multiply spacing and origin by K (the same data, K times larger)",
-                         [](auto& s) -> auto& { return s.volume.spacing_scale; }));
+  t.push_back(vec3_key(
+      "up", "explicit up X,Y,Z", [](auto& s) -> auto& { return s.camera.up; }, false));
+  t.push_back(number_key(
+      "spacing-scale", "multiply spacing and origin by K (the same data, K times larger)",
+      [](auto& s) -> auto& { return s.volume.spacing_scale; }));
   t.push_back(text_key(
       "background", "composite PNG output over R,G,B[,A]",
       [](Scene& s, const std::string& v, const std::string& label) {
@@ -617,14 +619,16 @@ std::vector<KeyDef> key_table() {
       "output", "output image (.png, .exr, .tif; with --turntable also .gif)",
       [](Scene& s, const std::string& v, const std::string&) { s.output.path = v; },
       [](const Scene& s) { return unless_empty(s.output.path); }));
-  t.push_back(int_key("frames", "render N timed frames and print a JSON line",
-                      [](auto& s) -> auto& { return s.output.frames; }, true));
-  t.push_back(int_key("turntable",
-                      "render N frames turning about the up axis (numbered files, and an "
-                      "animated GIF)",
-                      [](auto& s) -> auto& { return s.output.turntable; }, true));
-  t.push_back(number_key("fps", "turntable GIF frame rate",
-                         [](auto& s) -> auto& { return s.output.fps; }));
+  t.push_back(int_key(
+      "frames", "render N timed frames and print a JSON line",
+      [](auto& s) -> auto& { return s.output.frames; }, true));
+  t.push_back(int_key(
+      "turntable",
+      "render N frames turning about the up axis (numbered files, and an "
+      "animated GIF)",
+      [](auto& s) -> auto& { return s.output.turntable; }, true));
+  t.push_back(number_key(
+      "fps", "turntable GIF frame rate", [](auto& s) -> auto& { return s.output.fps; }));
   return t;
 }
 

@@ -65,10 +65,10 @@ struct SceneOutput {
   std::string path = "clrender.png";  ///< `output`: the image (relative to the working directory)
   std::optional<SliceView> slice;
   int isolines = SliceSettings{}.isolines;  ///< slice view: isolines over the domain
-  int turntable = 0;  ///< frames of a turn about the up axis; 0 = one image
-  double fps = 10.0;  ///< of the turntable's GIF
-  int frames = 0;     ///< timed frames to render; 0 = none
-  std::string device, device_type;  ///< DeviceSelector
+  int turntable = 0;                        ///< frames of a turn about the up axis; 0 = one image
+  double fps = 10.0;                        ///< of the turntable's GIF
+  int frames = 0;                           ///< timed frames to render; 0 = none
+  std::string device, device_type;          ///< DeviceSelector
 };
 
 struct Scene {

@@ -62,8 +62,8 @@ void expect_one_line_error(const std::string& text, const std::string& source,
 }  // namespace
 
 TEST(Scene, RoundTripKeepsEveryKeyOfTheFormat) {
-  const json written = json::parse(relative_to(
-      "/scenes", clrender::parse_scene(kEveryKey, "every.json", "/scenes")));
+  const json written = json::parse(
+      relative_to("/scenes", clrender::parse_scene(kEveryKey, "every.json", "/scenes")));
   EXPECT_EQ(written, json::parse(kEveryKey));
   std::set<std::string> keys;
   for (const clrender::SceneKey& k : clrender::scene_keys()) keys.insert(k.name);
@@ -217,8 +217,8 @@ TEST(Scene, FlagsOverrideTheFileAndAListReplacesTheWholeList) {
 
 TEST(Scene, TransferFunctionDefaultsForTheField) {
   const Scene coulomb;
-  const clrender::Volume v = clrender::load_volume(
-      clrender::parse_scene(R"({"volume": "builtin:coulomb:16"})", "c", ""));
+  const clrender::Volume v =
+      clrender::load_volume(clrender::parse_scene(R"({"volume": "builtin:coulomb:16"})", "c", ""));
   // Figure 1(c): a blue and a red isosurface over a haze.
   EXPECT_EQ(clrender::load_transfer_function(coulomb, v).isosurfaces().size(), 2u);
   const Scene isos = clrender::parse_scene(R"({"iso": ["3:0.5:#ffffff"]})", "i", "");

@@ -164,9 +164,11 @@ CopiesClaim measure_coulomb_copies(Device& device, int size) {
   // Gallery 1(b, c): the red isosurface.
   const Scene gallery = gallery_scene("fig1c_scale_invariant");
   const std::vector<CoulombCharge> charges = coulomb_charges();
-  CrossingScene scene{
-      load_volume(gallery), iso_of(gallery, 5.0), {}, base_settings(gallery.settings, size),
-      nullptr};
+  CrossingScene scene{load_volume(gallery),
+                      iso_of(gallery, 5.0),
+                      {},
+                      base_settings(gallery.settings, size),
+                      nullptr};
   scene.settings.step_voxels = 0.25;  // the standard integral's narrow peak needs it (as 1(b))
   // A crossing belongs to the charge nearest in units of its scale.
   scene.label = [&](glm::dvec3 p) {
