@@ -306,7 +306,7 @@ using K = SceneKey::Kind;
 KeyDef text_key(const char* name, const char* help,
                 std::function<void(Scene&, const std::string&, const std::string&)> set,
                 std::function<std::optional<std::string>(const Scene&)> get) {
-  return {{name, K::Value, help},
+  return {{name, K::Value, help, "TEXT"},
           [set](Scene& s, const Texts& v, const std::string& label, const std::string&) {
             set(s, v[0], label);
           },
@@ -319,7 +319,7 @@ KeyDef text_key(const char* name, const char* help,
 
 template <typename Field>
 KeyDef number_key(const char* name, const char* help, Field field) {
-  return {{name, K::Value, help},
+  return {{name, K::Value, help, "FLOAT"},
           [field](Scene& s, const Texts& v, const std::string& label, const std::string&) {
             field(s) = key_number(v[0], label);
           },
@@ -331,7 +331,7 @@ KeyDef number_key(const char* name, const char* help, Field field) {
 template <typename Field>
 KeyDef int_key(const char* name, const char* help, Field field, bool zero_is_off = false) {
   return {
-      {name, K::Value, help},
+      {name, K::Value, help, "INT"},
       [field, zero_is_off](Scene& s, const Texts& v, const std::string& label, const std::string&) {
         const int n = key_int(v[0], label);
         if (zero_is_off && n < 0) throw InputError(label + ": " + v[0] + " is negative");
@@ -346,7 +346,7 @@ KeyDef int_key(const char* name, const char* help, Field field, bool zero_is_off
 
 template <typename Field>
 KeyDef vec3_key(const char* name, const char* help, Field field, bool makes_explicit) {
-  return {{name, K::Vector3, help},
+  return {{name, K::Vector3, help, "FLOAT"},
           [field, makes_explicit](Scene& s, const Texts& v, const std::string& label,
                                   const std::string&) {
             field(s) = key_vec3(v, label);
@@ -362,7 +362,7 @@ template <typename Item, typename Field>
 KeyDef list_key(const char* name, const char* help, Field field,
                 Item (*parse)(const std::string&, const std::string&),
                 std::string (*text)(const Item&)) {
-  return {{name, K::List, help},
+  return {{name, K::List, help, "TEXT"},
           [field, parse](Scene& s, const Texts& v, const std::string& label, const std::string&) {
             std::vector<Item> items;
             for (const std::string& t : v) items.push_back(parse(t, label));
@@ -387,7 +387,8 @@ std::vector<KeyDef> key_table() {
   std::vector<KeyDef> t;
   t.push_back({{"volume", K::Value,
                 "volume file (.nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw with --raw-dims) or "
-                "builtin:NAME[:N] (coulomb, marschner-lobb, hydrogen, sphere, ramp)"},
+                "builtin:NAME[:N] (coulomb, marschner-lobb, hydrogen, sphere, ramp)",
+                "TEXT"},
                [](Scene& s, const Texts& v, const std::string& label, const std::string& dir) {
                  if (is_builtin(v[0])) parse_builtin(v[0], label);  // a bad name fails here
                  s.volume.spec = resolve(v[0], dir);
@@ -397,7 +398,8 @@ std::vector<KeyDef> key_table() {
                }});
   t.push_back({{"tf", K::Value,
                 "transfer-function JSON file: clrender's or a ParaView preset (FILE#Name picks "
-                "one from a list; a scene may hold it inline)"},
+                "one from a list; a scene may hold it inline)",
+                "TEXT"},
                [](Scene& s, const Texts& v, const std::string& label, const std::string& dir) {
                  const bool inline_tf = is_inline(v[0]);
                  // Inline: refused here, as a file is when it is read.
@@ -413,7 +415,7 @@ std::vector<KeyDef> key_table() {
                  if (s.tf.path.empty()) return std::nullopt;
                  return Json(path_out(s.tf.path, rel));
                }});
-  t.push_back({{"raw-dims", K::Vector3, "raw volume: X,Y,Z samples (x fastest)"},
+  t.push_back({{"raw-dims", K::Vector3, "raw volume: X,Y,Z samples (x fastest)", "INT"},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  const Texts parts = v.size() == 1 ? split(v[0], ',') : v;
                  if (parts.size() != 3) throw InputError(label + ": needs 3 integers X,Y,Z");
@@ -445,7 +447,7 @@ std::vector<KeyDef> key_table() {
         return std::optional<std::string>(s.volume.raw_byte_order == ByteOrder::Big ? "big"
                                                                                     : "little");
       }));
-  t.push_back({{"raw-spacing", K::Vector3, "raw volume: spacing SX,SY,SZ (1,1,1)"},
+  t.push_back({{"raw-spacing", K::Vector3, "raw volume: spacing SX,SY,SZ (1,1,1)", "FLOAT"},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  s.volume.raw_spacing = key_vec3(v, label);
                },
@@ -557,7 +559,7 @@ std::vector<KeyDef> key_table() {
       [](Scene& s, const std::string& v, const std::string&) { s.title = v; },
       [](const Scene& s) { return unless_empty(s.title); }));
   t.push_back({{"no-empty-space-skipping", K::Switch,
-                "march every segment (skipping empty macro-cells changes no pixel)"},
+                "march every segment (skipping empty macro-cells changes no pixel)", ""},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  const bool off = v.empty() || key_bool(v[0], label);
                  s.settings.empty_space_skipping = !off;

@@ -96,6 +96,7 @@ struct SceneKey {
   std::string name;
   Kind kind;
   std::string help;
+  std::string value_type;  ///< what one value is, for help texts: FLOAT, INT or TEXT
 };
 
 /// The format's keys, in the order scene_to_json writes them.

@@ -58,6 +58,7 @@ class SceneFlags {
           option = app.add_flag(flag, switches_[k.name], k.help);
           break;
       }
+      if (!k.value_type.empty()) option->type_name(k.value_type);
       const std::string shown = scene_value_text(defaults, k.name);
       if (k.kind == SceneKey::Kind::Value && !shown.empty()) option->default_str(shown);
       options_.push_back({k, option});
