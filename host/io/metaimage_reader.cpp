@@ -14,7 +14,6 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
-#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -23,14 +22,27 @@
 namespace clrender {
 namespace {
 
-// MetaIO reports on std::cerr, which is process-wide.
+// MetaIO (ITK 5.2) reports short data, missing slice files and corrupt
+// compressed data only as a note on std::cerr: Read() still returns true
+// (tests/unit/test_volume_formats.cpp, MetaImage.RefusesTruncatedAndCorruptData).
+// Doing without that note would mean decoding the data here instead of in
+// MetaIO, so the reader captures std::cerr while MetaIO reads, and fails the
+// read when anything was written. std::cerr is process-wide, so:
+// - every MetaIO call is serialised by this mutex, and std::cerr is
+//   redirected only under it, around MetaIO's Read calls (CaptureCerr);
+// - the library itself never writes to std::cerr (warnings go to a Log,
+//   include/clrender/log.hpp), so nothing of ours, from this thread or
+//   another, lands in the capture. What remains is a program that writes to
+//   std::cerr itself on another thread while a MetaImage read runs; that is
+//   documented in io.hpp (read_metaimage).
 std::mutex& metaio_mutex() {
   static std::mutex m;
   return m;
 }
 
 // Collects what MetaIO prints to std::cerr while it works, so the error can
-// quote it in one line instead of spilling several onto the terminal.
+// quote it in one line instead of spilling several onto the terminal. Only
+// under metaio_mutex().
 class CaptureCerr {
  public:
   CaptureCerr() : saved_(std::cerr.rdbuf(text_.rdbuf())) {}
@@ -264,18 +276,19 @@ void check_data_size(const std::string& path, const std::string& head, const Met
 
 }  // namespace
 
-Volume read_metaimage(const std::string& path) {
+Volume read_metaimage(const std::string& path, const ReadOptions& options) {
   io::check_readable_file(path);
-  std::unique_lock<std::mutex> lock(metaio_mutex());
-  std::optional<CaptureCerr> capture(std::in_place);
-
   const std::string head = file_head(path);
   check_header_lines(path, head);
+  std::unique_lock<std::mutex> lock(metaio_mutex());
 
   // Pass 1: the header only, so sizes are checked before anything is allocated.
   MetaHeader header;
-  if (!header.Read(path.c_str(), false)) {
-    io::fail(path, "not a readable MetaImage header: " + capture->last_line());
+  {
+    const CaptureCerr capture;
+    if (!header.Read(path.c_str(), false)) {
+      io::fail(path, "not a readable MetaImage header: " + capture.last_line());
+    }
   }
   if (header.NDims() != 3) {
     io::fail(path, "NDims is " + std::to_string(header.NDims()) + " (need a 3-D volume)");
@@ -314,9 +327,12 @@ Volume read_metaimage(const std::string& path) {
   // Pass 2: the data; MetaIO decompresses. It notes short or corrupt data on
   // stderr only, so anything it says now is an error.
   MetaImage image;
-  if (!image.Read(path.c_str(), true) || !image.ElementData() || !capture->empty()) {
-    io::fail(path, std::string("cannot read ") + (header.CompressedData() ? "compressed " : "") +
-                       "data: " + capture->last_line());
+  {
+    const CaptureCerr capture;
+    if (!image.Read(path.c_str(), true) || !image.ElementData() || !capture.empty()) {
+      io::fail(path, std::string("cannot read ") + (header.CompressedData() ? "compressed " : "") +
+                         "data: " + capture.last_line());
+    }
   }
   for (int a = 0; a < 3; ++a) {
     if (std::uint64_t(image.DimSize(a)) != dims[a] || image.ElementType() != header.ElementType()) {
@@ -327,11 +343,10 @@ Volume read_metaimage(const std::string& path) {
   image.ElementByteOrderFix();  // to native byte order
   std::vector<std::byte> data = io::convert_samples(image.ElementData(), count, type);
   image.Clear();
-  capture.reset();
   lock.unlock();
   const glm::ivec3 grid{int(dims[0]), int(dims[1]), int(dims[2])};
   return io::place_volume(path, "TransformMatrix", grid, placement, io::stored_type(type),
-                          std::move(data));
+                          std::move(data), options.log);
 }
 
 }  // namespace clrender

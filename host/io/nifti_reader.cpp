@@ -191,7 +191,7 @@ io::GridPlacement placement_of(const std::string& path, const nifti_image& n, co
 
 }  // namespace
 
-Volume read_nifti(const std::string& path) {
+Volume read_nifti(const std::string& path, const ReadOptions& options) {
   io::check_readable_file(path);
   const RawPixdim raw_pixdim = check_nifti1_header(path);
   std::unique_lock<std::mutex> lock(nifti_mutex());
@@ -243,7 +243,7 @@ Volume read_nifti(const std::string& path) {
   n.reset();
   quiet.reset();
   lock.unlock();
-  return io::place_volume(path, field, grid, placement, out_type, std::move(data));
+  return io::place_volume(path, field, grid, placement, out_type, std::move(data), options.log);
 }
 
 }  // namespace clrender

@@ -14,7 +14,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -23,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "core/warn.hpp"
 #include "io/volume_io.hpp"
 
 namespace clrender {
@@ -230,9 +230,11 @@ bool voxel_type_for(int teem_type, VoxelType* out) {
   }
 }
 
-// `warn`: print warnings (pass 1 only); `spacings_given`: the header has a
-// spacings field, so a nan in it was written, not implied.
-Layout check_header(const std::string& path, const Nrrd* n, bool warn, bool spacings_given) {
+// `warnings`: where warnings go (pass 1 only; nullptr in pass 2);
+// `spacings_given`: the header has a spacings field, so a nan in it was
+// written, not implied.
+Layout check_header(const std::string& path, const Nrrd* n, std::vector<std::string>* warnings,
+                    bool spacings_given) {
   Layout out;
   if (n->dim == 4 && n->axis[0].size == 1) {
     out.first_axis = 1;  // e.g. a scalar written as a 1-component vector
@@ -281,7 +283,7 @@ Layout check_header(const std::string& path, const Nrrd* n, bool warn, bool spac
     bytes *= s;
   }
 
-  bool warned = !warn;
+  bool warned = !warnings;
   for (unsigned a = 0; a < 3; ++a) {
     const unsigned axis = out.first_axis + a;
     const NrrdAxisInfo& ax = n->axis[axis];
@@ -298,8 +300,8 @@ Layout check_header(const std::string& path, const Nrrd* n, bool warn, bool spac
         for (unsigned c = 0; c < 3; ++c) out.placement.axes[a][c] = ax.spaceDirection[c];
       } else {
         if (!warned) {
-          std::cerr << path << ": warning: space has " << n->spaceDim
-                    << " dimensions, not 3; using the space directions' lengths as spacing\n";
+          warnings->push_back("space has " + std::to_string(n->spaceDim) +
+                              " dimensions, not 3; using the space directions' lengths as spacing");
           warned = true;
         }
         out.placement.axes[a][a] = len;
@@ -307,8 +309,9 @@ Layout check_header(const std::string& path, const Nrrd* n, bool warn, bool spac
     } else if (std::isnan(ax.spacing)) {
       // NRRD writes "nan" for an unknown spacing (teem also stores a missing
       // spacings field so); the default 1 stands, said aloud if the file said it.
-      if (warn && spacings_given) {
-        std::cerr << path << ": warning: spacings: axis " << axis << " is nan (unknown); using 1\n";
+      if (warnings && spacings_given) {
+        warnings->push_back("spacings: axis " + std::to_string(axis) +
+                            " is nan (unknown); using 1");
       }
     } else if (!(std::isfinite(ax.spacing) && ax.spacing > 0.0)) {
       std::ostringstream m;
@@ -363,7 +366,8 @@ constexpr std::uint64_t kMaxDeflateRatio = 1032;
 // at least 1/1032 of them, hex two characters per byte and ascii one per
 // value. Trailing raw bytes are legal but suspicious, so they earn a warning
 // (teem's own is silenced).
-void check_data_size(const std::string& path, const Nrrd* header, const NrrdIoState* nio) {
+void check_data_size(const std::string& path, const Nrrd* header, const NrrdIoState* nio,
+                     std::vector<std::string>* warnings) {
   // Several data files, or data counted back from the end: teem checks those.
   if (!nio->dataFile || nio->byteSkip < 0) return;
   struct stat st;
@@ -398,8 +402,7 @@ void check_data_size(const std::string& path, const Nrrd* header, const NrrdIoSt
     fail(path, m.str());
   }
   if (nio->encoding == nrrdEncodingRaw && have > need) {
-    std::cerr << path << ": warning: " << have - need
-              << " bytes after the voxel data are ignored\n";
+    warnings->push_back(std::to_string(have - need) + " bytes after the voxel data are ignored");
   }
 }
 
@@ -418,7 +421,7 @@ class QuietTeem {
 
 }  // namespace
 
-Volume read_nrrd(const std::string& path) {
+Volume read_nrrd(const std::string& path, const ReadOptions& options) {
   io::check_readable_file(path);
   check_nrrd_magic(path);
   check_named_data_files(path);
@@ -428,6 +431,8 @@ Volume read_nrrd(const std::string& path) {
   // Pass 1: the header only, so sizes are checked before anything is
   // allocated. For detached headers teem also checks the data file opens.
   Layout layout;
+  // Said once the teem lock is released, so a Log's callback never runs under it.
+  std::vector<std::string> warnings;
   std::string encoding = "the";  // for messages: "cannot read gzip data: ..."
   {
     NrrdPtr header = new_nrrd();
@@ -452,11 +457,11 @@ Volume read_nrrd(const std::string& path) {
                      (nio->format ? nio->format->name : "unknown") + "')");
     }
     if (nio->encoding && nio->encoding != nrrdEncodingUnknown) encoding = nio->encoding->name;
-    layout = check_header(path, header.get(), /*warn=*/true,
+    layout = check_header(path, header.get(), &warnings,
                           /*spacings_given=*/nio->seen[nrrdField_spacings] != 0);
     check_data_file_regular(path, nio.get());
     check_gzip_magic(path, nio.get());
-    check_data_size(path, header.get(), nio.get());
+    check_data_size(path, header.get(), nio.get(), &warnings);
   }
 
   // Pass 2: the data. teem decodes, checks the byte count against the header
@@ -466,7 +471,7 @@ Volume read_nrrd(const std::string& path) {
     fail(path, "cannot read " + encoding + " data: " + take_teem_error());
   }
   // The file could have changed between the passes; never trust pass 1 blindly.
-  const Layout again = check_header(path, full.get(), /*warn=*/false, false);
+  const Layout again = check_header(path, full.get(), nullptr, false);
   if (again.dims != layout.dims || again.teem_type != layout.teem_type || !full->data) {
     fail(path, "cannot read data: file changed while reading");
   }
@@ -495,8 +500,9 @@ Volume read_nrrd(const std::string& path) {
   quiet.reset();
   lock.unlock();  // the Volume's own checks need no teem state
 
+  for (const std::string& text : warnings) detail::warn(options.log, path, text);
   return io::place_volume(path, "space directions", layout.dims, layout.placement,
-                          layout.voxel_type, std::move(data));
+                          layout.voxel_type, std::move(data), options.log);
 }
 
 }  // namespace clrender

@@ -51,7 +51,7 @@ const char* to_string(SampleType type) {
   return "?";
 }
 
-Volume read_raw(const std::string& path, const RawLayout& layout) {
+Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOptions& options) {
   io::check_readable_file(path);
   const std::uint64_t dims[3] = {std::uint64_t(std::max(layout.dims.x, 0)),
                                  std::uint64_t(std::max(layout.dims.y, 0)),
@@ -93,7 +93,7 @@ Volume read_raw(const std::string& path, const RawLayout& layout) {
       glm::dmat3(layout.spacing.x, 0, 0, 0, layout.spacing.y, 0, 0, 0, layout.spacing.z);
   placement.origin = layout.origin;
   return io::place_volume(path, "raw spacing", layout.dims, placement, io::stored_type(layout.type),
-                          std::move(data));
+                          std::move(data), options.log);
 }
 
 }  // namespace clrender

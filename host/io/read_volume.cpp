@@ -6,15 +6,15 @@
 
 namespace clrender {
 
-Volume read_volume(const std::string& path) {
+Volume read_volume(const std::string& path, const ReadOptions& options) {
   const std::string name = io::lower(std::filesystem::path(path).filename().string());
   auto ends_with = [&](const char* suffix) {
     const std::size_t n = std::char_traits<char>::length(suffix);
     return name.size() >= n && name.compare(name.size() - n, n, suffix) == 0;
   };
-  if (ends_with(".nrrd") || ends_with(".nhdr")) return read_nrrd(path);
-  if (ends_with(".nii") || ends_with(".nii.gz")) return read_nifti(path);
-  if (ends_with(".mhd") || ends_with(".mha")) return read_metaimage(path);
+  if (ends_with(".nrrd") || ends_with(".nhdr")) return read_nrrd(path, options);
+  if (ends_with(".nii") || ends_with(".nii.gz")) return read_nifti(path, options);
+  if (ends_with(".mhd") || ends_with(".mha")) return read_metaimage(path, options);
   const char* supported =
       "supported: .nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw files need --raw-dims";
   const std::string ext = std::filesystem::path(path).extension().string();

@@ -8,8 +8,9 @@
 #include <cstring>
 #include <filesystem>
 #include <glm/geometric.hpp>
-#include <iostream>
 #include <sstream>
+
+#include "core/warn.hpp"
 
 namespace clrender::io {
 namespace {
@@ -169,7 +170,8 @@ void swap_bytes(std::byte* data, std::size_t count, std::size_t size) {
 }
 
 Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
-                    const GridPlacement& placement, VoxelType type, std::vector<std::byte> data) {
+                    const GridPlacement& placement, VoxelType type, std::vector<std::byte> data,
+                    Log* log) {
   glm::dvec3 spacing(1.0), origin = placement.origin;
   int world_of[3] = {0, 1, 2};  // voxel axis a runs along world axis world_of[a]
   bool flip[3] = {false, false, false};
@@ -197,8 +199,7 @@ Volume place_volume(const std::string& path, const std::string& field, glm::ivec
     flip[a] = v[w] < 0.0;
   }
   if (!aligned) {
-    std::cerr << path << ": warning: " << field
-              << ": not axis-aligned; using the axes' lengths as spacing\n";
+    detail::warn(log, path, field + ": not axis-aligned; using the axes' lengths as spacing");
   } else {
     glm::ivec3 out_dims;
     glm::dvec3 out_spacing;

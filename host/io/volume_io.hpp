@@ -59,10 +59,11 @@ struct GridPlacement {
 // Builds the Volume. When every axis is parallel to a distinct world axis,
 // voxels are permuted and flipped so the Volume's x, y, z are the world's
 // with positive spacing and the true world origin; otherwise a one-line
-// warning goes to stderr and the axes' lengths become the spacing. `field`
+// warning goes to `log` (detail::warn) and the axes' lengths become the spacing. `field`
 // names the orientation in messages (e.g. "sform"). Errors from Volume's own
 // checks are reworded to name `path`.
 Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
-                    const GridPlacement& placement, VoxelType type, std::vector<std::byte> data);
+                    const GridPlacement& placement, VoxelType type, std::vector<std::byte> data,
+                    Log* log);
 
 }  // namespace clrender::io

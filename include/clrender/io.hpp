@@ -4,6 +4,7 @@
 /// throws InputError with one line naming the file, the field and the fault.
 
 #include <clrender/image.hpp>
+#include <clrender/log.hpp>
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
 #include <glm/vec4.hpp>
@@ -14,10 +15,17 @@
 
 namespace clrender {
 
+/// What every volume reader takes besides the file.
+struct ReadOptions {
+  /// Where warnings go (a file read with a doubt, e.g. a rotated grid);
+  /// nullptr: to the callback of set_log_callback. Must outlive the call.
+  Log* log = nullptr;
+};
+
 /// Reads a volume file, choosing the reader by extension: .nrrd, .nhdr
 /// (NRRD), .nii, .nii.gz (NIfTI-1), .mhd, .mha (MetaImage). Raw files need
-/// their layout: read_raw.
-Volume read_volume(const std::string& path);
+/// their layout: read_raw. The readers may run on several threads at once.
+Volume read_volume(const std::string& path, const ReadOptions& options = {});
 
 /// Sample types of raw files.
 enum class SampleType {
@@ -52,26 +60,30 @@ struct RawLayout {
 
 /// A raw file whose size must equal the layout's exactly. Types are kept or
 /// converted as for NRRD.
-Volume read_raw(const std::string& path, const RawLayout& layout);
+Volume read_raw(const std::string& path, const RawLayout& layout,
+                const ReadOptions& options = {});
 
 /// NIfTI-1 (.nii, .nii.gz) through niftilib: uint8, int16, uint16, float32
 /// kept, other real types converted to float32; scl_slope/scl_inter applied
 /// (then float32); sform (else qform, else pixdim) gives the placement:
 /// axis-aligned grids are permuted and flipped into world (RAS) axes, others
 /// keep their voxel sizes with a warning.
-Volume read_nifti(const std::string& path);
+Volume read_nifti(const std::string& path, const ReadOptions& options = {});
 
 /// MetaImage (.mhd with its data file, or .mha), raw or zlib-compressed,
 /// through ITK's MetaIO; types as for NRRD; ElementSpacing, Offset and an
-/// axis-aligned TransformMatrix as for NIfTI.
-Volume read_metaimage(const std::string& path);
+/// axis-aligned TransformMatrix as for NIfTI. MetaIO reports faults only on
+/// std::cerr, so while it reads (one MetaImage read at a time) std::cerr is
+/// redirected to catch them: a program must not write to std::cerr from
+/// another thread meanwhile (the library itself never does).
+Volume read_metaimage(const std::string& path, const ReadOptions& options = {});
 
 /// NRRD through teem: attached (.nrrd) and detached (.nhdr) headers, raw and
 /// gzip encodings, both endiannesses, `spacings` or axis-aligned
 /// `space directions`, `space origin`. uint8, int16, uint16 and float32 are
 /// kept as stored; other types (int8, int32, uint32, 64-bit, double) are
 /// converted to float32 (exact up to 2^24).
-Volume read_nrrd(const std::string& path);
+Volume read_nrrd(const std::string& path, const ReadOptions& options = {});
 
 /// Transfer function from a JSON file, recognised by content: clrender's own
 /// format or a ParaView colour-map preset (one object, or a list of them;

@@ -8,6 +8,8 @@
 #include <atomic>
 #include <chrono>
 #include <clrender/error.hpp>
+#include <clrender/log.hpp>
+#include <clrender/volume.hpp>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -16,6 +18,7 @@
 #include <initializer_list>
 #include <iterator>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace clrender::test {
@@ -46,6 +49,19 @@ class TempDir {
  private:
   fs::path path_;
 };
+
+// Runs `read` with a collecting Log and returns its result with the warnings,
+// each as the CLI prints it; fails the test if anything reached stderr.
+template <typename Read>
+std::pair<Volume, std::vector<std::string>> read_with_log(const Read& read) {
+  Log log;
+  testing::internal::CaptureStderr();
+  Volume v = read(log);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "the library wrote to stderr";
+  std::vector<std::string> lines;
+  for (const LogMessage& m : log.messages()) lines.push_back(to_string(m));
+  return {std::move(v), std::move(lines)};
+}
 
 inline void write_file(const std::string& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);

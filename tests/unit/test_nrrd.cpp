@@ -40,6 +40,7 @@ using clrender::VoxelType;
 using clrender::test::bytes_of;
 using clrender::test::expect_input_error;
 using clrender::test::read_file;
+using clrender::test::read_with_log;
 using clrender::test::TempDir;
 using clrender::test::write_file;
 
@@ -271,12 +272,12 @@ TEST(Nrrd, WarnsOnceAndUsesLengthsForRotatedSpaceDirections) {
                           "space directions: (0.6,0.8,0) (-0.8,0.6,0) (0,0,2)\n"
                           "encoding: raw\nendian: little\n") +
                        "\n" + bytes_of(kUint16Values, false));
-  testing::internal::CaptureStderr();
-  const Volume v = clrender::read_nrrd(path);
-  const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_EQ(err, path +
-                     ": warning: space directions: not axis-aligned; using the axes' lengths as "
-                     "spacing\n");
+  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
+    return clrender::read_nrrd(path, {&log});
+  });
+  EXPECT_EQ(warnings, std::vector<std::string>{
+                          path + ": warning: space directions: not axis-aligned; using the axes' "
+                                 "lengths as spacing"});
   EXPECT_NEAR(v.spacing().x, 1.0, 1e-12);
   EXPECT_NEAR(v.spacing().y, 1.0, 1e-12);
   EXPECT_EQ(v.spacing().z, 2.0);
@@ -370,10 +371,11 @@ TEST(Nrrd, NanSpacingMeansUnknownAndWarns) {
   const std::string path = dir.file("nan.nrrd");
   write_file(path, header("uint16", "spacings: 2 nan 3\nencoding: raw\nendian: little\n") + "\n" +
                        bytes_of(kUint16Values, false));
-  testing::internal::CaptureStderr();
-  const Volume v = clrender::read_nrrd(path);
-  EXPECT_EQ(testing::internal::GetCapturedStderr(),
-            path + ": warning: spacings: axis 1 is nan (unknown); using 1\n");
+  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
+    return clrender::read_nrrd(path, {&log});
+  });
+  EXPECT_EQ(warnings, std::vector<std::string>{
+                          path + ": warning: spacings: axis 1 is nan (unknown); using 1"});
   EXPECT_EQ(v.spacing(), glm::dvec3(2.0, 1.0, 3.0));
 }
 
@@ -403,10 +405,11 @@ TEST(Nrrd, WarnsAboutBytesAfterRawDataAndLoads) {
   const std::string path = dir.file("extra.nrrd");
   write_file(path, header("uint16", "encoding: raw\nendian: little\n") + "\n" +
                        bytes_of(kUint16Values, false) + "tail");
-  testing::internal::CaptureStderr();
-  const Volume v = clrender::read_nrrd(path);
-  EXPECT_EQ(testing::internal::GetCapturedStderr(),
-            path + ": warning: 4 bytes after the voxel data are ignored\n");
+  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
+    return clrender::read_nrrd(path, {&log});
+  });
+  EXPECT_EQ(warnings,
+            std::vector<std::string>{path + ": warning: 4 bytes after the voxel data are ignored"});
   expect_values(v, kUint16Values);
 }
 

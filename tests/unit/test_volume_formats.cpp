@@ -26,6 +26,7 @@ using clrender::VoxelType;
 using clrender::test::bytes_of;
 using clrender::test::expect_input_error;
 using clrender::test::read_file;
+using clrender::test::read_with_log;
 using clrender::test::TempDir;
 using clrender::test::write_file;
 
@@ -222,10 +223,11 @@ TEST(Nifti, WarnsOnceAndKeepsVoxelSizesForARotatedSform) {
   n->sform_code = NIFTI_XFORM_ALIGNED_ANAT;
   set_sform(n.get(), {{{0.6f, -0.8f, 0, 0}, {0.8f, 0.6f, 0, 0}, {0, 0, 2, 0}}});
   write_nifti(n.get(), path);
-  testing::internal::CaptureStderr();
-  const Volume v = clrender::read_nifti(path);
-  EXPECT_EQ(testing::internal::GetCapturedStderr(),
-            path + ": warning: sform: not axis-aligned; using the axes' lengths as spacing\n");
+  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
+    return clrender::read_nifti(path, {&log});
+  });
+  EXPECT_EQ(warnings, std::vector<std::string>{path + ": warning: sform: not axis-aligned; using "
+                                                      "the axes' lengths as spacing"});
   EXPECT_NEAR(v.spacing().x, 1.0, 1e-6);
   EXPECT_NEAR(v.spacing().y, 1.0, 1e-6);
   EXPECT_NEAR(v.spacing().z, 2.0, 1e-6);

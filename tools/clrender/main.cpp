@@ -7,6 +7,7 @@
 #include <chrono>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
+#include <clrender/log.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/slice.hpp>
 #include <cmath>
@@ -413,6 +414,8 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The library's warnings (e.g. a rotated grid) on stderr, "PATH: warning: ...".
+  set_log_callback([](const LogMessage& m) { std::cerr << to_string(m) << '\n'; });
   Options o;
   CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL"};
   app.add_option("--volume", o.volume,

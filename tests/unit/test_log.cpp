@@ -1,0 +1,172 @@
+// The log sink (include/clrender/log.hpp): readers' warnings reach the Log
+// they are given, or the process-wide callback, and never stderr; and
+// warnings on some threads never disturb MetaImage reads on others (MetaIO's
+// reader captures std::cerr while it reads).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <clrender/io.hpp>
+#include <clrender/log.hpp>
+#include <cstdint>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "volume_test_util.hpp"
+
+using namespace clrender;
+using namespace clrender::test;
+
+namespace {
+
+// A 3x2x2 uint16 NRRD with `extra` header lines, and `tail` after its data.
+std::string nrrd_file(const std::string& extra, const std::string& tail = "") {
+  std::vector<std::uint16_t> values(12);
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = std::uint16_t(100 + i);
+  return "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 3 2 2\nencoding: raw\nendian: little\n" +
+         extra + "\n" + bytes_of(values, false) + tail;
+}
+
+// An n^3 uint16 MetaImage whose voxel (i, j, k) holds (i + 3j + 7k + seed) mod 65536.
+std::string mha_file(int n, int seed) {
+  std::vector<std::uint16_t> values;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) values.push_back(std::uint16_t(i + 3 * j + 7 * k + seed));
+  const std::string d = std::to_string(n);
+  return "ObjectType = Image\nNDims = 3\nDimSize = " + d + " " + d + " " + d +
+         "\nElementType = MET_USHORT\nBinaryDataByteOrderMSB = False\nElementDataFile = LOCAL\n" +
+         bytes_of(values, false);
+}
+
+// A NRRD with two warnings: an unknown spacing and trailing bytes.
+const char* const kNanSpacing = "spacings: 2 nan 3\n";
+const char* const kTail = "tail";
+
+// Restores the default (no process-wide callback) when a test ends.
+struct ResetLogCallback {
+  ~ResetLogCallback() { set_log_callback(nullptr); }
+};
+
+}  // namespace
+
+TEST(Log, ReaderWarningsReachTheGivenLogNotStderr) {
+  TempDir dir;
+  const std::string path = dir.file("w.nrrd");
+  write_file(path, nrrd_file(kNanSpacing, kTail));
+  Log log;
+  testing::internal::CaptureStderr();
+  const Volume v = read_volume(path, {&log});
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  const std::vector<LogMessage> got = log.messages();
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].source, path);
+  EXPECT_EQ(got[0].text, "spacings: axis 1 is nan (unknown); using 1");
+  EXPECT_EQ(got[1].source, path);
+  EXPECT_EQ(got[1].text, "4 bytes after the voxel data are ignored");
+  EXPECT_EQ(to_string(got[1]), path + ": warning: 4 bytes after the voxel data are ignored");
+  EXPECT_EQ(v.spacing(), glm::dvec3(2.0, 1.0, 3.0));
+}
+
+TEST(Log, ALogWithACallbackForwardsInsteadOfCollecting) {
+  TempDir dir;
+  const std::string path = dir.file("w.nrrd");
+  write_file(path, nrrd_file("", kTail));
+  std::vector<std::string> forwarded;
+  Log log([&](const LogMessage& m) { forwarded.push_back(to_string(m)); });
+  read_nrrd(path, {&log});
+  EXPECT_EQ(forwarded,
+            std::vector<std::string>{path + ": warning: 4 bytes after the voxel data are ignored"});
+  EXPECT_TRUE(log.messages().empty());
+}
+
+TEST(Log, CallsWithoutALogWarnThroughTheProcessCallbackOrNowhere) {
+  const ResetLogCallback reset;
+  TempDir dir;
+  const std::string path = dir.file("w.nrrd");
+  write_file(path, nrrd_file(kNanSpacing));
+  std::vector<LogMessage> seen;
+  set_log_callback([&](const LogMessage& m) { seen.push_back(m); });
+  testing::internal::CaptureStderr();
+  read_volume(path);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].text, "spacings: axis 1 is nan (unknown); using 1");
+  // A given Log wins over the process callback.
+  Log log;
+  read_volume(path, {&log});
+  EXPECT_EQ(seen.size(), 1u);
+  EXPECT_EQ(log.messages().size(), 1u);
+  // Without either, the warning is dropped: still nothing on stderr.
+  set_log_callback(nullptr);
+  read_volume(path);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(seen.size(), 1u);
+}
+
+// Before the log sink, NRRD warnings went to std::cerr, and a MetaImage read
+// on another thread that had std::cerr captured at that moment failed with
+// the warning as its error (and the warning was lost). Every read here must
+// succeed with its own data, and every warning must arrive once. Threads use
+// both a shared Log and the process-wide callback.
+TEST(ReaderConcurrency, MetaImageAndWarningNrrdReadsOnManyThreadsAllSucceed) {
+  const ResetLogCallback reset;
+  constexpr int kThreads = 8, kReadsPerThread = 50, kMetaN = 24;
+  TempDir dir;
+  const std::string nrrd = dir.file("w.nrrd");
+  write_file(nrrd, nrrd_file(kNanSpacing, kTail));
+  std::vector<std::string> mha;
+  for (int t = 0; t < kThreads; ++t) {
+    mha.push_back(dir.file("m" + std::to_string(t) + ".mha"));
+    write_file(mha.back(), mha_file(kMetaN, t));
+  }
+  Log shared;
+  std::atomic<int> through_callback{0}, wrong_source{0};
+  set_log_callback([&](const LogMessage& m) {
+    ++through_callback;
+    if (m.source != nrrd) ++wrong_source;
+  });
+
+  // Per thread: the first error, how many reads failed or gave wrong data.
+  std::vector<std::string> first_error(kThreads);
+  std::vector<int> failed(kThreads, 0), bad_data(kThreads, 0), nrrd_reads(kThreads, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int r = 0; r < kReadsPerThread; ++r) {
+        try {
+          if ((r + t) % 2 == 0) {
+            const Volume v = read_volume(mha[std::size_t(t)]);
+            const int i = r % kMetaN, j = (r * 5) % kMetaN, k = (r * 11) % kMetaN;
+            if (v.dims() != glm::ivec3(kMetaN) ||
+                v.voxel(i, j, k) != double(std::uint16_t(i + 3 * j + 7 * k + t))) {
+              ++bad_data[std::size_t(t)];
+            }
+          } else {
+            ++nrrd_reads[std::size_t(t)];
+            const Volume v = t % 2 ? read_volume(nrrd, {&shared}) : read_volume(nrrd);
+            if (v.spacing() != glm::dvec3(2.0, 1.0, 3.0) || v.voxel(2, 1, 1) != 111.0) {
+              ++bad_data[std::size_t(t)];
+            }
+          }
+        } catch (const std::exception& e) {
+          if (failed[std::size_t(t)]++ == 0) first_error[std::size_t(t)] = e.what();
+        }
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+
+  int shared_reads = 0, callback_reads = 0;
+  for (int t = 0; t < kThreads; ++t) {
+    EXPECT_EQ(failed[std::size_t(t)], 0) << "thread " << t << ", first: " << first_error[std::size_t(t)];
+    EXPECT_EQ(bad_data[std::size_t(t)], 0) << "thread " << t;
+    (t % 2 ? shared_reads : callback_reads) += nrrd_reads[std::size_t(t)];
+  }
+  ASSERT_EQ(shared_reads + callback_reads, kThreads * kReadsPerThread / 2);
+  // Two warnings per NRRD read, each in the sink its read was given.
+  const std::vector<LogMessage> got = shared.messages();
+  EXPECT_EQ(got.size(), std::size_t(2 * shared_reads));
+  for (const LogMessage& m : got) EXPECT_EQ(m.source, nrrd);
+  EXPECT_EQ(through_callback.load(), 2 * callback_reads);
+  EXPECT_EQ(wrong_source.load(), 0);
+}
