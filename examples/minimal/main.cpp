@@ -35,7 +35,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const Volume volume = argc > 2 ? read_volume(argv[2]) : make_volume();
+    // Readers' warnings (e.g. a rotated grid) go to a Log; this one prints them.
+    Log warnings([](const LogMessage& m) { std::cerr << to_string(m) << '\n'; });
+    const Volume volume = argc > 2 ? read_volume(argv[2], {&warnings}) : make_volume();
 
     // A faint blue haze plus two isosurfaces (value in data units, opacity,
     // colour): every crossing of one has exactly its opacity.

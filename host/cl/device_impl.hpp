@@ -1,7 +1,7 @@
 #pragma once
 #include <clrender/device.hpp>
 
-#include "cl/opencl.hpp"
+#include "cl/cl_bindings.hpp"
 #include "cl/program_cache.hpp"
 
 namespace clrender::detail {

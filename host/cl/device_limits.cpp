@@ -3,7 +3,7 @@
 #include <clrender/error.hpp>
 #include <sstream>
 
-#include "cl/opencl.hpp"
+#include "cl/cl_bindings.hpp"
 
 namespace clrender::detail {
 namespace {

@@ -1,6 +1,6 @@
 #include <clrender/error.hpp>
 
-#include "cl/opencl.hpp"
+#include "cl/cl_bindings.hpp"
 
 namespace clrender::detail {
 

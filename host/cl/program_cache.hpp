@@ -4,7 +4,7 @@
 #include <string>
 #include <utility>
 
-#include "cl/opencl.hpp"
+#include "cl/cl_bindings.hpp"
 
 namespace clrender::detail {
 
