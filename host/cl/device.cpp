@@ -4,6 +4,7 @@
 #include <clrender/error.hpp>
 #include <cstdlib>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "cl/device_impl.hpp"
@@ -16,11 +17,11 @@ std::string lower(std::string s) {
   return s;
 }
 
-std::string type_name(cl_device_type t) {
-  if (t & CL_DEVICE_TYPE_GPU) return "gpu";
-  if (t & CL_DEVICE_TYPE_CPU) return "cpu";
-  if (t & CL_DEVICE_TYPE_ACCELERATOR) return "accelerator";
-  return "other";
+DeviceType type_of(cl_device_type t) {
+  if (t & CL_DEVICE_TYPE_GPU) return DeviceType::GPU;
+  if (t & CL_DEVICE_TYPE_CPU) return DeviceType::CPU;
+  if (t & CL_DEVICE_TYPE_ACCELERATOR) return DeviceType::Accelerator;
+  return DeviceType::Other;
 }
 
 // The OpenCL ICD loader and PoCL initialise themselves on the first
@@ -59,7 +60,7 @@ std::vector<Found> enumerate() {
       i.device_index = int(d);
       i.platform_name = platforms[p].getInfo<CL_PLATFORM_NAME>();
       i.device_name = dev.getInfo<CL_DEVICE_NAME>();
-      i.type = type_name(dev.getInfo<CL_DEVICE_TYPE>());
+      i.type = type_of(dev.getInfo<CL_DEVICE_TYPE>());
       i.version = dev.getInfo<CL_DEVICE_VERSION>();
       i.global_mem_bytes = dev.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
       i.max_alloc_bytes = dev.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
@@ -80,6 +81,30 @@ std::string describe(const DeviceInfo& i) { return i.platform_name + " / " + i.d
 
 }  // namespace
 
+const char* to_string(DeviceType type) {
+  switch (type) {
+    case DeviceType::CPU:
+      return "cpu";
+    case DeviceType::GPU:
+      return "gpu";
+    case DeviceType::Accelerator:
+      return "accelerator";
+    case DeviceType::Other:
+      break;
+  }
+  return "other";
+}
+
+DeviceType parse_device_type(const std::string& text, const std::string& what) {
+  const std::string t = lower(text);
+  for (DeviceType d :
+       {DeviceType::CPU, DeviceType::GPU, DeviceType::Accelerator, DeviceType::Other}) {
+    if (t == to_string(d)) return d;
+  }
+  throw InputError(what + ": device type '" + text +
+                   "' is not one of cpu, gpu, accelerator, other");
+}
+
 std::vector<DeviceInfo> list_devices() {
   std::vector<DeviceInfo> out;
   for (const Found& f : enumerate()) out.push_back(f.info);
@@ -98,9 +123,10 @@ DeviceImpl::DeviceImpl(const DeviceInfo& i, cl::Device d)
 
 Device::Device(const DeviceSelector& selector) {
   const std::string name = lower(env_or(selector.name, "CLRENDER_DEVICE"));
-  const std::string type = lower(env_or(selector.type, "CLRENDER_DEVICE_TYPE"));
-  if (!type.empty() && type != "cpu" && type != "gpu" && type != "accelerator") {
-    throw InputError("device type '" + type + "' is not one of cpu, gpu, accelerator");
+  std::optional<DeviceType> type = selector.type;
+  if (!type) {
+    const std::string env = env_or("", "CLRENDER_DEVICE_TYPE");
+    if (!env.empty()) type = parse_device_type(env, "CLRENDER_DEVICE_TYPE");
   }
   const std::vector<Found> all = enumerate();
   if (all.empty()) {
@@ -111,10 +137,10 @@ Device::Device(const DeviceSelector& selector) {
   }
   const Found* chosen = nullptr;
   for (const Found& f : all) {
-    if (!type.empty() && f.info.type != type) continue;
+    if (type && f.info.type != *type) continue;
     if (!name.empty() && lower(describe(f.info)).find(name) == std::string::npos) continue;
-    if (!chosen ||
-        (name.empty() && type.empty() && f.info.type == "gpu" && chosen->info.type != "gpu")) {
+    if (!chosen || (name.empty() && !type && f.info.type == DeviceType::GPU &&
+                    chosen->info.type != DeviceType::GPU)) {
       chosen = &f;
     }
   }
@@ -122,9 +148,11 @@ Device::Device(const DeviceSelector& selector) {
     std::ostringstream m;
     m << "no OpenCL device matches";
     if (!name.empty()) m << " name '" << name << "'";
-    if (!type.empty()) m << " type '" << type << "'";
+    if (type) m << " type '" << to_string(*type) << "'";
     m << "; available:";
-    for (const Found& f : all) m << " [" << describe(f.info) << " (" << f.info.type << ")]";
+    for (const Found& f : all) {
+      m << " [" << describe(f.info) << " (" << to_string(f.info.type) << ")]";
+    }
     throw DeviceError(m.str(), CL_DEVICE_NOT_FOUND);
   }
   const std::lock_guard<std::mutex> lock(platform_mutex());

@@ -220,7 +220,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   // a tenth of the macro-cells can be skipped.
   const bool skipping =
       detail::uses_empty_space_skipping(*r.volume, settings) && r.empty_fraction >= 0.1;
-  const int lanes = detail::rays_per_item(settings, r.dev->info.type == "cpu");
+  const int lanes = detail::rays_per_item(settings, r.dev->info.type == DeviceType::CPU);
   const detail::Tile tile = detail::lane_tile(lanes);
   const cl::Program& program = r.dev->programs.get(
       "raymarch.cl", detail::raymarch_options(*r.volume, settings, skipping, lanes));

@@ -3,17 +3,29 @@
 /// OpenCL platform and device choice. No OpenCL header leaks out.
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace clrender {
+
+/// The kind of an OpenCL device (CL_DEVICE_TYPE); Other covers custom ones.
+enum class DeviceType { CPU, GPU, Accelerator, Other };
+
+/// "cpu", "gpu", "accelerator", "other".
+const char* to_string(DeviceType type);
+
+/// Parses "cpu", "gpu", "accelerator" or "other", in any case; otherwise
+/// InputError "WHAT: device type 'TEXT' is not one of cpu, gpu, accelerator,
+/// other" (`what` names the flag or variable).
+DeviceType parse_device_type(const std::string& text, const std::string& what);
 
 struct DeviceInfo {
   int platform_index;
   int device_index;
   std::string platform_name;
   std::string device_name;
-  std::string type;  ///< "cpu", "gpu", "accelerator", "other"
+  DeviceType type = DeviceType::Other;
   std::string version;
   unsigned long long global_mem_bytes;
   unsigned long long max_alloc_bytes;
@@ -24,13 +36,13 @@ struct DeviceInfo {
 std::vector<DeviceInfo> list_devices();
 
 /// How to choose a device. `name` matches case-insensitively as a substring
-/// of "platform device"; `type` is "cpu", "gpu", "accelerator" or "" (any).
-/// Empty selector fields fall back to the environment variables
-/// CLRENDER_DEVICE and CLRENDER_DEVICE_TYPE, then to the first GPU, then the
-/// first device.
+/// of "platform device"; `type` is the kind wanted, or none (any). An empty
+/// name and no type fall back to the environment variables CLRENDER_DEVICE
+/// and CLRENDER_DEVICE_TYPE (parsed as by parse_device_type), then to the
+/// first GPU, then the first device.
 struct DeviceSelector {
   std::string name;
-  std::string type;
+  std::optional<DeviceType> type;
 };
 
 namespace detail {

@@ -60,8 +60,7 @@ struct RawLayout {
 
 /// A raw file whose size must equal the layout's exactly. Types are kept or
 /// converted as for NRRD.
-Volume read_raw(const std::string& path, const RawLayout& layout,
-                const ReadOptions& options = {});
+Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOptions& options = {});
 
 /// NIfTI-1 (.nii, .nii.gz) through niftilib: uint8, int16, uint16, float32
 /// kept, other real types converted to float32; scl_slope/scl_inter applied

@@ -63,7 +63,7 @@ TEST(DeviceFaults, NoMatchingDeviceListsWhatExists) {
   ASSERT_FALSE(all.empty());
   expect_device_error(
       [] {
-        Device d(DeviceSelector{"no-such-device-anywhere", ""});
+        Device d(DeviceSelector{"no-such-device-anywhere", std::nullopt});
       },
       {"no OpenCL device matches name 'no-such-device-anywhere'",
        "available:", all[0].device_name.c_str()});

@@ -158,7 +158,8 @@ TEST(ReaderConcurrency, MetaImageAndWarningNrrdReadsOnManyThreadsAllSucceed) {
 
   int shared_reads = 0, callback_reads = 0;
   for (int t = 0; t < kThreads; ++t) {
-    EXPECT_EQ(failed[std::size_t(t)], 0) << "thread " << t << ", first: " << first_error[std::size_t(t)];
+    EXPECT_EQ(failed[std::size_t(t)], 0)
+        << "thread " << t << ", first: " << first_error[std::size_t(t)];
     EXPECT_EQ(bad_data[std::size_t(t)], 0) << "thread " << t;
     (t % 2 ? shared_reads : callback_reads) += nrrd_reads[std::size_t(t)];
   }

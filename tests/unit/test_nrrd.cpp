@@ -272,9 +272,8 @@ TEST(Nrrd, WarnsOnceAndUsesLengthsForRotatedSpaceDirections) {
                           "space directions: (0.6,0.8,0) (-0.8,0.6,0) (0,0,2)\n"
                           "encoding: raw\nendian: little\n") +
                        "\n" + bytes_of(kUint16Values, false));
-  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
-    return clrender::read_nrrd(path, {&log});
-  });
+  const auto [v, warnings] =
+      read_with_log([&](clrender::Log& log) { return clrender::read_nrrd(path, {&log}); });
   EXPECT_EQ(warnings, std::vector<std::string>{
                           path + ": warning: space directions: not axis-aligned; using the axes' "
                                  "lengths as spacing"});
@@ -371,9 +370,8 @@ TEST(Nrrd, NanSpacingMeansUnknownAndWarns) {
   const std::string path = dir.file("nan.nrrd");
   write_file(path, header("uint16", "spacings: 2 nan 3\nencoding: raw\nendian: little\n") + "\n" +
                        bytes_of(kUint16Values, false));
-  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
-    return clrender::read_nrrd(path, {&log});
-  });
+  const auto [v, warnings] =
+      read_with_log([&](clrender::Log& log) { return clrender::read_nrrd(path, {&log}); });
   EXPECT_EQ(warnings, std::vector<std::string>{
                           path + ": warning: spacings: axis 1 is nan (unknown); using 1"});
   EXPECT_EQ(v.spacing(), glm::dvec3(2.0, 1.0, 3.0));
@@ -405,9 +403,8 @@ TEST(Nrrd, WarnsAboutBytesAfterRawDataAndLoads) {
   const std::string path = dir.file("extra.nrrd");
   write_file(path, header("uint16", "encoding: raw\nendian: little\n") + "\n" +
                        bytes_of(kUint16Values, false) + "tail");
-  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
-    return clrender::read_nrrd(path, {&log});
-  });
+  const auto [v, warnings] =
+      read_with_log([&](clrender::Log& log) { return clrender::read_nrrd(path, {&log}); });
   EXPECT_EQ(warnings,
             std::vector<std::string>{path + ": warning: 4 bytes after the voxel data are ignored"});
   expect_values(v, kUint16Values);

@@ -223,9 +223,8 @@ TEST(Nifti, WarnsOnceAndKeepsVoxelSizesForARotatedSform) {
   n->sform_code = NIFTI_XFORM_ALIGNED_ANAT;
   set_sform(n.get(), {{{0.6f, -0.8f, 0, 0}, {0.8f, 0.6f, 0, 0}, {0, 0, 2, 0}}});
   write_nifti(n.get(), path);
-  const auto [v, warnings] = read_with_log([&](clrender::Log& log) {
-    return clrender::read_nifti(path, {&log});
-  });
+  const auto [v, warnings] =
+      read_with_log([&](clrender::Log& log) { return clrender::read_nifti(path, {&log}); });
   EXPECT_EQ(warnings, std::vector<std::string>{path + ": warning: sform: not axis-aligned; using "
                                                       "the axes' lengths as spacing"});
   EXPECT_NEAR(v.spacing().x, 1.0, 1e-6);

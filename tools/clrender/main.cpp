@@ -277,8 +277,8 @@ int run(const Options& o) {
     if (devices.empty()) std::cout << "no OpenCL platform found\n";
     for (const DeviceInfo& d : devices) {
       std::cout << d.platform_index << "." << d.device_index << "  " << d.platform_name << " / "
-                << d.device_name << "  (" << d.type << ", " << d.version << ", " << d.compute_units
-                << " compute units, " << (d.global_mem_bytes >> 20) << " MiB)\n";
+                << d.device_name << "  (" << to_string(d.type) << ", " << d.version << ", "
+                << d.compute_units << " compute units, " << (d.global_mem_bytes >> 20) << " MiB)\n";
     }
     return 0;
   }
@@ -371,7 +371,10 @@ int run(const Options& o) {
     return 0;
   }
 
-  Device device(DeviceSelector{o.device, o.device_type});
+  Device device(DeviceSelector{
+      o.device, o.device_type.empty()
+                    ? std::nullopt
+                    : std::optional(parse_device_type(o.device_type, "--device-type"))});
   Renderer renderer(device);
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
