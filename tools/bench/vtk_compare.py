@@ -27,7 +27,7 @@ parser.add_argument("--size", type=int, default=512)
 parser.add_argument("-n", type=int, default=128)
 args = parser.parse_args()
 
-# Marschner-Lobb (fm = 6, alpha = 0.25), as host/render/field.cpp.
+# Marschner-Lobb (fm = 6, alpha = 0.25), as host/core/field.cpp.
 n = args.n
 c = np.linspace(-1.0, 1.0, n)
 z, y, x = np.meshgrid(c, c, c, indexing="ij")  # x varies fastest in memory
