@@ -51,8 +51,10 @@ struct DeviceImpl;
 
 /// An OpenCL device with its context, profiling-enabled queue and program
 /// cache. Movable, not copyable. Thread-safe: renderers on several threads
-/// may share one Device (OpenCL calls are thread-safe and the program cache
-/// is locked); it must outlive them, and must not be moved while in use.
+/// may share one Device (OpenCL calls are thread-safe but for setting the
+/// arguments of one kernel object, and each render makes its own; the
+/// program cache is locked; making and destroying Devices is serialised);
+/// it must outlive them, and must not be moved while in use.
 class Device {
  public:
   explicit Device(const DeviceSelector& selector = {});
