@@ -103,7 +103,26 @@ TEST_F(Cli, BadValues) {
   expect_one_line_error(run_cli("--spacing-scale -3 -o " + out("x.png")), "scale");
   expect_one_line_error(run_cli("--eye 1,2 -o " + out("x.png")), "eye");
   expect_one_line_error(run_cli("--device no-such-device -o " + out("x.png")), "no-such-device");
+  expect_one_line_error(run_cli("--device-type fpga -o " + out("x.png")),
+                        "--device-type: device type 'fpga' is not one of cpu, gpu");
+  expect_one_line_error(run_cli("-o " + out("x.png"), "CLRENDER_DEVICE_TYPE=fpga"),
+                        "CLRENDER_DEVICE_TYPE: device type 'fpga'");
   EXPECT_FALSE(fs::exists(out("x.png")));
+}
+
+TEST_F(Cli, PrintsTheReadersWarningsOnStderrAndRenders) {
+  // The library hands warnings to a log sink; the CLI prints them as
+  // "PATH: warning: ..." lines, one per warning.
+  const std::string path = out("w.nrrd");
+  std::ofstream(path, std::ios::binary)
+      << "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+         "spacings: 1 nan 1\n\n"
+      << std::string(8, '\x40') << "tail";
+  const Result r = run_cli("--volume " + path + " --size 8x8 -o " + out("w.png"));
+  EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_EQ(r.stderr_text, path + ": warning: spacings: axis 1 is nan (unknown); using 1\n" + path +
+                               ": warning: 4 bytes after the voxel data are ignored\n");
+  EXPECT_TRUE(fs::exists(out("w.png")));
 }
 
 TEST_F(Cli, UnsupportedOrUnwritableOutput) {
