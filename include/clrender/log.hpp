@@ -29,8 +29,9 @@ using LogCallback = std::function<void(const LogMessage&)>;
 /// it collects them (messages()); made with a callback it forwards each one
 /// to it instead. Thread-safe: several threads may warn into one Log at once,
 /// and its callback is never called by two threads at once, so it needs no
-/// lock of its own; it runs on the warning thread and must not warn into the
-/// same Log. Not copyable or movable (readers keep a pointer to it).
+/// lock of its own; it runs on the warning thread, under the Log's lock, so
+/// it must not call the same Log. Not copyable or movable (ReadOptions
+/// holds a pointer to it).
 class Log {
  public:
   Log() = default;
