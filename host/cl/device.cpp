@@ -24,6 +24,15 @@ DeviceType type_of(cl_device_type t) {
   return DeviceType::Other;
 }
 
+struct DeviceTypeName {
+  DeviceType type;
+  const char* name;
+};
+constexpr DeviceTypeName kDeviceTypeNames[] = {{DeviceType::CPU, "cpu"},
+                                               {DeviceType::GPU, "gpu"},
+                                               {DeviceType::Accelerator, "accelerator"},
+                                               {DeviceType::Other, "other"}};
+
 // The OpenCL ICD loader and PoCL initialise themselves on the first
 // platform query, and two threads doing that at once crashed (two Devices
 // made concurrently, tests/render/test_concurrency.cpp). Enumerating and
@@ -82,24 +91,16 @@ std::string describe(const DeviceInfo& i) { return i.platform_name + " / " + i.d
 }  // namespace
 
 const char* to_string(DeviceType type) {
-  switch (type) {
-    case DeviceType::CPU:
-      return "cpu";
-    case DeviceType::GPU:
-      return "gpu";
-    case DeviceType::Accelerator:
-      return "accelerator";
-    case DeviceType::Other:
-      break;
+  for (const DeviceTypeName& d : kDeviceTypeNames) {
+    if (d.type == type) return d.name;
   }
   return "other";
 }
 
 DeviceType parse_device_type(const std::string& text, const std::string& what) {
   const std::string t = lower(text);
-  for (DeviceType d :
-       {DeviceType::CPU, DeviceType::GPU, DeviceType::Accelerator, DeviceType::Other}) {
-    if (t == to_string(d)) return d;
+  for (const DeviceTypeName& d : kDeviceTypeNames) {
+    if (t == d.name) return d.type;
   }
   throw InputError(what + ": device type '" + text +
                    "' is not one of cpu, gpu, accelerator, other");
