@@ -22,9 +22,10 @@
 namespace clrender {
 namespace {
 
-// MetaIO (ITK 5.2) reports short data, missing slice files and corrupt
-// compressed data only as a note on std::cerr: Read() still returns true
-// (tests/unit/test_volume_formats.cpp, MetaImage.RefusesTruncatedAndCorruptData).
+// MetaIO (ITK 5.2) reports short data, missing or short slice files and
+// corrupt compressed data only as a note on std::cerr: Read() still returns
+// true (tried by hand for each; MetaImage.RefusesTruncatedAndCorruptData in
+// tests/unit/test_volume_formats.cpp needs the note for corrupt zlib data).
 // Doing without that note would mean decoding the data here instead of in
 // MetaIO, so the reader captures std::cerr while MetaIO reads, and fails the
 // read when anything was written. std::cerr is process-wide, so:
