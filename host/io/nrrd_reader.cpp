@@ -419,20 +419,16 @@ class QuietTeem {
   int saved_;
 };
 
-}  // namespace
-
-Volume read_nrrd(const std::string& path, const ReadOptions& options) {
-  io::check_readable_file(path);
-  check_nrrd_magic(path);
-  check_named_data_files(path);
-  std::unique_lock<std::mutex> lock(teem_mutex());
+// The voxels of `path` as layout->voxel_type, read under the teem lock;
+// warnings are collected in `warnings`, for read_nrrd to say.
+std::vector<std::byte> load_voxels(const std::string& path, Layout* layout_out,
+                                   std::vector<std::string>* warnings) {
+  const std::lock_guard<std::mutex> lock(teem_mutex());
   std::optional<QuietTeem> quiet(std::in_place);
 
   // Pass 1: the header only, so sizes are checked before anything is
   // allocated. For detached headers teem also checks the data file opens.
-  Layout layout;
-  // Said once the teem lock is released, so a Log's callback never runs under it.
-  std::vector<std::string> warnings;
+  Layout& layout = *layout_out;
   std::string encoding = "the";  // for messages: "cannot read gzip data: ..."
   {
     NrrdPtr header = new_nrrd();
@@ -457,11 +453,11 @@ Volume read_nrrd(const std::string& path, const ReadOptions& options) {
                      (nio->format ? nio->format->name : "unknown") + "')");
     }
     if (nio->encoding && nio->encoding != nrrdEncodingUnknown) encoding = nio->encoding->name;
-    layout = check_header(path, header.get(), &warnings,
+    layout = check_header(path, header.get(), warnings,
                           /*spacings_given=*/nio->seen[nrrdField_spacings] != 0);
     check_data_file_regular(path, nio.get());
     check_gzip_magic(path, nio.get());
-    check_data_size(path, header.get(), nio.get(), &warnings);
+    check_data_size(path, header.get(), nio.get(), warnings);
   }
 
   // Pass 2: the data. teem decodes, checks the byte count against the header
@@ -497,10 +493,32 @@ Volume read_nrrd(const std::string& path, const ReadOptions& options) {
   if (bytes) std::memcpy(data.data(), src->data, bytes);
   converted.reset();
   full.reset();
-  quiet.reset();
-  lock.unlock();  // the Volume's own checks need no teem state
+  return data;
+}
 
-  for (const std::string& text : warnings) detail::warn(options.log, path, text);
+}  // namespace
+
+Volume read_nrrd(const std::string& path, const ReadOptions& options) {
+  io::check_readable_file(path);
+  check_nrrd_magic(path);
+  check_named_data_files(path);
+  // Warnings are said once the teem lock is released (so a Log's callback
+  // never runs under it), and also when the read then fails, as they were
+  // when they went straight to stderr.
+  std::vector<std::string> warnings;
+  const auto say = [&] {
+    for (const std::string& text : warnings) detail::warn(options.log, path, text);
+  };
+  Layout layout;
+  std::vector<std::byte> data;
+  try {
+    data = load_voxels(path, &layout, &warnings);
+  } catch (...) {
+    say();
+    throw;
+  }
+  say();
+  // The Volume's own checks need no teem state.
   return io::place_volume(path, "space directions", layout.dims, layout.placement,
                           layout.voxel_type, std::move(data), options.log);
 }

@@ -68,6 +68,22 @@ TEST(Log, ReaderWarningsReachTheGivenLogNotStderr) {
   EXPECT_EQ(v.spacing(), glm::dvec3(2.0, 1.0, 3.0));
 }
 
+TEST(Log, WarningsOfAReadThatFailsLaterStillArrive) {
+  // The warning comes from the header (pass 1); teem fails on the data (pass 2).
+  TempDir dir;
+  const std::string path = dir.file("bad.nrrd");
+  write_file(
+      path, "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 3 2 2\nencoding: gzip\nendian: little\n" +
+                std::string(kNanSpacing) + "\n\x1f\x8b\x08" + std::string(40, 'x'));
+  Log log;
+  testing::internal::CaptureStderr();
+  expect_input_error([&] { read_nrrd(path, {&log}); }, {path, "cannot read gzip data"});
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  const std::vector<LogMessage> got = log.messages();
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].text, "spacings: axis 1 is nan (unknown); using 1");
+}
+
 TEST(Log, ALogWithACallbackForwardsInsteadOfCollecting) {
   TempDir dir;
   const std::string path = dir.file("w.nrrd");
