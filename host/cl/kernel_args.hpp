@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "cl/opencl.hpp"
+#include "cl/cl_bindings.hpp"
 
 namespace clrender::detail {
 

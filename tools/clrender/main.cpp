@@ -12,12 +12,14 @@
 #include <chrono>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
+#include <clrender/log.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/scene.hpp>
 #include <clrender/slice.hpp>
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -123,8 +125,8 @@ void list_devices_and_presets(const Command& c) {
     if (devices.empty()) std::cout << "no OpenCL platform found\n";
     for (const DeviceInfo& d : devices) {
       std::cout << d.platform_index << "." << d.device_index << "  " << d.platform_name << " / "
-                << d.device_name << "  (" << d.type << ", " << d.version << ", " << d.compute_units
-                << " compute units, " << (d.global_mem_bytes >> 20) << " MiB)\n";
+                << d.device_name << "  (" << to_string(d.type) << ", " << d.version << ", "
+                << d.compute_units << " compute units, " << (d.global_mem_bytes >> 20) << " MiB)\n";
     }
   }
   if (c.list_presets) {
@@ -176,7 +178,10 @@ void render(const Scene& scene, const Command& c) {
                 metadata_for(scene));
     return;
   }
-  Device device(DeviceSelector{out.device, out.device_type});
+  Device device(DeviceSelector{
+      out.device, out.device_type.empty()
+                      ? std::nullopt
+                      : std::optional(parse_device_type(out.device_type, "--device-type"))});
   Renderer renderer(device);
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
@@ -206,6 +211,8 @@ bool save_folder_writable(const std::string& save_scene) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The library's warnings (e.g. a rotated grid) on stderr, "PATH: warning: ...".
+  set_log_callback([](const LogMessage& m) { std::cerr << to_string(m) << '\n'; });
   CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL"};
   Command c;
   SceneFlags flags(app);
