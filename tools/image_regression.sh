@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Before/after image comparison for refactors: renders every gallery scene and
 # every combination of integral, classification, shading, silhouettes, field
-# storage (grid, analytic), projection, lane width and empty-space skipping
-# with two clrender binaries, to EXR (float pixels), and compares each pair.
+# storage (grid, analytic; uint8, int16, uint16, float32 voxels), projection,
+# lane width and empty-space skipping with two clrender binaries, to EXR
+# (float pixels), and compares each pair.
 #
 #   bash tools/image_regression.sh render CLRENDER_BINARY OUT_DIR [SIZE]
 #   bash tools/image_regression.sh compare DIR_A DIR_B [TOLERANCE]
@@ -71,6 +72,37 @@ render() {
       n=$((n + 2))
     done
   done
+  # Voxel storage: the same field as uint8, int16, uint16 and float32 raw
+  # volumes (kept as stored on the device).
+  local raw="$out/.raw"
+  mkdir -p "$raw"
+  python3 - "$raw" <<'PY'
+import array, math, sys
+n = 40
+for name, code, lo, hi in (("uint8", "B", 0, 255), ("int16", "h", -30000, 30000),
+                           ("uint16", "H", 0, 65535), ("float32", "f", -1.5, 2.5)):
+    a = array.array(code)
+    for k in range(n):
+        for j in range(n):
+            for i in range(n):
+                x, y, z = (2.0 * c / (n - 1) - 1.0 for c in (i, j, k))
+                v = 0.5 + 0.5 * math.cos(3.0 * math.sqrt(x * x + y * y + 0.5 * z * z))
+                q = lo + v * (hi - lo)
+                a.append(q if code == "f" else int(round(q)))
+    if sys.byteorder != "little":
+        a.byteswap()
+    with open(f"{sys.argv[1]}/{name}.raw", "wb") as f:
+        a.tofile(f)
+PY
+  for type in uint8 int16 uint16 float32; do
+    for cls in preintegrated post; do
+      "$cli" --volume "$raw/$type.raw" --raw-dims 40,40,40 --raw-type "$type" \
+        --classification "$cls" --shading phong --azimuth 20 --elevation 10 --size "$size" \
+        --quiet -o "$out/v_${type}_${cls}.exr"
+      n=$((n + 1))
+    done
+  done
+  rm -rf "$raw"
   echo "image_regression: $n images in $out"
 }
 

@@ -68,8 +68,8 @@ int field_option(const Volume& volume, const RenderSettings& settings) {
   return CLR_FIELD_GRID;
 }
 
-int rays_per_item(const RenderSettings& settings, bool cpu_device) {
-  if (settings.rays_per_item != 0) return settings.rays_per_item;
+int rays_per_item(const RenderTuning& tuning, bool cpu_device) {
+  if (tuning.rays_per_item != 0) return tuning.rays_per_item;
   return cpu_device ? 16 : 1;
 }
 
@@ -86,8 +86,8 @@ Tile lane_tile(int lanes) {
   }
 }
 
-std::string raymarch_options(const Volume& volume, const RenderSettings& settings, bool skip_empty,
-                             int lanes) {
+std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
+                             const RenderTuning& tuning, bool skip_empty, int lanes) {
   std::string o = "-DCLR_FIELD=" + std::to_string(field_option(volume, settings));
   o += " -DCLR_LANES=" + std::to_string(lanes);
   o += std::string(" -DCLR_VOXEL_T=") + voxel_c_type(volume.type());
@@ -96,7 +96,7 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
        (settings.integral == Integral::ScaleInvariant ? "1" : "0");
   o += std::string(" -DCLR_CLASSIFICATION_PREINTEGRATED=") +
        (settings.classification == Classification::Preintegrated ? "1" : "0");
-  if (settings.integral == Integral::Standard && settings.standard_always_3d) {
+  if (settings.integral == Integral::Standard && tuning.standard_always_3d) {
     o += " -DCLR_STANDARD_ALWAYS_3D=1";
   }
   if (skip_empty) o += " -DCLR_EMPTY_SPACE_SKIP=1";
@@ -108,15 +108,17 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   }
   if (settings.silhouette != Silhouette::Off) {
     o += " -DCLR_SILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact
-                                               ? CLR_SILHOUETTE_EXACT
-                                               : CLR_SILHOUETTE_APPROX);
+                                                   ? CLR_SILHOUETTE_EXACT
+                                                   : CLR_SILHOUETTE_APPROX);
   }
   return o;
 }
 
 RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,
-                                const Camera& camera, const RenderSettings& settings) {
+                                const Camera& camera, const RenderSettings& settings,
+                                const RenderTuning& tuning) {
   settings.validate();
+  tuning.validate();
   const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(),
                                         double(settings.width) / settings.height);
   RenderParams p{};
@@ -141,7 +143,7 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   p.height = settings.height;
   p.projection = frame.projection == Projection::Perspective ? CLR_PROJECTION_PERSPECTIVE
                                                              : CLR_PROJECTION_ORTHOGRAPHIC;
-  p.tf_size = settings.tf_table_size;
+  p.tf_size = tuning.tf_table_size;
   p.table_size = settings.table_size;
   p.table_depth = settings.table_depth;
   p.light_count = settings.lights.empty() ? 1 : int(settings.lights.size());  // or the headlight
@@ -161,14 +163,15 @@ std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n
   return table;
 }
 
-bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings) {
-  return settings.empty_space_skipping && field_option(volume, settings) == CLR_FIELD_GRID;
+bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings,
+                               const RenderTuning& tuning) {
+  return tuning.empty_space_skipping && field_option(volume, settings) == CLR_FIELD_GRID;
 }
 
-double skip_margin(const RenderSettings& settings) {
+double skip_margin(const RenderSettings& settings, const RenderTuning& tuning) {
   // Lookups interpolate between neighbouring entries: a cell's range must
   // stay clear of attenuation by two entries of whichever table is read.
-  return 2.0 / (settings.table_size - 1) + 2.0 / (settings.tf_table_size - 1);
+  return 2.0 / (settings.table_size - 1) + 2.0 / (tuning.tf_table_size - 1);
 }
 
 std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,

@@ -19,7 +19,8 @@ static_assert(sizeof(RenderParams) % 16 == 0, "the block is an array of 16-byte 
 
 /// Fills the kernel parameters for one render.
 RenderParams make_render_params(const Volume& volume, const TransferFunction& tf,
-                                const Camera& camera, const RenderSettings& settings);
+                                const Camera& camera, const RenderSettings& settings,
+                                const RenderTuning& tuning = {});
 
 /// The transfer function sampled at n evenly spaced normalised positions
 /// (r, g, b, attenuation), for linear interpolation on the device.
@@ -35,10 +36,11 @@ TransferFunction effective_transfer_function(const TransferFunction& tf, const V
 std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume);
 
 /// Whether empty macro-cells may be skipped (voxel grids, when enabled).
-bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings);
+bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings,
+                               const RenderTuning& tuning);
 /// How far (normalised) a skipped cell's value range must stay from any
 /// attenuation: the reach of table interpolation.
-double skip_margin(const RenderSettings& settings);
+double skip_margin(const RenderSettings& settings, const RenderTuning& tuning);
 
 /// The lights in world space, (direction towards the light, colour times
 /// intensity) per light; the default headlight when none are set.
@@ -49,8 +51,8 @@ std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,
 int field_option(const Volume& volume, const RenderSettings& settings);
 
 /// Rays per work-item (kernels/lanes.clh) for the settings on a device:
-/// RenderSettings::rays_per_item, or 16 on a CPU and 1 elsewhere when 0.
-int rays_per_item(const RenderSettings& settings, bool cpu_device);
+/// RenderTuning::rays_per_item, or 16 on a CPU and 1 elsewhere when 0.
+int rays_per_item(const RenderTuning& tuning, bool cpu_device);
 /// The pixel tile one work-item covers (TILE_W x TILE_H in lanes.clh).
 struct Tile {
   int width, height;
@@ -60,7 +62,8 @@ Tile lane_tile(int lanes);
 /// The kernel's build options for a volume and settings; `skip_empty`
 /// compiles empty-space skipping in, `lanes` rays per work-item.
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
-                             bool skip_empty = false, int lanes = 1);
+                             const RenderTuning& tuning = {}, bool skip_empty = false,
+                             int lanes = 1);
 
 /// World-space sampling distance: step_voxels times the smallest spacing.
 double step_world(const Volume& volume, const RenderSettings& settings);

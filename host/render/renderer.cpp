@@ -123,10 +123,10 @@ struct RendererImpl {
   }
 
   void ensure_tf_table(const std::function<const TransferFunction&()>& effective,
-                       const RenderSettings& s) {
-    const TfTableKey key{effective_key(s), s.tf_table_size};
+                       const RenderSettings& s, const RenderTuning& t) {
+    const TfTableKey key{effective_key(s), t.tf_table_size};
     if (tf_table.holds(key)) return;
-    const std::vector<Float4> entries = resample_transfer_function(effective(), s.tf_table_size);
+    const std::vector<Float4> entries = resample_transfer_function(effective(), t.tf_table_size);
     tf_table.store(key, make_buffer(dev->context, entries.data(), entries.size() * sizeof(Float4),
                                     "clCreateBuffer (transfer function)"));
   }
@@ -143,9 +143,9 @@ struct RendererImpl {
 
   // The empty macro-cells for the current transfer function.
   void ensure_skip_flags(const std::function<const TransferFunction&()>& effective,
-                         const RenderSettings& s) {
-    if (!uses_empty_space_skipping(*volume, s)) return;
-    const SkipKey key{effective_key(s), s.table_size, s.tf_table_size};
+                         const RenderSettings& s, const RenderTuning& t) {
+    if (!uses_empty_space_skipping(*volume, s, t)) return;
+    const SkipKey key{effective_key(s), s.table_size, t.tf_table_size};
     if (skip.holds(key)) return;
     const Domain d = key.tf.domain;
     std::vector<double> isos;
@@ -155,7 +155,7 @@ struct RendererImpl {
       }
     }
     const std::vector<std::uint8_t> flags =
-        empty_cells(macro, effective(), isos, d.lo, 1.0 / (d.hi - d.lo), skip_margin(s));
+        empty_cells(macro, effective(), isos, d.lo, 1.0 / (d.hi - d.lo), skip_margin(s, t));
     const std::vector<std::uint8_t> distances = empty_distances(macro.dims, flags);
     skip.store(key, make_buffer(dev->context, distances.data(), distances.size(),
                                 "clCreateBuffer (skip)"));
@@ -175,11 +175,11 @@ struct RendererImpl {
 
   // Everything a render with `s` holds on the device at once, checked
   // against the device's limits before anything is allocated or enqueued.
-  void check_memory(const RenderSettings& s) const {
+  void check_memory(const RenderSettings& s, const RenderTuning& t) const {
     const std::size_t pixels = std::size_t(s.width) * std::size_t(s.height);
     std::vector<Allocation> buffers = {
         {"volume", volume->bytes().size()},
-        {"transfer-function table", std::size_t(s.tf_table_size) * sizeof(Float4)},
+        {"transfer-function table", std::size_t(t.tf_table_size) * sizeof(Float4)},
         {"image", pixels * sizeof(Float4)},
         {"sample counts", pixels * sizeof(cl_uint)}};
     if (s.classification == Classification::Preintegrated) {
@@ -246,22 +246,23 @@ void Renderer::set_transfer_function(const TransferFunction& tf) {
 
 const RenderStats& Renderer::last_stats() const { return impl_->stats; }
 
-Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
+Image Renderer::render(const Camera& camera, const RenderSettings& settings,
+                       const RenderTuning& tuning) {
   auto& r = *impl_;
   if (!r.volume) throw Error("Renderer::render: no volume set");
   if (!r.tf) set_transfer_function(TransferFunction::default_for_volume());
   const detail::RenderParams params =
-      detail::make_render_params(*r.volume, *r.tf, camera, settings);
-  r.check_memory(settings);
+      detail::make_render_params(*r.volume, *r.tf, camera, settings, tuning);
+  r.check_memory(settings, tuning);
   const bool preintegrated = settings.classification == Classification::Preintegrated;
   std::optional<TransferFunction> effective;  // made only if a table is rebuilt
   const auto get_effective = [&]() -> const TransferFunction& {
     if (!effective) effective = detail::effective_transfer_function(*r.tf, *r.volume, settings);
     return *effective;
   };
-  r.ensure_tf_table(get_effective, settings);
+  r.ensure_tf_table(get_effective, settings, tuning);
   r.ensure_isosurfaces(settings);
-  r.ensure_skip_flags(get_effective, settings);
+  r.ensure_skip_flags(get_effective, settings, tuning);
   r.stats.table_ms = 0.0;
   r.stats.table_rebuilt = false;
   if (preintegrated) {
@@ -278,11 +279,11 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings) {
   // (measured on the Coulomb scene), so it is compiled in only when at least
   // a tenth of the macro-cells can be skipped.
   const bool skipping =
-      detail::uses_empty_space_skipping(*r.volume, settings) && r.empty_fraction >= 0.1;
-  const int lanes = detail::rays_per_item(settings, r.dev->info.type == DeviceType::CPU);
+      detail::uses_empty_space_skipping(*r.volume, settings, tuning) && r.empty_fraction >= 0.1;
+  const int lanes = detail::rays_per_item(tuning, r.dev->info.type == DeviceType::CPU);
   const detail::Tile tile = detail::lane_tile(lanes);
   const cl::Program& program = r.dev->programs.get(
-      "raymarch.cl", detail::raymarch_options(*r.volume, settings, skipping, lanes));
+      "raymarch.cl", detail::raymarch_options(*r.volume, settings, tuning, skipping, lanes));
   cl::Kernel kernel =
       detail::cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
   const std::vector<detail::Float4> lights = detail::world_lights(camera, *r.volume, settings);

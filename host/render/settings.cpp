@@ -28,11 +28,6 @@ void RenderSettings::validate() const {
   if (silhouette != Silhouette::Off && integral != Integral::ScaleInvariant) {
     throw InputError("settings: silhouette enhancement applies to the scale-invariant integral");
   }
-  if (rays_per_item != 0 && rays_per_item != 1 && rays_per_item != 4 && rays_per_item != 8 &&
-      rays_per_item != 16) {
-    throw InputError("settings: rays per work-item " + std::to_string(rays_per_item) +
-                     " is not 0 (automatic), 1, 4, 8 or 16");
-  }
   if (lights.size() > 16) throw InputError("settings: at most 16 lights");
   for (std::size_t i = 0; i < lights.size(); ++i) {
     const Light& l = lights[i];
@@ -59,8 +54,16 @@ void RenderSettings::validate() const {
   if (!(std::isfinite(shininess) && shininess >= 0.0 && shininess <= 10000.0)) {
     throw InputError("settings: shininess must be in [0, 10000]");
   }
+}
+
+void RenderTuning::validate() const {
+  if (rays_per_item != 0 && rays_per_item != 1 && rays_per_item != 4 && rays_per_item != 8 &&
+      rays_per_item != 16) {
+    throw InputError("tuning: rays per work-item " + std::to_string(rays_per_item) +
+                     " is not 0 (automatic), 1, 4, 8 or 16");
+  }
   if (tf_table_size < 2 || tf_table_size > 65536) {
-    throw InputError("settings: transfer-function table size outside [2, 65536]");
+    throw InputError("tuning: transfer-function table size outside [2, 65536]");
   }
 }
 

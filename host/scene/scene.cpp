@@ -534,12 +534,12 @@ std::vector<KeyDef> key_table() {
   t.push_back(number_key(
       "termination", "early ray termination opacity (1 = off)",
       [](auto& s) -> auto& { return s.settings.termination_opacity; }));
-  // The one key of the tuning fields (rays_per_item) the format has.
+  // Tuning: how the render is computed, not what it shows.
   t.push_back(int_key(
       "rays-per-item",
       "rays each work-item marches as vector lanes: 1, 4, 8, 16 (0 = 16 on "
       "CPUs, 1 elsewhere)",
-      [](auto& s) -> auto& { return s.settings.rays_per_item; }));
+      [](auto& s) -> auto& { return s.tuning.rays_per_item; }));
   t.push_back(text_key(
       "slice",
       "draw the slice AXIS[:POSITION] (x|y|z, fraction of the box, default 0.5) with isolines "
@@ -562,10 +562,10 @@ std::vector<KeyDef> key_table() {
                 "march every segment (skipping empty macro-cells changes no pixel)", ""},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  const bool off = v.empty() || key_bool(v[0], label);
-                 s.settings.empty_space_skipping = !off;
+                 s.tuning.empty_space_skipping = !off;
                },
                [](const Scene& s, const std::string&) -> std::optional<Json> {
-                 if (s.settings.empty_space_skipping) return std::nullopt;
+                 if (s.tuning.empty_space_skipping) return std::nullopt;
                  return Json(true);
                }});
   t.push_back(text_key(
@@ -692,6 +692,7 @@ std::string lower_extension(const std::string& path) {
 
 void Scene::validate() const {
   settings.validate();
+  tuning.validate();
   camera.validate();
   if (!(std::isfinite(volume.spacing_scale) && volume.spacing_scale > 0.0)) {
     throw InputError("spacing-scale: " + format_number(volume.spacing_scale) +

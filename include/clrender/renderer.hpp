@@ -42,7 +42,10 @@ class Renderer {
   void set_volume(const Volume& volume);
   void set_transfer_function(const TransferFunction& tf);
 
-  Image render(const Camera& camera, const RenderSettings& settings);
+  /// One image of the volume; `tuning` chooses how it is computed (code
+  /// paths, lane width), not what it shows.
+  Image render(const Camera& camera, const RenderSettings& settings,
+               const RenderTuning& tuning = {});
   const RenderStats& last_stats() const;
 
  private:

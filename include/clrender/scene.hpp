@@ -77,6 +77,7 @@ struct Scene {
   TransferFunctionSource tf;
   Camera camera;
   RenderSettings settings;  ///< `width` x `height` is the image size
+  RenderTuning tuning;      ///< how it is computed (keys rays-per-item, no-empty-space-skipping)
   /// PNG (and GIF) output composited over this colour; unset: straight alpha.
   std::optional<glm::dvec4> background;
   SceneOutput output;

@@ -50,28 +50,14 @@ struct RenderSettings {
   /// Early ray termination: a ray stops once its opacity reaches this.
   /// 1 disables it.
   double termination_opacity = 0.99;
-  /// Skip macro-cells that cannot contribute (voxel grids only). Changes no
-  /// pixel beyond float rounding; off only for comparisons.
-  bool empty_space_skipping = true;
-  /// Entries of the resampled 1D transfer-function table (post-classification).
-  int tf_table_size = 4096;
   /// n of the n x n pre-integration tables (2 .. 4096).
   int table_size = 256;
   /// Slices of the standard 3D table over segment lengths 0 .. d (2 .. 256).
   int table_depth = 16;
-  /// Standard pre-integration: look every segment up in the 3D table, not
-  /// only the exit's partial one (to compare 3D against 2D lookups).
-  bool standard_always_3d = false;
   /// Standard integral: full width, as a fraction of the transfer-function
   /// domain, of the attenuation peak an isosurface becomes (see
   /// TransferFunction::with_isosurface_peaks).
   double iso_peak_width = 0.02;
-  /// Rays each work-item marches together as vector lanes: 1, 4, 8 or 16;
-  /// 0 chooses for the device (16 on CPUs, where it is how the kernels get
-  /// SIMD; 1 elsewhere). Every value gives the same image up to rounding;
-  /// with empty-space skipping, wider lanes may take a few more samples
-  /// (the lanes look up macro-cells together).
-  int rays_per_item = 0;
 
   Silhouette silhouette = Silhouette::Off;
   Shading shading = Shading::None;
@@ -80,6 +66,30 @@ struct RenderSettings {
   double ambient = 0.2;
   glm::dvec3 specular{0.5, 0.5, 0.5};  ///< specular colour C_spec
   double shininess = 32.0;             ///< specular exponent p
+
+  void validate() const;  ///< throws InputError naming the bad setting
+};
+
+/// How a render is carried out, apart from what it shows: switches and
+/// resolutions for benchmarks and for tests that compare code paths
+/// (Renderer::render's third argument). None changes a pixel beyond float
+/// rounding, except tf_table_size, the resolution of the resampled
+/// transfer function of post-classification.
+struct RenderTuning {
+  /// Skip macro-cells that cannot contribute (voxel grids only); off only
+  /// for comparisons.
+  bool empty_space_skipping = true;
+  /// Rays each work-item marches together as vector lanes: 1, 4, 8 or 16;
+  /// 0 chooses for the device (16 on CPUs, where it is how the kernels get
+  /// SIMD; 1 elsewhere). Every value gives the same image up to rounding;
+  /// with empty-space skipping, wider lanes may take a few more samples
+  /// (the lanes look up macro-cells together).
+  int rays_per_item = 0;
+  /// Entries of the resampled 1D transfer-function table (post-classification).
+  int tf_table_size = 4096;
+  /// Standard pre-integration: look every segment up in the 3D table, not
+  /// only the exit's partial one (to compare 3D against 2D lookups).
+  bool standard_always_3d = false;
 
   void validate() const;  ///< throws InputError naming the bad setting
 };

@@ -27,15 +27,17 @@ struct WithAndWithout {
 
 // The same render without empty-space skipping and with it.
 WithAndWithout render_both(const Volume& volume, const TransferFunction& tf, const Camera& camera,
-                           RenderSettings settings) {
+                           RenderSettings settings, int lanes = 0) {
   Renderer renderer(test::shared_device());
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
-  settings.empty_space_skipping = false;
-  Image plain = renderer.render(camera, settings);
+  RenderTuning tuning;
+  tuning.rays_per_item = lanes;
+  tuning.empty_space_skipping = false;
+  Image plain = renderer.render(camera, settings, tuning);
   const std::uint64_t plain_samples = renderer.last_stats().samples;
-  settings.empty_space_skipping = true;
-  Image skipped = renderer.render(camera, settings);
+  tuning.empty_space_skipping = true;
+  Image skipped = renderer.render(camera, settings, tuning);
   return {std::move(plain), plain_samples, std::move(skipped), renderer.last_stats().samples};
 }
 
@@ -235,9 +237,8 @@ TEST(EmptySpaceSkipping, KeepsACrossingJustBeforeAnEmptyCell) {
       // first cell is at 8.1, while the sample before it is at 7.875, before
       // the crossing.
       settings.step_voxels = 0.45;
-      settings.rays_per_item = lanes;
       const auto [plain, plain_samples, skipped, skipped_samples] =
-          render_both(volume, tf, camera, settings);
+          render_both(volume, tf, camera, settings, lanes);
       ASSERT_GT(test::max_alpha(plain), 0.3);
       const test::Difference d = test::compare(plain, skipped, 1e-5);
       EXPECT_LT(d.max_abs, 1e-5) << "azimuth " << azimuth << ", " << lanes

@@ -61,14 +61,15 @@ TEST_P(LanesMatchOneRayPerItem, SameImageAndSampleCount) {
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
   for (bool skipping : {false, true}) {
-    settings.empty_space_skipping = skipping;
-    settings.rays_per_item = 1;
-    const Image plain = renderer.render(camera, settings);
+    RenderTuning tuning;
+    tuning.empty_space_skipping = skipping;
+    tuning.rays_per_item = 1;
+    const Image plain = renderer.render(camera, settings, tuning);
     const auto plain_samples = renderer.last_stats().samples;
     ASSERT_GT(test::max_alpha(plain), 0.05) << "test scene is blank";
     for (int lanes : {16, 8, 4}) {
-      settings.rays_per_item = lanes;
-      const Image fast = renderer.render(camera, settings);
+      tuning.rays_per_item = lanes;
+      const Image fast = renderer.render(camera, settings, tuning);
       const auto samples = renderer.last_stats().samples;
       const std::string what =
           std::to_string(lanes) + " lanes, skipping " + (skipping ? "on" : "off");
@@ -104,11 +105,11 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<LaneCase>& info) { return info.param.name; });
 
 TEST(Lanes, RejectsUnsupportedWidths) {
-  RenderSettings settings;
-  settings.rays_per_item = 3;
-  EXPECT_THROW(settings.validate(), InputError);
-  settings.rays_per_item = 16;
-  EXPECT_NO_THROW(settings.validate());
+  RenderTuning tuning;
+  tuning.rays_per_item = 3;
+  EXPECT_THROW(tuning.validate(), InputError);
+  tuning.rays_per_item = 16;
+  EXPECT_NO_THROW(tuning.validate());
 }
 
 }  // namespace

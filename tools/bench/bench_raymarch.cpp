@@ -100,12 +100,13 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   settings.integral = v.integral;
   settings.classification = v.classification;
   settings.field_evaluation = v.eval;
-  settings.standard_always_3d = v.standard_always_3d;
+  RenderTuning tuning;
+  tuning.standard_always_3d = v.standard_always_3d;
   settings.shading = v.shading;
   settings.silhouette = v.silhouette;
-  settings.empty_space_skipping = v.empty_space_skipping;
+  tuning.empty_space_skipping = v.empty_space_skipping;
   if (state.range(1) > 0) settings.table_size = int(state.range(1));
-  settings.rays_per_item = int(state.range(2));
+  tuning.rays_per_item = int(state.range(2));
   const Integral integral = v.integral;
   const VoxelType type = v.type;
   const FieldEvaluation eval = v.eval;
@@ -118,11 +119,11 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   Camera camera;
   camera.azimuth_deg = 30.0;
   camera.elevation_deg = 20.0;
-  renderer.render(camera, settings);  // warm-up: program build, uploads
+  renderer.render(camera, settings, tuning);  // warm-up: program build, uploads
   std::uint64_t samples = 0;
   const double cpu0 = process_cpu_ms();
   for (auto _ : state) {
-    renderer.render(camera, settings);
+    renderer.render(camera, settings, tuning);
     state.SetIterationTime(renderer.last_stats().kernel_ms * 1e-3);
     samples += renderer.last_stats().samples;
   }
@@ -149,15 +150,16 @@ void BM_NativeReference(benchmark::State& state) {
   RenderSettings settings;
   image_size(settings);
   settings.classification = Classification::Post;
-  settings.empty_space_skipping = false;  // the native loop marches every segment
+  RenderTuning tuning;
+  tuning.empty_space_skipping = false;  // the native loop marches every segment
   const Volume& vol = volume(n, VoxelType::UInt16);
   const TransferFunction tf = bench_tf();
   Camera camera;
   camera.azimuth_deg = 30.0;
   camera.elevation_deg = 20.0;
-  const detail::RenderParams params = detail::make_render_params(vol, tf, camera, settings);
+  const detail::RenderParams params = detail::make_render_params(vol, tf, camera, settings, tuning);
   const std::vector<detail::Float4> table = detail::resample_transfer_function(
-      detail::effective_transfer_function(tf, vol, settings), settings.tf_table_size);
+      detail::effective_transfer_function(tf, vol, settings), tuning.tf_table_size);
   const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
   bench::NativeResult result;
   std::uint64_t samples = 0;
@@ -171,7 +173,7 @@ void BM_NativeReference(benchmark::State& state) {
   Renderer renderer(device());
   renderer.set_volume(vol);
   renderer.set_transfer_function(tf);
-  const Image kernel = renderer.render(camera, settings);
+  const Image kernel = renderer.render(camera, settings, tuning);
   double max_diff = 0.0;
   for (std::size_t i = 0; i < result.rgba.size(); ++i)
     max_diff = std::max(max_diff, double(std::fabs(result.rgba[i] - kernel.rgba[i])));

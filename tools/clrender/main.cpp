@@ -19,8 +19,8 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -140,7 +140,7 @@ void print_timing(const Scene& scene, Renderer& renderer, const Device& device, 
   std::vector<double> kernel_ms, wall_ms;
   for (int f = 0; f < scene.output.frames; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
-    image = renderer.render(scene.camera, settings);
+    image = renderer.render(scene.camera, settings, scene.tuning);
     const auto t1 = std::chrono::steady_clock::now();
     kernel_ms.push_back(renderer.last_stats().kernel_ms);
     wall_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
@@ -189,7 +189,8 @@ void render(const Scene& scene, const Command& c) {
     cli::render_turntable(renderer, scene, c.quiet, metadata_for);
     return;
   }
-  Image image = renderer.render(scene.camera, scene.settings);  // also warms the program cache
+  Image image =
+      renderer.render(scene.camera, scene.settings, scene.tuning);  // also warms the program cache
   if (out.frames > 0) print_timing(scene, renderer, device, image);
   if (write_output) write_image(out.path, image, scene.background, metadata_for(scene));
 }

@@ -64,7 +64,7 @@ inline void render_turntable(Renderer& renderer, const Scene& scene, bool quiet,
     Scene frame = scene;
     frame.camera = turntable_camera(scene.camera, i, t.turntable);
     frame.output.turntable = 0;
-    const Image image = renderer.render(frame.camera, frame.settings);
+    const Image image = renderer.render(frame.camera, frame.settings, frame.tuning);
     if (!gif_only) {
       write_image(numbered_path(t.path, i, t.turntable), image, scene.background,
                   metadata_for(frame));
