@@ -158,9 +158,10 @@ TEST(Scene, EveryGallerySceneParsesAndRoundTrips) {
     for (const auto& [key, value] : file.items()) {
       ASSERT_TRUE(out.contains(key)) << entry.path() << ": " << key;
       if (out.at(key) == value) continue;
-      auto alone = [&](const json& v) {
+      // (A structured binding cannot be captured in C++17: clang refuses it.)
+      auto alone = [&, name = key](const json& v) {
         return relative_to(dir.string(),
-                           clrender::parse_scene(json{{key, v}}.dump(), "k", dir.string()));
+                           clrender::parse_scene(json{{name, v}}.dump(), "k", dir.string()));
       };
       EXPECT_EQ(alone(out.at(key)), alone(value)) << entry.path() << ": " << key;
     }
