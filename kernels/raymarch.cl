@@ -43,7 +43,11 @@
  *                                    table (for comparisons), 0: 2D for full steps
  *   CLR_SHADING, CLR_SILHOUETTE      see shade.clh
  *   CLR_EMPTY_SPACE_SKIP             1: skip whole segments inside macro-cells
- *                                    that cannot contribute (grid only) */
+ *                                    that cannot contribute (grid only)
+ *   CLR_BLEND                        CLR_BLEND_COMPOSITE (the integrals above),
+ *                                    or the max, min or average of the field
+ *                                    along the ray (blend_*; composite only
+ *                                    skips empty space) */
 
 #ifndef CLR_INTEGRAL_SCALE_INVARIANT
 #define CLR_INTEGRAL_SCALE_INVARIANT 1
@@ -62,11 +66,15 @@
 #include "lanes.clh"
 #include "shade.clh"
 #include "shared_types.h"
+#ifndef CLR_BLEND
+#define CLR_BLEND CLR_BLEND_COMPOSITE
+#endif
 /* Read by sampling.clh: scale-invariant post-classification needs the
  * gradient for the projected gradient, shading and silhouettes for |grad s|
  * and the normal. */
-#define CLR_NEED_GRADIENT \
-  ((CLR_INTEGRAL_SCALE_INVARIANT && !CLR_CLASSIFICATION_PREINTEGRATED) || CLR_NEED_SHAPE)
+#define CLR_NEED_GRADIENT                                                                  \
+  ((CLR_INTEGRAL_SCALE_INVARIANT && !CLR_CLASSIFICATION_PREINTEGRATED) || CLR_NEED_SHAPE || \
+   CLR_BLEND != CLR_BLEND_COMPOSITE)
 #include "sampling.clh"
 
 /* ------------------------------------------------------------------------
@@ -105,11 +113,13 @@ typedef struct {
 
 /* An integrator's state along the rays: what is composited so far, the
  * samples taken and the current segment, whose back end (s_b, g_b) is the
- * sample an integrator carries to the next segment. */
+ * sample an integrator carries to the next segment; the blend modes' value
+ * so far (normalised: the max or min, or the integral of s over length). */
 typedef struct {
   rgba acc;
   vi count;
   Segment S;
+  vf value;
 } March;
 
 /* Value normalised to the transfer-function domain, and the world gradient
@@ -296,12 +306,131 @@ CLR_INLINE void post_end(March* m, const Inputs* in, const Ray* r, vi open) {
   composite_segment(m, in, r, open);
 }
 
+/* 1 / u, with +-1e-30 standing in for a zero component. */
+CLR_INLINE vf inverse_nonzero(vf u) {
+  return 1.0f / select(u, copysign((vf)(1e-30f), u), fabs(u) < 1e-30f);
+}
+
+/* ------------------------------------------------------------------------
+ * Integrator: blend modes (CLR_BLEND max, min, average). Each segment is
+ * cut where the ray crosses voxel planes (a walk over the cells it passes,
+ * as Amanatides and Woo's); on each piece, inside one trilinear cell, the
+ * field along the ray is a cubic in the distance. The cubic is recovered
+ * from two samples (values and the sampler's exact derivative along the
+ * ray) at the piece's Gauss-Legendre points, so the piece's maximum and
+ * minimum (its ends and stationary points) and its integral (the
+ * two-point Gauss rule, exact for cubics) are exact up to float rounding.
+ * Closed-form fields have no cells: each segment is one piece, and the
+ * cubic's error is at most len^4 max|s''''| / 864 (docs/api.md, "Blend
+ * modes"). The colour is the transfer function's at the value, with
+ * opacity 1 - exp(-tau(value)) (blend_end). */
+
+/* The Gauss-Legendre points of [0, 1], 1/2 -+ 1/(2 sqrt 3), and their distance. */
+#define CLR_GAUSS_LO 0.21132487f
+#define CLR_GAUSS_GAP 0.57735027f
+
+/* H(t) = a + t (da + t (c2 + t c3)). */
+CLR_INLINE vf cubic_at(vf a, vf da, vf c2, vf c3, vf t) {
+  return mad(t, mad(t, mad(t, c3, c2), da), a);
+}
+
+CLR_INLINE void blend_begin(March* m, const Inputs* in, const Ray* r, vi active) {
+  (void)in;
+  (void)r;
+  (void)active;
+  m->value = CLR_BLEND == CLR_BLEND_MAX   ? (vf)(-INFINITY)
+             : CLR_BLEND == CLR_BLEND_MIN ? (vf)(INFINITY)
+                                          : (vf)(0.0f);
+}
+
+/* Where the rays, at x inside the box, next cross a voxel plane (grid), or
+ * `xb` (closed-form fields, or when rounding leaves no progress). */
+CLR_INLINE vf next_plane(const Ray* r, v3 inv_u, vf x, vf xb) {
+  if (CLR_FIELD != CLR_FIELD_GRID) return xb;
+  const v3 p = v3_mad(x, r->u_idx, r->o_idx);
+  const vf px = select(ceil(p.x) - 1.0f, floor(p.x) + 1.0f, inv_u.x > 0.0f);
+  const vf py = select(ceil(p.y) - 1.0f, floor(p.y) + 1.0f, inv_u.y > 0.0f);
+  const vf pz = select(ceil(p.z) - 1.0f, floor(p.z) + 1.0f, inv_u.z > 0.0f);
+  const vf next = x + fmin(fmin((px - p.x) * inv_u.x, (py - p.y) * inv_u.y), (pz - p.z) * inv_u.z);
+  return select(fmin(next, xb), xb, !(next > x));
+}
+
+/* One piece [x0, x1] inside one cell, in the lanes `live`. */
+CLR_INLINE void blend_piece(March* m, const Inputs* in, const Ray* r, vf x0, vf x1, vi live) {
+  const vf w = x1 - x0;
+  v3 gp, gq;
+  const vf fp = sample_at(in, r, mad(CLR_GAUSS_LO, w, x0), &gp);
+  const vf fq = sample_at(in, r, mad(1.0f - CLR_GAUSS_LO, w, x0), &gq);
+  m->count += 2 * mask_to_01(live);
+  if (CLR_BLEND == CLR_BLEND_AVERAGE) {
+    m->value += select((vf)(0.0f), 0.5f * w * (fp + fq), live);
+    return;
+  }
+  /* The cubic through both points' values and slopes, in t with t = 0, 1
+   * at the points (slopes per unit t); the piece is t0 <= t <= t1. */
+  const vf unit = in->P->value_scale * (CLR_GAUSS_GAP * w);
+  const vf da = v3_dot(gp, r->dir) * unit, db = v3_dot(gq, r->dir) * unit;
+  const vf c2 = 3.0f * (fq - fp) - 2.0f * da - db;
+  const vf c3 = 2.0f * (fp - fq) + da + db;
+  const float t0 = -CLR_GAUSS_LO / CLR_GAUSS_GAP, t1 = (1.0f - CLR_GAUSS_LO) / CLR_GAUSS_GAP;
+  /* Stationary points: roots of 3 c3 t^2 + 2 c2 t + da, in the stable form
+   * (q / A and C / q); one not finite or outside (t0, t1) is dropped. */
+  const vf A = 3.0f * c3, B = 2.0f * c2;
+  const vf disc = B * B - 4.0f * A * da;
+  const vf q = -0.5f * (B + copysign(sqrt(fmax(disc, 0.0f)), B));
+  const vf r1 = q / A, r2 = da / q;
+  const vi real = disc >= 0.0f;
+  const vi in1 = real & (r1 > t0) & (r1 < t1), in2 = real & (r2 > t0) & (r2 < t1);
+  const vf e0 = cubic_at(fp, da, c2, c3, (vf)(t0)), e1 = cubic_at(fp, da, c2, c3, (vf)(t1));
+  const vf h1 = cubic_at(fp, da, c2, c3, select((vf)(0.0f), r1, in1));
+  const vf h2 = cubic_at(fp, da, c2, c3, select((vf)(0.0f), r2, in2));
+  vf v = m->value;
+  if (CLR_BLEND == CLR_BLEND_MAX) {
+    v = fmax(v, fmax(e0, e1));
+    v = select(v, fmax(v, h1), in1);
+    v = select(v, fmax(v, h2), in2);
+  } else {
+    v = fmin(v, fmin(e0, e1));
+    v = select(v, fmin(v, h1), in1);
+    v = select(v, fmin(v, h2), in2);
+  }
+  m->value = select(m->value, v, live);
+}
+
+/* The segment [xa, xb], piece by piece through the cells it crosses. */
+CLR_INLINE void blend_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf xb, vi active) {
+  const v3 inv_u = v3_make(inverse_nonzero(r->u_idx.x), inverse_nonzero(r->u_idx.y),
+                           inverse_nonzero(r->u_idx.z));
+  vf x = xa;
+  vi live = active & (xb > xa);
+  while (CLR_ANY(live)) {
+    const vf x1 = next_plane(r, inv_u, x, xb);
+    blend_piece(m, in, r, x, x1, live);
+    x = select(x, x1, live);
+    live &= x < xb;
+  }
+}
+
+/* The pixel: the value (the mean for average), the transfer function's
+ * colour there, opacity 1 - exp(-tau(value)). */
+CLR_INLINE void blend_end(March* m, const Inputs* in, const Ray* r, vi open) {
+  if (CLR_BLEND == CLR_BLEND_AVERAGE) {
+    m->value = select(m->value, m->value / (r->x_far - r->x_near), open);
+  }
+  const rgba c = tf_lookup(in->tf, in->P->tf_size, m->value);
+  const vf alpha = select((vf)(0.0f), 1.0f - exp(-c.a), open);
+  m->acc.rgb = v3_scale(c.rgb, alpha);
+  m->acc.a = alpha;
+}
+
 /* ------------------------------------------------------------------------
  * The integrator interface the traversal calls. */
 
 /* At the ray's entry x_near, in the lanes `active`. */
 CLR_INLINE void integrate_begin(March* m, const Inputs* in, const Ray* r, vi active) {
-  if (CLR_CLASSIFICATION_PREINTEGRATED) {
+  if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
+    blend_begin(m, in, r, active);
+  } else if (CLR_CLASSIFICATION_PREINTEGRATED) {
     pre_begin(m, in, r, active);
   } else {
     post_begin(m, in, r, active);
@@ -311,7 +440,9 @@ CLR_INLINE void integrate_begin(March* m, const Inputs* in, const Ray* r, vi act
 /* The segment [xa, xb] of the lanes `active`. */
 CLR_INLINE void integrate_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf xb,
                                   vi active) {
-  if (CLR_CLASSIFICATION_PREINTEGRATED) {
+  if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
+    blend_segment(m, in, r, xa, xb, active);
+  } else if (CLR_CLASSIFICATION_PREINTEGRATED) {
     pre_segment(m, in, r, xa, xb, active);
   } else {
     post_segment(m, in, r, xa, xb, active);
@@ -320,7 +451,11 @@ CLR_INLINE void integrate_segment(March* m, const Inputs* in, const Ray* r, vf x
 
 /* At the exit x_far, in the lanes `open` (hit and not terminated). */
 CLR_INLINE void integrate_end(March* m, const Inputs* in, const Ray* r, vi open) {
-  if (!CLR_CLASSIFICATION_PREINTEGRATED) post_end(m, in, r, open);
+  if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
+    blend_end(m, in, r, open);
+  } else if (!CLR_CLASSIFICATION_PREINTEGRATED) {
+    post_end(m, in, r, open);
+  }
 }
 
 /* Whether the integrator carries a sample (m->S.s_b, g_b) into the next
@@ -328,13 +463,18 @@ CLR_INLINE void integrate_end(March* m, const Inputs* in, const Ray* r, vi open)
  * units): a jump over empty space must re-take it at the boundary where
  * the march resumes, and must look the macro-cell up where it was taken,
  * so that a crossing between that sample and the boundary is not lost.
- * Pre-integration carries the boundary sample; post-classification, with
- * isosurfaces, the previous segment's midpoint. */
+ * Pre-integration carries the boundary sample (the blend modes none);
+ * post-classification, with isosurfaces, the previous segment's midpoint.
+ * (The host compiles skipping in for composite only: a macro-cell empty of
+ * attenuation still holds values a maximum sees.) */
 CLR_INLINE int carries_sample(const Inputs* in) {
+  if (CLR_BLEND != CLR_BLEND_COMPOSITE) return 0;
   return CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count > 0;
 }
 CLR_INLINE float carried_sample_back(const Inputs* in, float d) {
-  return CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count == 0 ? 0.0f : 0.5f * d;
+  return CLR_BLEND != CLR_BLEND_COMPOSITE || CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count == 0
+             ? 0.0f
+             : 0.5f * d;
 }
 
 /* ------------------------------------------------------------------------
@@ -363,11 +503,6 @@ CLR_INLINE vi clip_to_box(Ray* r, int4 dims) {
   r->x_near = fmax(fmax(fmax(lx, ly), lz), 0.0f);
   r->x_far = fmin(fmin(hx, hy), hz);
   return (r->x_far > r->x_near) & (outside == 0);
-}
-
-/* 1 / u, with +-1e-30 standing in for a zero component. */
-CLR_INLINE vf inverse_nonzero(vf u) {
-  return 1.0f / select(u, copysign((vf)(1e-30f), u), fabs(u) < 1e-30f);
 }
 
 /* Empty-space skipping. A macro-cell (macro_dims.w voxels per axis,
@@ -473,7 +608,8 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
                        __global const float4* restrict tf, __global const float4* restrict table,
                        __global const float4* restrict iso, const int iso_count,
                        __global const float4* restrict lights, __global const uchar* restrict skip,
-                       __global float4* restrict image, __global uint* restrict sample_counts) {
+                       __global float4* restrict image, __global float* restrict values,
+                       __global uint* restrict sample_counts) {
   const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
   const vi py = (int)get_global_id(1) * CLR_TILE_H + CLR_LANE_IDS / CLR_TILE_W;
   const vi inside = (px < params.width) & (py < params.height);
@@ -506,6 +642,7 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   m.S.g_f = m.S.g_b = v3_make(0.0f, 0.0f, 0.0f);
   m.S.len = 1.0f;
   m.S.vn = 0.0f;
+  m.value = 0.0f;
   march_ray(&m, &in, &r, hit);
 
   CLR_FOR_LANES(k) {
@@ -513,6 +650,12 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
       const size_t pixel =
           (size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k);
       image[pixel] = rgba_lane(m.acc, k);
+      /* The blend modes' value in data units; NaN where the ray misses. */
+      if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
+        values[pixel] = CLR_LANE_I(hit, k) ? CLR_LANE(m.value, k) / params.value_scale +
+                                                 params.value_lo
+                                           : NAN;
+      }
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
     }
   }

@@ -56,6 +56,13 @@ struct alignas(16) Int4 {
 /* Largest silhouette factor g (clrender::kMaxSilhouetteFactor). */
 #define CLR_MAX_SILHOUETTE_FACTOR 64.0f
 
+/* Values of the CLR_BLEND build option: how a ray's samples become a pixel
+ * (raymarch.cl; clrender::Blend). */
+#define CLR_BLEND_COMPOSITE 0
+#define CLR_BLEND_MAX 1
+#define CLR_BLEND_MIN 2
+#define CLR_BLEND_AVERAGE 3
+
 #define CLR_PROJECTION_PERSPECTIVE 0
 #define CLR_PROJECTION_ORTHOGRAPHIC 1
 

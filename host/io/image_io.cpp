@@ -137,6 +137,10 @@ void validate(const std::string& path, const Image& image,
                      std::to_string(image.rgba.size()) + " floats (expected " +
                      std::to_string(expected) + ")");
   }
+  if (!image.value.empty() && image.value.size() != expected / 4) {
+    throw InputError(path + ": image holds " + std::to_string(image.value.size()) +
+                     " values for " + std::to_string(expected / 4) + " pixels");
+  }
   if (background) {
     for (int k = 0; k < 4; ++k) {
       const double v = (*background)[k];
@@ -221,6 +225,7 @@ void write_image(const std::string& path, const Image& image,
 
   OIIO::ImageSpec spec;
   std::vector<std::uint8_t> bytes;
+  std::vector<float> interleaved;  // EXR with a value channel
   const void* pixels = nullptr;
   if (format == Format::kPng) {
     spec = OIIO::ImageSpec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
@@ -238,6 +243,20 @@ void write_image(const std::string& path, const Image& image,
     pixels = image.rgba.data();
     spec.attribute("oiio:ColorSpace", "Linear");
     if (format == Format::kExr) spec.attribute("compression", "zip");
+    if (format == Format::kExr && !image.value.empty()) {
+      // The blend modes' data value as a fifth channel, `value`.
+      const std::size_t n = image.value.size();
+      interleaved.resize(n * 5);
+      for (std::size_t i = 0; i < n; ++i) {
+        std::copy_n(&image.rgba[i * 4], 4, &interleaved[i * 5]);
+        interleaved[i * 5 + 4] = image.value[i];
+      }
+      spec = OIIO::ImageSpec(image.width, image.height, 5, OIIO::TypeDesc::FLOAT);
+      spec.channelnames = {"R", "G", "B", "A", "value"};
+      spec.attribute("oiio:ColorSpace", "Linear");
+      spec.attribute("compression", "zip");
+      pixels = interleaved.data();
+    }
   }
   spec.alpha_channel = 3;
   set_metadata(spec, metadata);

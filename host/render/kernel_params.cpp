@@ -68,6 +68,20 @@ int field_option(const Volume& volume, const RenderSettings& settings) {
   return CLR_FIELD_GRID;
 }
 
+int blend_option(const RenderSettings& settings) {
+  switch (settings.blend) {
+    case Blend::Composite:
+      return CLR_BLEND_COMPOSITE;
+    case Blend::Max:
+      return CLR_BLEND_MAX;
+    case Blend::Min:
+      return CLR_BLEND_MIN;
+    case Blend::Average:
+      return CLR_BLEND_AVERAGE;
+  }
+  return CLR_BLEND_COMPOSITE;
+}
+
 int rays_per_item(const RenderTuning& tuning, bool cpu_device) {
   if (tuning.rays_per_item != 0) return tuning.rays_per_item;
   return cpu_device ? 16 : 1;
@@ -106,6 +120,7 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
                                                                  : CLR_SHADING_TRANSMISSIVE_DIFFUSE;
     o += " -DCLR_SHADING=" + std::to_string(mode);
   }
+  if (settings.blend != Blend::Composite) o += " -DCLR_BLEND=" + std::to_string(blend_option(settings));
   if (settings.silhouette != Silhouette::Off) {
     o += " -DCLR_SILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact
                                                    ? CLR_SILHOUETTE_EXACT
@@ -165,7 +180,10 @@ std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n
 
 bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings,
                                const RenderTuning& tuning) {
-  return tuning.empty_space_skipping && field_option(volume, settings) == CLR_FIELD_GRID;
+  // The empty cells are those without attenuation, which a maximum, minimum
+  // or average still sees: composite only.
+  return tuning.empty_space_skipping && settings.blend == Blend::Composite &&
+         field_option(volume, settings) == CLR_FIELD_GRID;
 }
 
 double skip_margin(const RenderSettings& settings, const RenderTuning& tuning) {
@@ -194,7 +212,11 @@ std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,
 
 TransferFunction effective_transfer_function(const TransferFunction& tf, const Volume& volume,
                                              const RenderSettings& settings) {
-  if (settings.integral == Integral::ScaleInvariant || tf.isosurfaces().empty()) return tf;
+  // The blend modes ignore isosurfaces: no peaks either.
+  if (settings.integral == Integral::ScaleInvariant || settings.blend != Blend::Composite ||
+      tf.isosurfaces().empty()) {
+    return tf;
+  }
   const auto [lo, hi] = tf.domain_or(volume.value_min(), volume.value_max());
   return tf.with_isosurface_peaks(settings.iso_peak_width, lo, hi);
 }

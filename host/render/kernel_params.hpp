@@ -50,6 +50,9 @@ std::vector<Float4> world_lights(const Camera& camera, const Volume& volume,
 /// The FIELD build option for a volume under the given settings.
 int field_option(const Volume& volume, const RenderSettings& settings);
 
+/// The CLR_BLEND build option (CLR_BLEND_*) for the settings.
+int blend_option(const RenderSettings& settings);
+
 /// Rays per work-item (kernels/lanes.clh) for the settings on a device:
 /// RenderTuning::rays_per_item, or 16 on a CPU and 1 elsewhere when 0.
 int rays_per_item(const RenderTuning& tuning, bool cpu_device);

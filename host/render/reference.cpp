@@ -159,6 +159,70 @@ void composite_segment(glm::dvec4& acc, const TransferFunction& tf,
   span(s_b);
 }
 
+// Blend modes, independently of the kernel's Hermite segments: the ray is
+// cut into pieces on which the field is a cubic in xi, found exactly and
+// maximised or integrated exactly. On a voxel grid the pieces are the
+// stretches between the ray's crossings of voxel planes (inside a cell the
+// trilinear field along a line is a cubic); an analytic field is cut into
+// pieces of d / 16, on which the cubic is an approximation. Each piece's
+// cubic goes through four samples, at its ends and thirds; its extremes
+// are the ends and the roots of its derivative, its integral Simpson's 3/8
+// rule (exact for cubics). Returns the max, min or mean, data units.
+double reference_blend_value(const ReferenceSampler& sampler, const Volume& volume, bool analytic,
+                             Blend blend, glm::dvec3 o, glm::dvec3 u, double x_near, double x_far,
+                             double d) {
+  std::vector<double> cuts = {x_near, x_far};
+  if (analytic) {
+    const int n = int(std::ceil((x_far - x_near) / (d / 16.0)));
+    for (int i = 1; i < n; ++i) cuts.push_back(x_near + (x_far - x_near) * i / n);
+  } else {
+    const glm::dvec3 idx_o = (o - volume.origin()) / volume.spacing();
+    const glm::dvec3 idx_u = u / volume.spacing();
+    for (int a = 0; a < 3; ++a) {
+      if (idx_u[a] == 0.0) continue;
+      const double p0 = idx_o[a] + x_near * idx_u[a], p1 = idx_o[a] + x_far * idx_u[a];
+      for (int k = int(std::ceil(std::min(p0, p1))); k <= int(std::floor(std::max(p0, p1))); ++k) {
+        const double x = (k - idx_o[a]) / idx_u[a];
+        if (x > x_near && x < x_far) cuts.push_back(x);
+      }
+    }
+  }
+  std::sort(cuts.begin(), cuts.end());
+  const auto value = [&](double x) { return sampler.at(o + x * u).value; };
+  double best = value(x_near), integral = 0.0;
+  for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+    const double xa = cuts[i], xb = cuts[i + 1], len = xb - xa;
+    if (len <= 0.0) continue;
+    const double f0 = value(xa), f1 = value(xa + len / 3.0), f2 = value(xb - len / 3.0),
+                 f3 = value(xb);
+    if (blend == Blend::Average) {
+      integral += len * (f0 + 3.0 * f1 + 3.0 * f2 + f3) / 8.0;
+      continue;
+    }
+    // p(t) = c0 + c1 t + c2 t^2 + c3 t^3 through (0, f0), (1/3, f1), (2/3, f2),
+    // (1, f3), from its finite differences.
+    const double c3 = 4.5 * (f3 - 3.0 * f2 + 3.0 * f1 - f0);
+    const double c2 = 4.5 * (f2 - 2.0 * f1 + f0) - c3;
+    const double c1 = 3.0 * (f1 - f0) - c2 / 3.0 - c3 / 9.0;
+    const auto p = [&](double t) { return f0 + t * (c1 + t * (c2 + t * c3)); };
+    std::vector<double> candidates = {f3};
+    const double A = 3.0 * c3, B = 2.0 * c2, C = c1;
+    if (std::abs(A) > 1e-14 * (std::abs(B) + std::abs(C))) {
+      const double disc = B * B - 4.0 * A * C;
+      if (disc >= 0.0) {
+        for (double t : {(-B + std::sqrt(disc)) / (2.0 * A), (-B - std::sqrt(disc)) / (2.0 * A)}) {
+          if (t > 0.0 && t < 1.0) candidates.push_back(p(t));
+        }
+      }
+    } else if (B != 0.0) {
+      const double t = -C / B;
+      if (t > 0.0 && t < 1.0) candidates.push_back(p(t));
+    }
+    for (double c : candidates) best = blend == Blend::Max ? std::max(best, c) : std::min(best, c);
+  }
+  return blend == Blend::Average ? integral / (x_far - x_near) : best;
+}
+
 }  // namespace
 
 Image render_reference(const Volume& volume, const TransferFunction& tf, const Camera& camera,
@@ -190,13 +254,24 @@ Image render_reference(const Volume& volume, const TransferFunction& tf, const C
   const auto normalised = [&](const Sample& s) { return (s.value - lo) * scale; };
 
   Image image(settings.width, settings.height);
+  const bool blend = settings.blend != Blend::Composite;
+  if (blend) image.value.assign(image.rgba.size() / 4, std::numeric_limits<float>::quiet_NaN());
   for (int py = 0; py < settings.height; ++py) {
     for (int px = 0; px < settings.width; ++px) {
       glm::dvec3 o, u;
       frame.ray(px, py, settings.width, settings.height, o, u);
       double x_near, x_far;
       glm::dvec4 acc(0.0);
-      if (clip(o, u, volume.box_min(), volume.box_max(), x_near, x_far)) {
+      if (blend && clip(o, u, volume.box_min(), volume.box_max(), x_near, x_far)) {
+        // Colour of the transfer function at the value, opacity
+        // 1 - exp(-tau(value)); isosurfaces play no part.
+        const double v = reference_blend_value(sampler, volume, analytic, settings.blend, o, u,
+                                               x_near, x_far, d);
+        const double t = std::clamp((v - lo) * scale, 0.0, 1.0);
+        const double alpha = 1.0 - std::exp(-tf.attenuation(t));
+        acc = glm::dvec4(tf.color(t) * alpha, alpha);
+        image.value[std::size_t(py) * settings.width + px] = float(v);
+      } else if (!blend && clip(o, u, volume.box_min(), volume.box_max(), x_near, x_far)) {
         const int segments = int(std::ceil((x_far - x_near) / d));
         RefSegment seg{0.0, 0.0, glm::dvec3(0.0), glm::dvec3(0.0), 0.0, u};
         if (preintegrated) {

@@ -99,7 +99,7 @@ struct RendererImpl {
   MacroGrid macro;              // per volume
   Cached<SkipKey> skip;         // per volume
   double empty_fraction = 0.0;  // of the macro-cells, for `skip`
-  cl::Buffer image_buffer, count_buffer;
+  cl::Buffer image_buffer, count_buffer, value_buffer;
   std::size_t pixel_capacity = 0;
   RenderStats stats;
 
@@ -117,7 +117,10 @@ struct RendererImpl {
     EffectiveTfKey k;
     k.tf_version = tf_version;
     k.integral = s.integral;
-    if (s.integral == Integral::Standard) k.peak_width = s.iso_peak_width;
+    // Peaks only where they are made (effective_transfer_function).
+    if (s.integral == Integral::Standard && s.blend == Blend::Composite) {
+      k.peak_width = s.iso_peak_width;
+    }
     k.domain = domain();
     return k;
   }
@@ -182,6 +185,7 @@ struct RendererImpl {
         {"transfer-function table", std::size_t(t.tf_table_size) * sizeof(Float4)},
         {"image", pixels * sizeof(Float4)},
         {"sample counts", pixels * sizeof(cl_uint)}};
+    if (s.blend != Blend::Composite) buffers.push_back({"values", pixels * sizeof(cl_float)});
     if (s.classification == Classification::Preintegrated) {
       const std::size_t n = std::size_t(s.table_size);
       buffers.push_back(
@@ -212,7 +216,16 @@ struct RendererImpl {
     count_buffer = cl_call("clCreateBuffer (sample counts)", [&] {
       return cl::Buffer(dev->context, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
     });
+    value_buffer = cl::Buffer();  // made by ensure_values when a blend mode needs it
     pixel_capacity = pixels;
+  }
+
+  // The per-pixel values of the blend modes (max, min, average).
+  void ensure_values() {
+    if (value_buffer()) return;
+    value_buffer = cl_call("clCreateBuffer (values)", [&] {
+      return cl::Buffer(dev->context, CL_MEM_WRITE_ONLY, pixel_capacity * sizeof(cl_float));
+    });
   }
 };
 
@@ -274,6 +287,8 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   }
   const std::size_t pixels = std::size_t(settings.width) * settings.height;
   r.ensure_pixels(pixels);
+  const bool blend = settings.blend != Blend::Composite;
+  if (blend) r.ensure_values();
 
   // The check costs about 15 % per segment on PoCL where nothing is empty
   // (measured on the Coulomb scene), so it is compiled in only when at least
@@ -302,6 +317,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
       .set("lights", light_buffer)
       .set("skip", skipping ? r.skip.buffer : r.dummy_buffer)
       .set("image", r.image_buffer)
+      .set("values", blend ? r.value_buffer : r.dummy_buffer)
       .set("sample_counts", r.count_buffer)
       .check_complete();
   cl::Event done;
@@ -317,6 +333,11 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   detail::cl_call("clEnqueueReadBuffer (image)", [&] {
     r.dev->queue.enqueueReadBuffer(r.image_buffer, CL_TRUE, 0, pixels * sizeof(detail::Float4),
                                    image.rgba.data());
+    if (blend) {
+      image.value.resize(pixels);
+      r.dev->queue.enqueueReadBuffer(r.value_buffer, CL_TRUE, 0, pixels * sizeof(cl_float),
+                                     image.value.data());
+    }
     return r.dev->queue.enqueueReadBuffer(r.count_buffer, CL_TRUE, 0, pixels * sizeof(cl_uint),
                                           counts.data());
   });

@@ -28,6 +28,10 @@ void RenderSettings::validate() const {
   if (silhouette != Silhouette::Off && integral != Integral::ScaleInvariant) {
     throw InputError("settings: silhouette enhancement applies to the scale-invariant integral");
   }
+  if (blend != Blend::Composite && (shading != Shading::None || silhouette != Silhouette::Off)) {
+    throw InputError(std::string("settings: blend ") + to_string(blend) +
+                     " takes no shading or silhouettes (composite only)");
+  }
   if (lights.size() > 16) throw InputError("settings: at most 16 lights");
   for (std::size_t i = 0; i < lights.size(); ++i) {
     const Light& l = lights[i];
@@ -100,6 +104,25 @@ const char* to_string(Shading v) {
       return "transmissive-diffuse";
   }
   return "?";
+}
+const char* to_string(Blend v) {
+  switch (v) {
+    case Blend::Composite:
+      return "composite";
+    case Blend::Max:
+      return "max";
+    case Blend::Min:
+      return "min";
+    case Blend::Average:
+      return "average";
+  }
+  return "?";
+}
+Blend parse_blend(const std::string& s) {
+  for (Blend b : {Blend::Composite, Blend::Max, Blend::Min, Blend::Average}) {
+    if (s == to_string(b)) return b;
+  }
+  throw InputError("--blend: '" + s + "' is not one of composite, max, min, average");
 }
 Silhouette parse_silhouette(const std::string& s) {
   if (s == "off") return Silhouette::Off;

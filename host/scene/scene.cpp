@@ -466,6 +466,12 @@ std::vector<KeyDef> key_table() {
       },
       [](const Scene& s) { return std::optional<std::string>(to_string(s.settings.integral)); }));
   t.push_back(text_key(
+      "blend",
+      "composite | max | min | average: the volume-rendering integral, or the field's "
+      "maximum, minimum or mean along each ray (EXR gets a value channel)",
+      [](Scene& s, const std::string& v, const std::string&) { s.settings.blend = parse_blend(v); },
+      [](const Scene& s) { return std::optional<std::string>(to_string(s.settings.blend)); }));
+  t.push_back(text_key(
       "classification", "preintegrated | post",
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.classification = parse_classification(v);

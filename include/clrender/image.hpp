@@ -12,6 +12,10 @@ struct Image {
   int width = 0;
   int height = 0;
   std::vector<float> rgba;  ///< width * height * 4, row 0 at the top
+  /// Blend modes max, min, average: the data value per pixel (width *
+  /// height, row 0 at the top), NaN where the ray misses the volume; empty
+  /// for composite.
+  std::vector<float> value;
 
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(std::size_t(w) * h * 4, 0.0f) {}

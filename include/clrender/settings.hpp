@@ -35,6 +35,15 @@ struct Light {
   bool camera_relative = true;
 };
 
+/// How a ray's samples become a pixel. Composite: the volume-rendering
+/// integral (integral, classification, isosurfaces, shading). Max, Min: the
+/// extreme of the reconstructed field along the ray inside the box
+/// (maximum / minimum intensity projection); Average: its mean over the
+/// ray's length inside the box. For these three the pixel is the transfer
+/// function's colour at that value with opacity 1 - exp(-tau(value)), and
+/// Image::value holds the value (docs/api.md, "Blend modes").
+enum class Blend { Composite, Max, Min, Average };
+
 /// How a volume that came from a procedural field is sampled: trilinear
 /// interpolation of its grid, or the closed-form field in the kernel.
 enum class FieldEvaluation { Grid, Analytic };
@@ -43,6 +52,7 @@ struct RenderSettings {
   int width = 512;
   int height = 512;
   Integral integral = Integral::ScaleInvariant;
+  Blend blend = Blend::Composite;
   Classification classification = Classification::Preintegrated;
   FieldEvaluation field_evaluation = FieldEvaluation::Grid;
   /// Sampling distance in voxels of the smallest spacing.
@@ -99,6 +109,8 @@ const char* to_string(Classification v);
 const char* to_string(FieldEvaluation v);
 const char* to_string(Silhouette v);
 const char* to_string(Shading v);
+const char* to_string(Blend v);
+Blend parse_blend(const std::string& s);
 Silhouette parse_silhouette(const std::string& s);
 Shading parse_shading(const std::string& s);
 Integral parse_integral(const std::string& s);

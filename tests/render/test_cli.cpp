@@ -7,11 +7,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <clrender/io.hpp>
 #include <clrender/scene.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -569,4 +571,48 @@ TEST_F(Cli, SaveSceneWithoutFlagsWritesTheDefaultScene) {
   ASSERT_EQ(run_in(dir_, "--save-scene s.json --quiet"), 0);
   EXPECT_EQ(slurp(out("s.json")), clrender::scene_to_json(clrender::Scene{}));
   EXPECT_TRUE(fs::exists(out("clrender.png")));
+}
+
+TEST_F(Cli, BlendUnknownModeIsOneLineAndNoFile) {
+  expect_one_line_error(run_cli("--blend foo -o " + out("x.exr")), "--blend: 'foo'");
+  EXPECT_FALSE(fs::exists(out("x.exr")));
+  expect_one_line_error(run_cli("--blend max --shading phong -o " + out("x.exr")), "blend max");
+  EXPECT_FALSE(fs::exists(out("x.exr")));
+}
+
+// --blend max to EXR: a fifth float channel `value` holding the maximum in
+// data units, NaN with alpha 0 where the ray misses; PNG keeps four channels.
+TEST_F(Cli, BlendMaxExrHasValueChannel) {
+  const Result r = run_cli("--volume builtin:ramp --blend max --size 24x24 -o " + out("m.exr"));
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(out("m.exr"));
+  ASSERT_TRUE(in);
+  const OIIO::ImageSpec spec = in->spec();
+  ASSERT_EQ(spec.nchannels, 5);
+  std::vector<std::string> names(spec.channelnames.begin(), spec.channelnames.end());
+  const int value = int(std::find(names.begin(), names.end(), "value") - names.begin());
+  const int alpha = int(std::find(names.begin(), names.end(), "A") - names.begin());
+  ASSERT_LT(value, 5);
+  ASSERT_LT(alpha, 5);
+  std::vector<float> px(std::size_t(spec.width) * spec.height * 5);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, px.data()));
+  int misses = 0, hits = 0;
+  for (std::size_t i = 0; i < px.size() / 5; ++i) {
+    const float v = px[i * 5 + value], a = px[i * 5 + alpha];
+    if (std::isnan(v)) {
+      EXPECT_EQ(a, 0.0f);
+      ++misses;
+    } else {
+      EXPECT_GE(v, 0.0f);  // the ramp's values lie in [0, 1]
+      EXPECT_LE(v, 1.0f + 1e-6f);
+      ++hits;
+    }
+  }
+  EXPECT_GT(misses, 0);  // the perspective view leaves corners empty
+  EXPECT_GT(hits, 100);
+  ASSERT_EQ(run_cli("--volume builtin:ramp --blend max --size 24x24 -o " + out("m.png")).exit_code,
+            0);
+  std::unique_ptr<OIIO::ImageInput> png = OIIO::ImageInput::open(out("m.png"));
+  ASSERT_TRUE(png);
+  EXPECT_EQ(png->spec().nchannels, 4);
 }
