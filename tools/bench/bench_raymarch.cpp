@@ -91,6 +91,7 @@ struct Variant {
   Shading shading = Shading::None;
   Silhouette silhouette = Silhouette::Off;
   bool empty_space_skipping = true;
+  Blend blend = Blend::Composite;
 };
 
 void BM_Raymarch(benchmark::State& state, Variant v) {
@@ -104,6 +105,7 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   tuning.standard_always_3d = v.standard_always_3d;
   settings.shading = v.shading;
   settings.silhouette = v.silhouette;
+  settings.blend = v.blend;
   tuning.empty_space_skipping = v.empty_space_skipping;
   if (state.range(1) > 0) settings.table_size = int(state.range(1));
   tuning.rays_per_item = int(state.range(2));
@@ -258,6 +260,7 @@ std::string variant_name(const Variant& v) {
   if (v.silhouette != Silhouette::Off)
     name += std::string("_silhouette_") + to_string(v.silhouette);
   if (!v.empty_space_skipping) name += "_no_skip";
+  if (v.blend != Blend::Composite) name += std::string("_blend_") + to_string(v.blend);
   std::replace(name.begin(), name.end(), '-', '_');
   return name;
 }
@@ -304,6 +307,14 @@ void register_raymarch_benchmarks() {
           if (sh == Shading::None && sil == Silhouette::Off && integral == SI) continue;  // above
           add_raymarch({integral, c, V::UInt16, GRID, false, sh, sil}, {{256}, {0}, {0}});
         }
+  // Blend modes next to composite on the same scene (BM_Raymarch/
+  // pre_scale_invariant_uint16 and post_scale_invariant_uint16_no_skip at
+  // 128^3 above): two samples per cell piece, no empty-space skipping;
+  // compare frame times (their samples are not the composite's).
+  for (Blend b : {Blend::Max, Blend::Min, Blend::Average}) {
+    add_raymarch({SI, PRE, V::UInt16, GRID, false, Shading::None, Silhouette::Off, true, b},
+                 {{128}, {0}, {0}});
+  }
   // Standard pre-integration with 3D lookups for every segment (the
   // paper's section 6 comparison against the 2D scale-invariant lookups).
   add_raymarch({STD, PRE, V::UInt16, GRID, true}, {{128, 256}, {0}, {0}});
