@@ -46,8 +46,8 @@
  *                                    that cannot contribute (grid only)
  *   CLR_BLEND                        CLR_BLEND_COMPOSITE (the integrals above),
  *                                    or the max, min or average of the field
- *                                    along the ray (blend_*; composite only
- *                                    skips empty space) */
+ *                                    along the ray (blend_*; max and min skip
+ *                                    cells that cannot change the extreme) */
 
 #ifndef CLR_INTEGRAL_SCALE_INVARIANT
 #define CLR_INTEGRAL_SCALE_INVARIANT 1
@@ -92,6 +92,8 @@ typedef struct {
   int iso_count;
   __global const float4* lights; /* shade.clh */
   __global const uchar* skip;    /* empty-space skipping (skip_empty) */
+  /* Blend max, min: each macro-cell's value range (lo, hi), data units. */
+  __global const float* cell_range;
 } Inputs;
 
 /* The rays of the lanes in voxel-index space, parameterised by world
@@ -465,8 +467,8 @@ CLR_INLINE void integrate_end(March* m, const Inputs* in, const Ray* r, vi open)
  * so that a crossing between that sample and the boundary is not lost.
  * Pre-integration carries the boundary sample (the blend modes none);
  * post-classification, with isosurfaces, the previous segment's midpoint.
- * (The host compiles skipping in for composite only: a macro-cell empty of
- * attenuation still holds values a maximum sees.) */
+ * (Blend max and min skip by the cells' value ranges instead, skip_empty;
+ * average never skips.) */
 CLR_INLINE int carries_sample(const Inputs* in) {
   if (CLR_BLEND != CLR_BLEND_COMPOSITE) return 0;
   return CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count > 0;
@@ -519,9 +521,12 @@ CLR_INLINE vi clip_to_box(Ray* r, int4 dims) {
  * resumes there, and nothing from x_look on was missed), else i; and sets
  * `next_check` to the first boundary past the cube (the cell itself where
  * it is not empty), since until then the lane is inside cells already
- * looked at. */
+ * looked at.
+ * Blend max (min) skips a cell whose largest (smallest) value cannot
+ * raise (lower) the ray's extreme so far, `value` (normalised): the cell
+ * alone (k = 1), from its range in cell_range. */
 CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, float d, vi i,
-                         vi look, vi* next_check) {
+                         vi look, vi* next_check, vf value) {
   const RenderParams* P = in->P;
   const v3 o = r->o_idx;
   const v3 p = v3_mad(x_look, r->u_idx, o);
@@ -532,7 +537,15 @@ CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, fl
   const vi cz = clamp(to_vi(p.z * inv_cell), 0, P->macro_dims.z - 1);
   const vi cell = (cz * P->macro_dims.y + cy) * P->macro_dims.x + cx;
   vi empty;
-  CLR_FOR_LANES(k) { CLR_LANE_I(empty, k) = in->skip[CLR_LANE_I(cell, k)]; }
+  if (CLR_BLEND == CLR_BLEND_MAX || CLR_BLEND == CLR_BLEND_MIN) {
+    const int end = CLR_BLEND == CLR_BLEND_MAX ? 1 : 0;
+    vf bound;
+    CLR_FOR_LANES(k) { CLR_LANE(bound, k) = in->cell_range[2 * CLR_LANE_I(cell, k) + end]; }
+    bound = (bound - P->value_lo) * P->value_scale;
+    empty = mask_to_01(CLR_BLEND == CLR_BLEND_MAX ? bound <= value : bound >= value);
+  } else {
+    CLR_FOR_LANES(k) { CLR_LANE_I(empty, k) = in->skip[CLR_LANE_I(cell, k)]; }
+  }
   /* Exit distance from the cube along the ray. It spans cells
    * cx - below .. cx + below on x (likewise y, z): faces at
    * (cx - below) size and (cx + below + 1) size. */
@@ -560,7 +573,7 @@ CLR_INLINE void skip_and_restart(March* m, const Inputs* in, const Ray* r, v3 in
    * known cell. (Every lane due: 2 % slower; any lane: 40 % slower.) */
   if (4 * count_lanes(*active & (*i >= *next_check)) < 3 * count_lanes(*active)) return;
   const vf x_look = r->x_near + fmax(to_vf(*i) * d - carried_sample_back(in, d), 0.0f);
-  const vi resume = skip_empty(in, r, inv_u, x_look, d, *i, *active, next_check);
+  const vi resume = skip_empty(in, r, inv_u, x_look, d, *i, *active, next_check, m->value);
   const vi skipped = *active & (resume > *i);
   if (!CLR_ANY(skipped)) return;
   *i = select(*i, resume, skipped);
@@ -608,6 +621,7 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
                        __global const float4* restrict tf, __global const float4* restrict table,
                        __global const float4* restrict iso, const int iso_count,
                        __global const float4* restrict lights, __global const uchar* restrict skip,
+                       __global const float* restrict cell_range,
                        __global float4* restrict image, __global float* restrict values,
                        __global uint* restrict sample_counts) {
   const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
@@ -627,7 +641,7 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
     o = v3_mad(sv, v3_splat(params.up), v3_mad(su, v3_splat(params.right), v3_splat(params.eye)));
     dir = v3_splat(params.forward);
   }
-  const Inputs in = {&params, volume, tf, table, iso, iso_count, lights, skip};
+  const Inputs in = {&params, volume, tf, table, iso, iso_count, lights, skip, cell_range};
   Ray r;
   r.o_idx = v3_mul(v3_sub(o, v3_splat(params.origin)), v3_splat(params.inv_spacing));
   r.u_idx = v3_mul(dir, v3_splat(params.inv_spacing));

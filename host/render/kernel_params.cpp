@@ -180,9 +180,9 @@ std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n
 
 bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings,
                                const RenderTuning& tuning) {
-  // The empty cells are those without attenuation, which a maximum, minimum
-  // or average still sees: composite only.
-  return tuning.empty_space_skipping && settings.blend == Blend::Composite &&
+  // Composite skips the cells without attenuation, max and min those that
+  // cannot change the ray's extreme; a mean sees every cell.
+  return tuning.empty_space_skipping && settings.blend != Blend::Average &&
          field_option(volume, settings) == CLR_FIELD_GRID;
 }
 

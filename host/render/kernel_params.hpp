@@ -35,7 +35,9 @@ TransferFunction effective_transfer_function(const TransferFunction& tf, const V
 /// (normalised value, opacity, 0, 0), (r, g, b, 0) per isosurface.
 std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume);
 
-/// Whether empty macro-cells may be skipped (voxel grids, when enabled).
+/// Whether macro-cells may be skipped (voxel grids, when enabled; composite
+/// skips cells without attenuation, blend max and min cells that cannot
+/// change the extreme, average none).
 bool uses_empty_space_skipping(const Volume& volume, const RenderSettings& settings,
                                const RenderTuning& tuning);
 /// How far (normalised) a skipped cell's value range must stay from any

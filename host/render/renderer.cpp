@@ -98,6 +98,7 @@ struct RendererImpl {
   Cached<PreintegrationKey> table;
   MacroGrid macro;              // per volume
   Cached<SkipKey> skip;         // per volume
+  cl::Buffer cell_ranges;       // per volume: (lo, hi) per macro-cell, blend max and min
   double empty_fraction = 0.0;  // of the macro-cells, for `skip`
   cl::Buffer image_buffer, count_buffer, value_buffer;
   std::size_t pixel_capacity = 0;
@@ -147,7 +148,7 @@ struct RendererImpl {
   // The empty macro-cells for the current transfer function.
   void ensure_skip_flags(const std::function<const TransferFunction&()>& effective,
                          const RenderSettings& s, const RenderTuning& t) {
-    if (!uses_empty_space_skipping(*volume, s, t)) return;
+    if (!uses_empty_space_skipping(*volume, s, t) || s.blend != Blend::Composite) return;
     const SkipKey key{effective_key(s), s.table_size, t.tf_table_size};
     if (skip.holds(key)) return;
     const Domain d = key.tf.domain;
@@ -220,6 +221,19 @@ struct RendererImpl {
     pixel_capacity = pixels;
   }
 
+  // Blend max and min: each macro-cell's value range, for skipping cells
+  // that cannot change a ray's extreme.
+  void ensure_cell_ranges() {
+    if (cell_ranges()) return;
+    std::vector<float> ranges(2 * macro.lo.size());
+    for (std::size_t c = 0; c < macro.lo.size(); ++c) {
+      ranges[2 * c] = macro.lo[c];
+      ranges[2 * c + 1] = macro.hi[c];
+    }
+    cell_ranges = make_buffer(dev->context, ranges.data(), ranges.size() * sizeof(float),
+                              "clCreateBuffer (cell ranges)");
+  }
+
   // The per-pixel values of the blend modes (max, min, average).
   void ensure_values() {
     if (value_buffer()) return;
@@ -250,6 +264,7 @@ void Renderer::set_volume(const Volume& volume) {
   r.volume = volume;
   r.macro = detail::build_macro_grid(volume);
   r.skip.clear();
+  r.cell_ranges = cl::Buffer();
 }
 
 void Renderer::set_transfer_function(const TransferFunction& tf) {
@@ -293,8 +308,12 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   // The check costs about 15 % per segment on PoCL where nothing is empty
   // (measured on the Coulomb scene), so it is compiled in only when at least
   // a tenth of the macro-cells can be skipped.
-  const bool skipping =
-      detail::uses_empty_space_skipping(*r.volume, settings, tuning) && r.empty_fraction >= 0.1;
+  // Blend max and min decide per ray as they go, so no fraction is known:
+  // always on (bench: see docs/api.md).
+  const bool extreme_skip = settings.blend == Blend::Max || settings.blend == Blend::Min;
+  const bool skipping = detail::uses_empty_space_skipping(*r.volume, settings, tuning) &&
+                        (extreme_skip || r.empty_fraction >= 0.1);
+  if (skipping && extreme_skip) r.ensure_cell_ranges();
   const int lanes = detail::rays_per_item(tuning, r.dev->info.type == DeviceType::CPU);
   const detail::Tile tile = detail::lane_tile(lanes);
   const cl::Program& program = r.dev->programs.get(
@@ -315,7 +334,8 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
       .set("iso", r.isosurfaces.buffer)
       .set("iso_count", cl_int(r.iso_count))
       .set("lights", light_buffer)
-      .set("skip", skipping ? r.skip.buffer : r.dummy_buffer)
+      .set("skip", skipping && !extreme_skip ? r.skip.buffer : r.dummy_buffer)
+      .set("cell_range", skipping && extreme_skip ? r.cell_ranges : r.dummy_buffer)
       .set("image", r.image_buffer)
       .set("values", blend ? r.value_buffer : r.dummy_buffer)
       .set("sample_counts", r.count_buffer)

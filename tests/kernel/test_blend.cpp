@@ -17,9 +17,11 @@
 #include <random>
 #include <sstream>
 
+#include "analytic.hpp"
 #include "device_fixture.hpp"
 
 using namespace clrender;
+using clrender::test::ray_box;
 
 namespace {
 
@@ -40,20 +42,12 @@ Image render_blend(const Volume& volume, const Camera& camera, RenderSettings se
   return renderer.render(camera, settings, tuning);
 }
 
-// Entry and exit distances of a ray with a box (false if it misses).
-bool clip_box(glm::dvec3 o, glm::dvec3 u, glm::dvec3 lo, glm::dvec3 hi, double& x0, double& x1) {
-  x0 = 0.0;
-  x1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (u[a] == 0.0) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return false;
-      continue;
-    }
-    const double t0 = (lo[a] - o[a]) / u[a], t1 = (hi[a] - o[a]) / u[a];
-    x0 = std::max(x0, std::min(t0, t1));
-    x1 = std::min(x1, std::max(t0, t1));
-  }
-  return x1 > x0;
+// An orbit camera off the axes.
+Camera oblique(double azimuth_deg, double elevation_deg) {
+  Camera camera;
+  camera.azimuth_deg = azimuth_deg;
+  camera.elevation_deg = elevation_deg;
+  return camera;
 }
 
 // The field's native coordinates of a world point of a procedural volume.
@@ -119,9 +113,7 @@ class BlendVsReference : public ::testing::TestWithParam<BlendCase> {};
 TEST_P(BlendVsReference, ValuesWithinStatedBound) {
   const BlendCase c = GetParam();
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, 24);
-  Camera camera;
-  camera.azimuth_deg = 27.0;
-  camera.elevation_deg = 19.0;
+  const Camera camera = oblique(27.0, 19.0);
   RenderSettings settings;
   settings.width = settings.height = 29;
   for (double step : {0.5, 1.7}) {
@@ -166,9 +158,7 @@ INSTANTIATE_TEST_SUITE_P(Modes, BlendVsReference,
 // measured below 1e-3) of the reference's fine cubics (pieces of d / 16).
 TEST(BlendVsReferenceAnalytic, WithinTheCubicsBound) {
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, 24);
-  Camera camera;
-  camera.azimuth_deg = 27.0;
-  camera.elevation_deg = 19.0;
+  const Camera camera = oblique(27.0, 19.0);
   RenderSettings settings;
   settings.width = settings.height = 21;
   settings.field_evaluation = FieldEvaluation::Analytic;
@@ -201,9 +191,7 @@ TEST(BlendMax, ExactInsideOneCell) {
   double worst = 0.0, gained = 0.0;
   for (Blend blend : {Blend::Max, Blend::Min, Blend::Average}) {
     for (double az : {20.0, 75.0, 140.0}) {
-      Camera camera;
-      camera.azimuth_deg = az;
-      camera.elevation_deg = 35.0;
+      const Camera camera = oblique(az, 35.0);
       const Image k = render_blend(volume, camera, settings, blend, 16);
       settings.blend = blend;
       const Image ref = render_reference(volume, test_tf(), camera, settings);
@@ -225,7 +213,7 @@ TEST(BlendMax, ExactInsideOneCell) {
           glm::dvec3 o, u;
           frame.ray(px, py, settings.width, settings.height, o, u);
           double x0, x1;
-          if (!clip_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) continue;
+          if (!ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) continue;
           const double ends = std::max(s(o + x0 * u), s(o + x1 * u));
           gained = std::max(gained, double(ref.value[std::size_t(py) * settings.width + px]) - ends);
         }
@@ -240,10 +228,8 @@ TEST(BlendMax, ExactInsideOneCell) {
 // value at one end, the minimum at the other, the mean at the middle.
 TEST(BlendClosedForm, RampEndsAndMiddle) {
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 17);
-  Camera camera;
+  Camera camera = oblique(50.0, 25.0);
   camera.projection = Projection::Orthographic;
-  camera.azimuth_deg = 50.0;
-  camera.elevation_deg = 25.0;
   RenderSettings settings;
   settings.width = settings.height = 21;
   const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
@@ -258,7 +244,7 @@ TEST(BlendClosedForm, RampEndsAndMiddle) {
           frame.ray(px, py, settings.width, settings.height, o, u);
           double x0, x1;
           const float got = k.value[std::size_t(py) * settings.width + px];
-          if (!clip_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) {
+          if (!ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) {
             EXPECT_TRUE(std::isnan(got));
             EXPECT_EQ(k.at(px, py).a, 0.0f);
             continue;
@@ -293,6 +279,39 @@ TEST(BlendClosedForm, SphereMinimumThroughTheCentre) {
       EXPECT_NEAR(k.value[15 * 31 + 15], 0.0, 1e-4);
       // Off the centre the minimum is positive.
       EXPECT_GT(k.value[15 * 31 + 20], 0.05);
+    }
+  }
+}
+
+// Blend max and min skip macro-cells whose range cannot change the ray's
+// extreme so far: the same values (up to the rounding of a cubic evaluated
+// in a skipped cell, which lies below its bound), fewer samples.
+TEST(BlendSkipping, MaxMinSkipCellsAndKeepTheValues) {
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Hydrogen}, 64);
+  const Camera camera = oblique(30.0, 20.0);
+  RenderSettings settings;
+  settings.width = settings.height = 37;
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(test_tf());
+  for (Blend blend : {Blend::Max, Blend::Min}) {
+    settings.blend = blend;
+    for (int lanes : {1, 16}) {
+      RenderTuning tuning;
+      tuning.rays_per_item = lanes;
+      tuning.empty_space_skipping = false;
+      const Image plain = renderer.render(camera, settings, tuning);
+      const auto plain_samples = renderer.last_stats().samples;
+      tuning.empty_space_skipping = true;
+      const Image skipped = renderer.render(camera, settings, tuning);
+      const auto samples = renderer.last_stats().samples;
+      const std::string what = std::string(to_string(blend)) + ", " + std::to_string(lanes);
+      const ValueError e = compare_values(skipped, plain);
+      EXPECT_EQ(e.misses_disagree, 0) << what;
+      EXPECT_LE(e.max_abs, 1e-6) << what;
+      EXPECT_LT(double(samples), 0.9 * double(plain_samples)) << what;  // measured 0.73-0.84
+      RecordProperty("samples_ratio_" + what.substr(0, 3) + std::to_string(lanes),
+                     std::to_string(double(samples) / double(plain_samples)));
     }
   }
 }
