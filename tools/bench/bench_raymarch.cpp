@@ -310,11 +310,15 @@ void register_raymarch_benchmarks() {
   // Blend modes next to composite on the same scene (BM_Raymarch/
   // pre_scale_invariant_uint16 and post_scale_invariant_uint16_no_skip at
   // 128^3 above): two samples per cell piece, no empty-space skipping;
-  // compare frame times (their samples are not the composite's).
+  // compare frame times (their samples are not the composite's). Max and
+  // min skip cells that cannot change the extreme; average never skips.
   for (Blend b : {Blend::Max, Blend::Min, Blend::Average}) {
     add_raymarch({SI, PRE, V::UInt16, GRID, false, Shading::None, Silhouette::Off, true, b},
                  {{128}, {0}, {0}});
   }
+  // What skipping the cells that cannot raise the maximum saves.
+  add_raymarch({SI, PRE, V::UInt16, GRID, false, Shading::None, Silhouette::Off, false, Blend::Max},
+               {{128}, {0}, {0}});
   // Standard pre-integration with 3D lookups for every segment (the
   // paper's section 6 comparison against the 2D scale-invariant lookups).
   add_raymarch({STD, PRE, V::UInt16, GRID, true}, {{128, 256}, {0}, {0}});
