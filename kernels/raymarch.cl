@@ -537,7 +537,7 @@ CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, fl
   const vi cz = clamp(to_vi(p.z * inv_cell), 0, P->macro_dims.z - 1);
   const vi cell = (cz * P->macro_dims.y + cy) * P->macro_dims.x + cx;
   vi empty;
-  if (CLR_BLEND == CLR_BLEND_MAX || CLR_BLEND == CLR_BLEND_MIN) {
+  if (CLR_BLEND != CLR_BLEND_COMPOSITE) { /* max or min: average never skips */
     const int end = CLR_BLEND == CLR_BLEND_MAX ? 1 : 0;
     vf bound;
     CLR_FOR_LANES(k) { CLR_LANE(bound, k) = in->cell_range[2 * CLR_LANE_I(cell, k) + end]; }

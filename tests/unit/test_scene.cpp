@@ -23,11 +23,13 @@ using nlohmann::json;
 namespace {
 
 // Every key of the format with a value other than its default, written in
-// the writer's own form (tf-preset apart: it excludes tf).
+// the writer's own form (tf-preset apart: it excludes tf; blend is written
+// at its default, as silhouette is: a blend mode refuses the shading here,
+// so it gets a scene of its own below).
 const char* kEveryKey = R"({
   "volume": "data/v.raw", "tf": "tfs/skin.json", "raw-dims": [4, 3, 2],
   "raw-type": "uint16", "raw-endian": "big", "raw-spacing": [1, 0.5, 2],
-  "integral": "standard", "classification": "post", "table-size": 128,
+  "integral": "standard", "blend": "composite", "classification": "post", "table-size": 128,
   "iso": ["5:0.55:#ff2600", "2.4:0.35:0.1,0.2,0.3"], "iso-width": 0.05, "field": "analytic",
   "silhouette": "off", "shading": "transmissive",
   "light": ["0.3,0.4,1", "0.2,0.3,-1:#ffeedd:0.8:world"], "ambient": 0.1,
@@ -70,6 +72,10 @@ TEST(Scene, RoundTripKeepsEveryKeyOfTheFormat) {
   const json every = json::parse(kEveryKey);
   for (const auto& [key, value] : every.items()) keys.erase(key);
   EXPECT_EQ(keys, std::set<std::string>{"tf-preset"});
+  const std::string blend = R"({"blend": "max", "volume": "builtin:sphere:16"})";
+  EXPECT_EQ(json::parse(clrender::scene_to_json(clrender::parse_scene(blend, "b", ""),
+                                                {"", false, true, true})),
+            json::parse(blend));
 
   // The preset, and a transfer function written inline, which stays inline.
   const std::string preset = R"({"tf-preset": "mri", "volume": "builtin:sphere:16"})";
@@ -100,10 +106,12 @@ TEST(Scene, PathsAreRelativeToTheSceneAndWrittenRelativeToTheTarget) {
 }
 
 TEST(Scene, DefaultsAreTheOnesTheCliHasAlwaysWritten) {
-  // clrender --save-scene s.json before the scene moved into the library.
+  // clrender --save-scene s.json before the scene moved into the library,
+  // plus the keys added since (blend).
   const json before = json::parse(R"({
     "volume": "builtin:coulomb", "raw-type": "uint8", "raw-endian": "little",
-    "integral": "scale-invariant", "classification": "preintegrated", "table-size": 256,
+    "integral": "scale-invariant", "blend": "composite", "classification": "preintegrated",
+    "table-size": 256,
     "iso-width": 0.02, "field": "grid", "silhouette": "off", "shading": "none",
     "ambient": 0.2, "specular": "0.5,0.5,0.5", "shininess": 32, "step": 0.5,
     "size": "512x512", "termination": 0.99, "rays-per-item": 0, "isolines": 16,
