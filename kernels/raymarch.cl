@@ -72,7 +72,7 @@
 /* Read by sampling.clh: scale-invariant post-classification needs the
  * gradient for the projected gradient, shading and silhouettes for |grad s|
  * and the normal. */
-#define CLR_NEED_GRADIENT                                                                  \
+#define CLR_NEED_GRADIENT                                                                   \
   ((CLR_INTEGRAL_SCALE_INVARIANT && !CLR_CLASSIFICATION_PREINTEGRATED) || CLR_NEED_SHAPE || \
    CLR_BLEND != CLR_BLEND_COMPOSITE)
 #include "sampling.clh"
@@ -621,9 +621,8 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
                        __global const float4* restrict tf, __global const float4* restrict table,
                        __global const float4* restrict iso, const int iso_count,
                        __global const float4* restrict lights, __global const uchar* restrict skip,
-                       __global const float* restrict cell_range,
-                       __global float4* restrict image, __global float* restrict values,
-                       __global uint* restrict sample_counts) {
+                       __global const float* restrict cell_range, __global float4* restrict image,
+                       __global float* restrict values, __global uint* restrict sample_counts) {
   const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
   const vi py = (int)get_global_id(1) * CLR_TILE_H + CLR_LANE_IDS / CLR_TILE_W;
   const vi inside = (px < params.width) & (py < params.height);
@@ -666,9 +665,8 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
       image[pixel] = rgba_lane(m.acc, k);
       /* The blend modes' value in data units; NaN where the ray misses. */
       if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
-        values[pixel] = CLR_LANE_I(hit, k) ? CLR_LANE(m.value, k) / params.value_scale +
-                                                 params.value_lo
-                                           : NAN;
+        values[pixel] =
+            CLR_LANE_I(hit, k) ? CLR_LANE(m.value, k) / params.value_scale + params.value_lo : NAN;
       }
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
     }

@@ -138,8 +138,8 @@ void validate(const std::string& path, const Image& image,
                      std::to_string(expected) + ")");
   }
   if (!image.value.empty() && image.value.size() != expected / 4) {
-    throw InputError(path + ": image holds " + std::to_string(image.value.size()) +
-                     " values for " + std::to_string(expected / 4) + " pixels");
+    throw InputError(path + ": image holds " + std::to_string(image.value.size()) + " values for " +
+                     std::to_string(expected / 4) + " pixels");
   }
   if (background) {
     for (int k = 0; k < 4; ++k) {

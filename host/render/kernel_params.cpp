@@ -120,7 +120,8 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
                                                                  : CLR_SHADING_TRANSMISSIVE_DIFFUSE;
     o += " -DCLR_SHADING=" + std::to_string(mode);
   }
-  if (settings.blend != Blend::Composite) o += " -DCLR_BLEND=" + std::to_string(blend_option(settings));
+  if (settings.blend != Blend::Composite)
+    o += " -DCLR_BLEND=" + std::to_string(blend_option(settings));
   if (settings.silhouette != Silhouette::Off) {
     o += " -DCLR_SILHOUETTE=" + std::to_string(settings.silhouette == Silhouette::Exact
                                                    ? CLR_SILHOUETTE_EXACT

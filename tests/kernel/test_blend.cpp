@@ -31,8 +31,8 @@ const TransferFunction& test_tf() {
   return tf;
 }
 
-Image render_blend(const Volume& volume, const Camera& camera, RenderSettings settings,
-                   Blend blend, int lanes, const TransferFunction& tf = test_tf()) {
+Image render_blend(const Volume& volume, const Camera& camera, RenderSettings settings, Blend blend,
+                   int lanes, const TransferFunction& tf = test_tf()) {
   settings.blend = blend;
   Renderer renderer(test::shared_device());
   renderer.set_volume(volume);
@@ -215,7 +215,8 @@ TEST(BlendMax, ExactInsideOneCell) {
           double x0, x1;
           if (!ray_box(o, u, volume.box_min(), volume.box_max(), x0, x1)) continue;
           const double ends = std::max(s(o + x0 * u), s(o + x1 * u));
-          gained = std::max(gained, double(ref.value[std::size_t(py) * settings.width + px]) - ends);
+          gained =
+              std::max(gained, double(ref.value[std::size_t(py) * settings.width + px]) - ends);
         }
       }
     }

@@ -7,9 +7,9 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <clrender/io.hpp>
 #include <clrender/scene.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
