@@ -125,37 +125,54 @@ std::string file_head(const std::string& path) {
   return head;
 }
 
-// What MetaIO trusts in the header lines, checked before it sees the file:
-// - it copies each key, and string values such as ElementDataFile, into
+// What MetaIO trusts in the header lines, checked before it sees the file.
+// Lines are split as MetaIO's MET_Read splits them: the key is the text up
+// to the first '=' or ':' (blanks trimmed), the value follows the run of
+// '=', ':' and blanks after it ("NDims:= 5" is NDims 5 to MetaIO).
+// - MetaIO copies each key, and string values such as ElementDataFile, into
 //   255-byte buffers with strcpy, so longer ones overflow them (glibc
 //   aborted the process on a key; a long value corrupted the heap without
-//   a word); keys (the text before '=', or a whole line without one) and
-//   values are limited to 200 characters;
+//   a word); keys (or a whole line without a separator) and values are
+//   limited to 200 characters;
 // - it reads NDims values for DimSize, ElementSpacing and the like without
 //   bounding NDims, so NDims = 2147483647 (or -5) keeps it reading for
-//   minutes. Every NDims line (MetaIO reads each one) must be 1..16;
-//   anything that is not a plain number is left for MetaIO to refuse.
+//   minutes. Every NDims line (MetaIO reads each one) must be 1..16. Its
+//   number is read as MetaIO reads it, past blanks and line ends (an NDims
+//   whose value is on the next line counts); anything that is not a number
+//   is left for MetaIO to refuse.
 void check_header_lines(const std::string& path, const std::string& head) {
-  std::istringstream lines(head);
-  for (std::string line; std::getline(lines, line);) {
-    const std::size_t eq = line.find('=');
-    const std::string key = io::trim(line.substr(0, eq));
-    const std::string value = eq == std::string::npos ? "" : io::trim(line.substr(eq + 1));
+  static const char* const kSeparators = "=:";
+  std::size_t start = 0;
+  while (start < head.size()) {
+    std::size_t end = head.find('\n', start);
+    if (end == std::string::npos) end = head.size();
+    const std::string line = head.substr(start, end - start);
+    const std::size_t line_start = start;
+    start = end + 1;
+    const std::size_t sep = line.find_first_of(kSeparators);
+    const std::string key = io::trim(line.substr(0, sep));
+    const std::size_t value_at =
+        sep == std::string::npos ? std::string::npos : line.find_first_not_of(kSeparators, sep);
+    const std::string value = value_at == std::string::npos ? "" : io::trim(line.substr(value_at));
     if (key.size() > 200 || value.size() > 200) {
       io::fail(path, "a header " + std::string(key.size() > 200 ? "key" : "value") + " of " +
                          std::to_string(std::max(key.size(), value.size())) +
                          " characters (at most 200)");
     }
-    if (eq == std::string::npos) continue;
+    if (sep == std::string::npos) continue;
     if (key == "ElementDataFile") return;  // data follows
     if (key != "NDims") continue;
-    char* end = nullptr;
-    const double n = std::strtod(value.c_str(), &end);
-    if (end == value.c_str()) continue;
+    // MetaIO skips separators and white space, then reads a number.
+    const std::size_t number_at = head.find_first_not_of("=: \t\r\n\v\f", line_start + sep);
+    if (number_at == std::string::npos) continue;
+    const char* text = head.c_str() + number_at;
+    char* stop = nullptr;
+    const double n = std::strtod(text, &stop);
+    if (stop == text) continue;
     if (!(n >= 1.0 && n <= 16.0)) {
       // The number as written (what strtod read), at most 40 characters.
-      const std::size_t length = std::size_t(end - value.c_str());
-      io::fail(path, "NDims is " + value.substr(0, std::min<std::size_t>(length, 40)) +
+      const std::size_t length = std::size_t(stop - text);
+      io::fail(path, "NDims is " + std::string(text, std::min<std::size_t>(length, 40)) +
                          (length > 40 ? "..." : "") + " (need a 3-D volume)");
     }
   }

@@ -457,6 +457,14 @@ TEST(MetaImage, RefusesBadHeaders) {
          {path, "a header key of 300 characters"});
   expect(mha_header("MET_USHORT", "ElementDataFile = " + std::string(300, 'v') + "\n"),
          {path, "a header value of 300 characters"});
+  // MetaIO's separators are '=' and ':' (any run of them), and it reads the
+  // number past line ends (a fuzzer timeout: "NDims:= 6666...").
+  for (const char* line : {"NDims:= 666666666666666666666666666666666663\n", "NDims : 2147483647\n",
+                           "NDims =\n 2147483647\n", "NDims=:=-5\n"}) {
+    expect(std::string("ObjectType = Image\n") + line +
+               "DimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n",
+           {path, "NDims is", "need a 3-D volume"});
+  }
   // MetaIO reads every NDims line, so the second counts too.
   expect(mha_header("MET_USHORT", "NDims = 2147483647\nElementDataFile = LOCAL\n"),
          {path, "NDims is 2147483647"});
