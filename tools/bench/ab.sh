@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A/B of two clrender_bench binaries (or one binary and two kernel folders)
-# in one run: interleaved rounds, A then B in each, and a table of medians
+# in one run: interleaved rounds in alternating order, and a table of medians
 # and the ratio B / A per benchmark (tools/bench/ab_summary.py).
 #
 #   bash tools/bench/ab.sh A_BENCH B_BENCH [ROUNDS] [FILTER] [OUT_DIR]
@@ -24,9 +24,17 @@ run() {  # run SPEC OUTFILE
   CLRENDER_KERNEL_DIR="$dir" "$bin" --benchmark_filter="$FILTER" \
     --benchmark_out="$2" --benchmark_out_format=json >/dev/null 2>>"$OUT/log.txt"
 }
+# Alternating order (A B, then B A, ...): whichever runs second in a round
+# may find the machine in another state (clocks, caches), so neither side
+# always does.
 for r in $(seq 1 "$ROUNDS"); do
   echo "ab: round $r of $ROUNDS" >&2
-  run "$A" "$OUT/a_$r.json"
-  run "$B" "$OUT/b_$r.json"
+  if (( r % 2 )); then
+    run "$A" "$OUT/a_$r.json"
+    run "$B" "$OUT/b_$r.json"
+  else
+    run "$B" "$OUT/b_$r.json"
+    run "$A" "$OUT/a_$r.json"
+  fi
 done
 python3 tools/bench/ab_summary.py "$OUT"
