@@ -317,6 +317,28 @@ TEST(BlendSkipping, MaxMinSkipCellsAndKeepTheValues) {
   }
 }
 
+// A renderer's state from a composite render (tables, the empty-space grid
+// and its empty fraction) must not leak into a blend render after it:
+// compared with the same render on a fresh renderer.
+TEST(BlendSkipping, AverageAfterCompositeOnOneRendererIsUnchanged) {
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Hydrogen}, 64);
+  const TransferFunction sparse({{0.0, {0.9, 0.9, 0.9}}},
+                                {{0.0, 0.0}, {0.5, 0.0}, {0.6, 8.0}, {1.0, 8.0}});
+  const Camera camera = oblique(30.0, 20.0);
+  RenderSettings settings;
+  settings.width = settings.height = 37;
+  const Image fresh = render_blend(volume, camera, settings, Blend::Average, 16, sparse);
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(sparse);
+  renderer.render(camera, settings);
+  settings.blend = Blend::Average;
+  const Image after = renderer.render(camera, settings);
+  const ValueError e = compare_values(after, fresh);
+  EXPECT_EQ(e.misses_disagree, 0);
+  EXPECT_LE(e.max_abs, 1e-6);
+}
+
 TEST(BlendSettings, CompositeHasNoValues) {
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 9);
   RenderSettings settings;
