@@ -94,6 +94,8 @@ typedef struct {
   __global const uchar* skip;    /* empty-space skipping (skip_empty) */
   /* Blend max, min: each macro-cell's value range (lo, hi), data units. */
   __global const float* cell_range;
+  /* Clipping: P->clip_count half-spaces n . x <= D as (unit n, D), world. */
+  __global const float4* clip;
 } Inputs;
 
 /* The rays of the lanes in voxel-index space, parameterised by world
@@ -104,24 +106,29 @@ typedef struct {
   vf x_near, x_far;
 } Ray;
 
-/* One segment: its ends' values and world gradients, its length and the
- * sign of v . grad s, which is that of s_f - s_b (math.md §7). */
+/* One segment: its ends' values and world gradients, where they are along
+ * the rays, its length and the sign of v . grad s, which is that of
+ * s_f - s_b (math.md §7). */
 typedef struct {
   vf s_f, s_b;
   v3 g_f, g_b;
+  vf x_f, x_b;
   vf len;
   vf vn;
 } Segment;
 
 /* An integrator's state along the rays: what is composited so far, the
- * samples taken and the current segment, whose back end (s_b, g_b) is the
- * sample an integrator carries to the next segment; the blend modes' value
- * so far (normalised: the max or min, or the integral of s over length). */
+ * samples taken and the current segment, whose back end (s_b, g_b, x_b) is
+ * the sample an integrator carries to the next segment; the blend modes'
+ * value so far (normalised: the max or min, or the integral of s over
+ * length); the depth output, the distance along the ray where the opacity
+ * reached P->depth_threshold (blend max, min: of the extreme), else +inf. */
 typedef struct {
   rgba acc;
   vi count;
   Segment S;
   vf value;
+  vf depth;
 } March;
 
 /* Value normalised to the transfer-function domain, and the world gradient
@@ -136,6 +143,21 @@ CLR_INLINE vf sample_at(const Inputs* in, const Ray* r, vf x, v3* grad) {
 /* Sign of s_f - s_b: +1, -1 or 0. */
 CLR_INLINE vf falling_sign(vf s_f, vf s_b) {
   return select(select((vf)(0.0f), (vf)(-1.0f), s_f < s_b), (vf)(1.0f), s_f > s_b);
+}
+
+/* The depth output, after a contribution over [x0, x1] (x0 = x1 for an
+ * isosurface) took the opacity from a0 to m->acc.a: the lanes that crossed
+ * the threshold A there record where, taking the contribution's
+ * attenuation as uniform over it: -ln(1 - a) grows linearly from x0 to x1.
+ * Opacity never falls, so each lane records once. */
+CLR_INLINE void note_depth(March* m, const Inputs* in, vf a0, vf x0, vf x1) {
+  const float A = in->P->depth_threshold;
+  const vi reached = (a0 < A) & (m->acc.a >= A);
+  if (!CLR_ANY(reached)) return;
+  const vf t = log((1.0f - A) / (1.0f - a0)) / log((1.0f - m->acc.a) / (1.0f - a0));
+  /* t is NaN for A = a = 1 (where the contribution makes it opaque) and 0 / 0. */
+  const vf x = mix(x0, x1, select(clamp(t, 0.0f, 1.0f), (vf)(1.0f), isnan(t)));
+  m->depth = select(m->depth, x, reached);
 }
 
 /* ------------------------------------------------------------------------
@@ -157,8 +179,10 @@ CLR_INLINE void composite_span(March* m, const Inputs* in, const Ray* r, vf from
   const v3 g = v3_mix(S->g_f, S->g_b, 0.5f * (ta + tb));
   const vf factor =
       silhouette_factor(v3_length(g) * in->P->value_scale, fabs(S->s_b - S->s_f) / S->len);
+  const vf a0 = m->acc.a;
   shade_composite(&m->acc, c.rgb, c.a, factor, g, S->vn, v3_scale(r->dir, -1.0f), in->P,
                   in->lights);
+  note_depth(m, in, a0, mix(S->x_f, S->x_b, ta), mix(S->x_f, S->x_b, tb));
 }
 
 /* Isosurface crossings at fraction t of the segment, in the lanes of
@@ -170,8 +194,11 @@ CLR_INLINE void composite_isosurface(March* m, const Inputs* in, const Ray* r, v
   const v3 assoc = v3_scale(color, alpha);
   const v3 g = v3_mix(S->g_f, S->g_b, t);
   const vf factor = silhouette_factor(v3_length(g), fabs(v3_dot(g, r->dir)));
+  const vf a0 = m->acc.a;
   shade_composite(&m->acc, assoc, alpha, factor, g, S->vn, v3_scale(r->dir, -1.0f), in->P,
                   in->lights);
+  const vf x = mix(S->x_f, S->x_b, t);
+  note_depth(m, in, a0, x, x);
 }
 
 /* The segment s_f -> s_b, cut at every isosurface it crosses
@@ -215,6 +242,7 @@ CLR_INLINE void composite_segment(March* m, const Inputs* in, const Ray* r, vi a
 
 CLR_INLINE void pre_begin(March* m, const Inputs* in, const Ray* r, vi active) {
   m->S.s_b = sample_at(in, r, r->x_near, &m->S.g_b);
+  m->S.x_b = r->x_near;
   m->count += mask_to_01(active);
 }
 
@@ -224,6 +252,8 @@ CLR_INLINE void pre_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf 
   S->s_f = S->s_b;
   S->g_f = S->g_b;
   S->s_b = sample_at(in, r, xb, &S->g_b);
+  S->x_f = xa;
+  S->x_b = xb;
   S->len = xb - xa;
   S->vn = falling_sign(S->s_f, S->s_b);
   m->count += mask_to_01(active);
@@ -252,7 +282,9 @@ CLR_INLINE void pre_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf 
   c.rgb = v3_select(v3_make(0.0f, 0.0f, 0.0f), c.rgb, active);
   const v3 g = v3_scale(v3_add(S->g_f, S->g_b), 0.5f);
   const vf vn = select(S->vn, -sign(v3_dot(g, r->dir)), S->vn == 0.0f);
+  const vf a0 = m->acc.a;
   shade_composite(&m->acc, c.rgb, c.a, 1.0f, g, vn, v3_scale(r->dir, -1.0f), P, in->lights);
+  note_depth(m, in, a0, xa, xb);
 }
 
 /* ------------------------------------------------------------------------
@@ -263,21 +295,25 @@ CLR_INLINE void pre_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf 
 CLR_INLINE void post_begin(March* m, const Inputs* in, const Ray* r, vi active) {
   if (in->iso_count == 0) return;
   m->S.s_b = sample_at(in, r, r->x_near, &m->S.g_b);
+  m->S.x_b = r->x_near;
   m->count += mask_to_01(active);
 }
 
 CLR_INLINE void post_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf xb, vi active) {
   const RenderParams* P = in->P;
   const vf len = xb - xa;
+  const vf x = mad(0.5f, len, xa);
   v3 g;
-  const vf s = sample_at(in, r, mad(0.5f, len, xa), &g);
+  const vf s = sample_at(in, r, x, &g);
   m->count += mask_to_01(active);
   if (in->iso_count > 0) {
     Segment* S = &m->S;
     S->s_f = select(S->s_f, S->s_b, active);
     S->g_f = v3_select(S->g_f, S->g_b, active);
+    S->x_f = select(S->x_f, S->x_b, active);
     S->s_b = select(S->s_b, s, active);
     S->g_b = v3_select(S->g_b, g, active);
+    S->x_b = select(S->x_b, x, active);
     S->vn = select((vf)(-1.0f), (vf)(1.0f), S->s_f > S->s_b);
     composite_segment(m, in, r, active);
   }
@@ -292,8 +328,10 @@ CLR_INLINE void post_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf
     factor = silhouette_factor(v3_length(g) * P->value_scale, along);
   }
   const vf alpha = select((vf)(0.0f), 1.0f - exp(-depth), active);
+  const vf a0 = m->acc.a;
   shade_composite(&m->acc, v3_scale(c.rgb, alpha), alpha, factor, g, -sign(v3_dot(g, r->dir)),
                   v3_scale(r->dir, -1.0f), P, in->lights);
+  note_depth(m, in, a0, xa, xb);
 }
 
 /* The exit's isosurface pass: from the last sample to where the ray leaves. */
@@ -302,7 +340,9 @@ CLR_INLINE void post_end(March* m, const Inputs* in, const Ray* r, vi open) {
   Segment* S = &m->S;
   S->s_f = S->s_b;
   S->g_f = S->g_b;
+  S->x_f = S->x_b;
   S->s_b = sample_at(in, r, r->x_far, &S->g_b);
+  S->x_b = r->x_far;
   S->vn = select((vf)(-1.0f), (vf)(1.0f), S->s_f > S->s_b);
   m->count += mask_to_01(open);
   composite_segment(m, in, r, open);
@@ -336,13 +376,23 @@ CLR_INLINE vf cubic_at(vf a, vf da, vf c2, vf c3, vf t) {
   return mad(t, mad(t, mad(t, c3, c2), da), a);
 }
 
+/* The value starts below every maximum (above every minimum); the depth
+ * of the mean is that of the ray's entry. */
 CLR_INLINE void blend_begin(March* m, const Inputs* in, const Ray* r, vi active) {
   (void)in;
-  (void)r;
-  (void)active;
   m->value = CLR_BLEND == CLR_BLEND_MAX   ? (vf)(-INFINITY)
              : CLR_BLEND == CLR_BLEND_MIN ? (vf)(INFINITY)
                                           : (vf)(0.0f);
+  if (CLR_BLEND == CLR_BLEND_AVERAGE) m->depth = select(m->depth, r->x_near, active);
+}
+
+/* Blend max, min: candidate value c at distance x, in the lanes `ok`,
+ * replaces the extreme so far (and its depth) if it is beyond it; a tie
+ * keeps the nearer position. */
+CLR_INLINE void take_extreme(vf* v, vf* x_of_v, vf c, vf x, vi ok) {
+  const vi beyond = ok & (CLR_BLEND == CLR_BLEND_MAX ? c > *v : c < *v);
+  *v = select(*v, c, beyond);
+  *x_of_v = select(*x_of_v, x, beyond);
 }
 
 /* Where the rays, at x inside the box, next cross a voxel plane (grid), or
@@ -386,17 +436,17 @@ CLR_INLINE void blend_piece(March* m, const Inputs* in, const Ray* r, vf x0, vf 
   const vf e0 = cubic_at(fp, da, c2, c3, (vf)(t0)), e1 = cubic_at(fp, da, c2, c3, (vf)(t1));
   const vf h1 = cubic_at(fp, da, c2, c3, select((vf)(0.0f), r1, in1));
   const vf h2 = cubic_at(fp, da, c2, c3, select((vf)(0.0f), r2, in2));
-  vf v = m->value;
-  if (CLR_BLEND == CLR_BLEND_MAX) {
-    v = fmax(v, fmax(e0, e1));
-    v = select(v, fmax(v, h1), in1);
-    v = select(v, fmax(v, h2), in2);
-  } else {
-    v = fmin(v, fmin(e0, e1));
-    v = select(v, fmin(v, h1), in1);
-    v = select(v, fmin(v, h2), in2);
-  }
-  m->value = select(m->value, v, live);
+  /* Candidates in the order along the ray, so that a tie keeps the
+   * nearest; t maps to x0 + w (CLR_GAUSS_LO + t CLR_GAUSS_GAP). */
+  const vi first_root = r1 < r2;
+  const vf ta = select(r2, r1, first_root), tb = select(r1, r2, first_root);
+  const vf ha = select(h2, h1, first_root), hb = select(h1, h2, first_root);
+  const vi ina = select(in2, in1, first_root), inb = select(in1, in2, first_root);
+  const vf scale = CLR_GAUSS_GAP * w, base = mad(CLR_GAUSS_LO, w, x0);
+  take_extreme(&m->value, &m->depth, e0, x0, live);
+  take_extreme(&m->value, &m->depth, ha, mad(ta, scale, base), live & ina);
+  take_extreme(&m->value, &m->depth, hb, mad(tb, scale, base), live & inb);
+  take_extreme(&m->value, &m->depth, e1, x1, live);
 }
 
 /* The segment [xa, xb], piece by piece through the cells it crosses. */
@@ -507,6 +557,29 @@ CLR_INLINE vi clip_to_box(Ray* r, int4 dims) {
   return (r->x_far > r->x_near) & (outside == 0);
 }
 
+/* Clipping: narrows [x_near, x_far] of the rays from world point o along
+ * r->dir to the half-spaces n . p <= D. Along the ray n . p = n . o + x n . u,
+ * so each plane bounds x from above where n . u > 0 and from below where
+ * n . u < 0; a ray parallel to a plane is kept whole or not at all
+ * (points on the plane are kept, as on the box's faces). Returns the
+ * lanes whose interval is left non-empty; the march then starts and ends
+ * on the planes, with partial segments, as it does on the box. */
+CLR_INLINE vi clip_to_planes(Ray* r, v3 o, const Inputs* in) {
+  vi outside = 0;
+  for (int k = 0; k < in->P->clip_count; ++k) {
+    const float4 plane = in->clip[k];
+    const v3 n = v3_splat(plane);
+    const vf nu = v3_dot(n, r->dir);
+    const vf room = plane.w - v3_dot(n, o); /* D - n . o */
+    const vi parallel = isless(fabs(nu), (vf)(1e-30f));
+    outside |= parallel & isless(room, (vf)(0.0f));
+    const vf x = room / select(nu, (vf)(1.0f), parallel);
+    r->x_far = select(r->x_far, fmin(r->x_far, x), !parallel & (nu > 0.0f));
+    r->x_near = select(r->x_near, fmax(r->x_near, x), !parallel & (nu < 0.0f));
+  }
+  return (r->x_far > r->x_near) & (outside == 0);
+}
+
 /* Empty-space skipping. A macro-cell (macro_dims.w voxels per axis,
  * sharing its faces' voxels with its neighbours) is empty when it holds
  * values only where the transfer function has zero attenuation, with a
@@ -581,9 +654,11 @@ CLR_INLINE void skip_and_restart(March* m, const Inputs* in, const Ray* r, v3 in
   const vi restart = skipped & *active;
   if (carries_sample(in) && CLR_ANY(restart)) {
     v3 g;
-    const vf s = sample_at(in, r, r->x_near + to_vf(*i) * d, &g);
+    const vf x = r->x_near + to_vf(*i) * d;
+    const vf s = sample_at(in, r, x, &g);
     m->S.s_b = select(m->S.s_b, s, restart);
     m->S.g_b = v3_select(m->S.g_b, g, restart);
+    m->S.x_b = select(m->S.x_b, x, restart);
     m->count += mask_to_01(restart);
   }
 }
@@ -621,8 +696,10 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
                        __global const float4* restrict tf, __global const float4* restrict table,
                        __global const float4* restrict iso, const int iso_count,
                        __global const float4* restrict lights, __global const uchar* restrict skip,
-                       __global const float* restrict cell_range, __global float4* restrict image,
-                       __global float* restrict values, __global uint* restrict sample_counts) {
+                       __global const float* restrict cell_range,
+                       __global const float4* restrict clip, __global float4* restrict image,
+                       __global float* restrict values, __global float* restrict depths,
+                       __global uint* restrict sample_counts) {
   const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
   const vi py = (int)get_global_id(1) * CLR_TILE_H + CLR_LANE_IDS / CLR_TILE_W;
   const vi inside = (px < params.width) & (py < params.height);
@@ -640,12 +717,13 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
     o = v3_mad(sv, v3_splat(params.up), v3_mad(su, v3_splat(params.right), v3_splat(params.eye)));
     dir = v3_splat(params.forward);
   }
-  const Inputs in = {&params, volume, tf, table, iso, iso_count, lights, skip, cell_range};
+  const Inputs in = {&params, volume, tf, table, iso, iso_count, lights, skip, cell_range, clip};
   Ray r;
   r.o_idx = v3_mul(v3_sub(o, v3_splat(params.origin)), v3_splat(params.inv_spacing));
   r.u_idx = v3_mul(dir, v3_splat(params.inv_spacing));
   r.dir = dir;
-  const vi hit = inside & clip_to_box(&r, params.dims);
+  vi hit = inside & clip_to_box(&r, params.dims);
+  if (params.clip_count > 0) hit &= clip_to_planes(&r, o, &in);
 
   March m;
   m.acc.rgb = v3_make(0.0f, 0.0f, 0.0f);
@@ -653,10 +731,15 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   m.count = 0;
   m.S.s_f = m.S.s_b = 0.0f;
   m.S.g_f = m.S.g_b = v3_make(0.0f, 0.0f, 0.0f);
+  m.S.x_f = m.S.x_b = 0.0f;
   m.S.len = 1.0f;
   m.S.vn = 0.0f;
   m.value = 0.0f;
+  m.depth = INFINITY;
   march_ray(&m, &in, &r, hit);
+  /* Camera-space depth: along the viewing direction (perspective rays
+   * leave the eye, orthographic ones its plane). */
+  const vf depth = m.depth * v3_dot(dir, v3_splat(params.forward));
 
   CLR_FOR_LANES(k) {
     if (CLR_LANE_I(inside, k)) {
@@ -668,6 +751,7 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
         values[pixel] =
             CLR_LANE_I(hit, k) ? CLR_LANE(m.value, k) / params.value_scale + params.value_lo : NAN;
       }
+      depths[pixel] = CLR_LANE_I(hit, k) ? CLR_LANE(depth, k) : INFINITY;
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
     }
   }

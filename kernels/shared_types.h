@@ -96,7 +96,9 @@ struct alignas(16) Int4 {
   X(CLR_FLOAT, ambient)      /* ambient intensity I_amb */                      \
   X(CLR_FLOAT4, specular)    /* rgb: specular colour C_spec, w: exponent p */   \
   X(CLR_INT4, macro_dims)    /* empty-space skipping: macro-cells per axis (xyz) \
-                                and voxels per axis of a cell (w) */
+                                and voxels per axis of a cell (w) */           \
+  X(CLR_INT, clip_count)     /* half-spaces in the clip buffer (planes, crop) */ \
+  X(CLR_FLOAT, depth_threshold) /* the depth output's opacity threshold */
 
 #define CLR_DECLARE_FIELD(type, name) type name;
 typedef struct {

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Renders the paper's figures from the scene files in tools/gallery/scenes
-# into a folder, with a labelled contact sheet of all of them.
+# (fig*.json), and a row of blend modes and clipping on a real scan
+# (row_*.json, when tools/fetch_sample_data.sh has fetched it), into a
+# folder, with a labelled contact sheet of all of them.
 #   bash tools/gallery.sh [OUT_DIR] [--update-readme]
 # --update-readme also writes the small contact sheet shown in README.md.
 # Then it measures the figures' claims (build/tools/clrender_claims, at
@@ -32,12 +34,33 @@ while (( ${#tiles[@]} % 4 )); do  # white tiles complete the last row
   oiiotool --create 256x256 3 --fill:color=1,1,1 256x256 -o "$blank"
   tiles+=("$blank")
 done
+# A last row beyond the paper: blend modes, clipping and a crop box on a real
+# scan (tools/fetch_sample_data.sh; the row is left out when it is absent).
+row=()
+if [ -s data/ch2.nii.gz ]; then
+  for scene in tools/gallery/scenes/row_*.json; do
+    name=$(basename "$scene" .json)
+    title=$(sed -n 's/.*"title": "\(.*\)".*/\1/p' "$scene")
+    echo "gallery: $name"
+    "$CLI" --scene "$scene" -o "$OUT/$name.png"
+    oiiotool "$OUT/$name.png" --resize 256x256 --ch R,G,B \
+      --text:x=8:y=248:size=15:color=1,1,1:font="$FONT" "$title" -o "$OUT/.tile_$name.png"
+    row+=("$OUT/.tile_$name.png")
+  done
+  tiles+=("${row[@]}")
+else
+  echo "gallery: data/ch2.nii.gz absent (bash tools/fetch_sample_data.sh): no blend/clipping row"
+fi
 oiiotool "${tiles[@]}" --mosaic:pad=4 4x$(( (${#tiles[@]} + 3) / 4 )) -o "$OUT/contact_sheet.png"
 rm -f "${tiles[@]}"
 echo "gallery: $OUT/contact_sheet.png"
 if [ "${2:-}" = "--update-readme" ]; then
   oiiotool "$OUT/contact_sheet.png" --resize 50% -o docs/images/gallery.png
   echo "gallery: docs/images/gallery.png"
+  if [ ${#row[@]} -gt 0 ]; then
+    oiiotool "${row[@]}" --mosaic:pad=4 ${#row[@]}x1 -o docs/images/blend_clip_row.png
+    echo "gallery: docs/images/blend_clip_row.png"
+  fi
   # README "What scale invariance buys": the same scene and transfer function
   # (the CLI's default for builtin:coulomb) on data 10 times smaller and 10
   # times larger, under both integrals.

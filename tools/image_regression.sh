@@ -106,9 +106,17 @@ PY
   echo "image_regression: $n images in $out"
 }
 
+# The channel names of an image, comma-separated.
+channels() {
+  oiiotool --info -v "$1" | sed -n 's/^ *channel list: *//p' | tr -d ' '
+}
+
 compare() {
   local a=$1 b=$2 tol=${3:-2e-4}
   local passed=0 failed=0 worst=0 worst_name=""
+  local scratch
+  scratch=$(mktemp -d)
+  trap 'rm -rf "$scratch"' RETURN
   for fa in "$a"/*.exr; do
     local name fb line err
     name=$(basename "$fa")
@@ -117,6 +125,15 @@ compare() {
       echo "image_regression: $name: missing in $b"
       failed=$((failed + 1))
       continue
+    fi
+    # Images that gained channels (e.g. the depth channel Z) are compared
+    # on the channels the older one has.
+    local ca cb
+    ca=$(channels "$fa")
+    cb=$(channels "$fb")
+    if [ "$ca" != "$cb" ]; then
+      oiiotool "$fb" --ch "$ca" -o "$scratch/$name"
+      fb="$scratch/$name"
     fi
     line=$(idiff -abs -fail "$tol" -warn "$tol" "$fa" "$fb" 2>&1 || true)
     err=$(sed -n 's/.*Max error *= *\([-+0-9.eE]*\).*/\1/p' <<<"$line" | head -1)

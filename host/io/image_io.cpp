@@ -141,6 +141,10 @@ void validate(const std::string& path, const Image& image,
     throw InputError(path + ": image holds " + std::to_string(image.value.size()) + " values for " +
                      std::to_string(expected / 4) + " pixels");
   }
+  if (!image.depth.empty() && image.depth.size() != expected / 4) {
+    throw InputError(path + ": image holds " + std::to_string(image.depth.size()) + " depths for " +
+                     std::to_string(expected / 4) + " pixels");
+  }
   if (background) {
     for (int k = 0; k < 4; ++k) {
       const double v = (*background)[k];
@@ -225,7 +229,7 @@ void write_image(const std::string& path, const Image& image,
 
   OIIO::ImageSpec spec;
   std::vector<std::uint8_t> bytes;
-  std::vector<float> interleaved;  // EXR with a value channel
+  std::vector<float> interleaved;  // EXR with depth or value channels
   const void* pixels = nullptr;
   if (format == Format::kPng) {
     spec = OIIO::ImageSpec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
@@ -243,16 +247,23 @@ void write_image(const std::string& path, const Image& image,
     pixels = image.rgba.data();
     spec.attribute("oiio:ColorSpace", "Linear");
     if (format == Format::kExr) spec.attribute("compression", "zip");
-    if (format == Format::kExr && !image.value.empty()) {
-      // The blend modes' data value as a fifth channel, `value`.
-      const std::size_t n = image.value.size();
-      interleaved.resize(n * 5);
+    // EXR adds the camera-space depth as `Z` (OpenEXR's name for it) and
+    // the blend modes' data value as `value`, where the image has them.
+    std::vector<std::pair<const char*, const std::vector<float>*>> extra;
+    if (!image.depth.empty()) extra.push_back({"Z", &image.depth});
+    if (!image.value.empty()) extra.push_back({"value", &image.value});
+    if (format == Format::kExr && !extra.empty()) {
+      const std::size_t n = std::size_t(image.width) * image.height, c = 4 + extra.size();
+      interleaved.resize(n * c);
       for (std::size_t i = 0; i < n; ++i) {
-        std::copy_n(&image.rgba[i * 4], 4, &interleaved[i * 5]);
-        interleaved[i * 5 + 4] = image.value[i];
+        std::copy_n(&image.rgba[i * 4], 4, &interleaved[i * c]);
+        for (std::size_t k = 0; k < extra.size(); ++k) interleaved[i * c + 4 + k] = (*extra[k].second)[i];
       }
-      spec = OIIO::ImageSpec(image.width, image.height, 5, OIIO::TypeDesc::FLOAT);
-      spec.channelnames = {"R", "G", "B", "A", "value"};
+      spec = OIIO::ImageSpec(image.width, image.height, int(c), OIIO::TypeDesc::FLOAT);
+      spec.channelnames = {"R", "G", "B", "A"};
+      for (const auto& e : extra) spec.channelnames.push_back(e.first);
+      spec.z_channel = 4;
+      if (image.depth.empty()) spec.z_channel = -1;
       spec.attribute("oiio:ColorSpace", "Linear");
       spec.attribute("compression", "zip");
       pixels = interleaved.data();

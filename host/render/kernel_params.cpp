@@ -167,7 +167,26 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   p.specular = f4(settings.specular, settings.shininess);
   const glm::ivec3 m = macro_dims(volume);
   p.macro_dims = {m.x, m.y, m.z, macro_cell_size(volume.dims())};
+  p.clip_count = int(clip_half_spaces(settings).size());
+  p.depth_threshold = float(settings.depth_threshold);
   return p;
+}
+
+std::vector<Float4> clip_half_spaces(const RenderSettings& settings) {
+  std::vector<Float4> block;
+  for (const ClipPlane& c : settings.clip_planes) {
+    const double len = glm::length(c.normal);
+    block.push_back(f4(c.normal / len, c.offset / len));
+  }
+  if (settings.crop) {
+    for (int k = 0; k < 3; ++k) {
+      glm::dvec3 n(0.0);
+      n[k] = 1.0;
+      block.push_back(f4(-n, -settings.crop->lo[k]));  // x_k >= lo_k
+      block.push_back(f4(n, settings.crop->hi[k]));    // x_k <= hi_k
+    }
+  }
+  return block;
 }
 
 std::vector<Float4> resample_transfer_function(const TransferFunction& tf, int n) {

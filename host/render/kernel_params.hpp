@@ -35,6 +35,10 @@ TransferFunction effective_transfer_function(const TransferFunction& tf, const V
 /// (normalised value, opacity, 0, 0), (r, g, b, 0) per isosurface.
 std::vector<Float4> isosurface_block(const TransferFunction& tf, const Volume& volume);
 
+/// The half-spaces n . x <= D that clip the rays, as (unit n, D): the
+/// clipping planes, then the crop box's six faces.
+std::vector<Float4> clip_half_spaces(const RenderSettings& settings);
+
 /// Whether macro-cells may be skipped (voxel grids, when enabled; composite
 /// skips cells without attenuation, blend max and min cells that cannot
 /// change the extreme, average none).

@@ -100,7 +100,7 @@ struct RendererImpl {
   Cached<SkipKey> skip;         // per volume
   cl::Buffer cell_ranges;       // per volume: (lo, hi) per macro-cell, blend max and min
   double empty_fraction = 0.0;  // of the macro-cells, for `skip`
-  cl::Buffer image_buffer, count_buffer, value_buffer;
+  cl::Buffer image_buffer, count_buffer, depth_buffer, value_buffer;
   std::size_t pixel_capacity = 0;
   RenderStats stats;
 
@@ -185,6 +185,7 @@ struct RendererImpl {
         {"volume", volume->bytes().size()},
         {"transfer-function table", std::size_t(t.tf_table_size) * sizeof(Float4)},
         {"image", pixels * sizeof(Float4)},
+        {"depth", pixels * sizeof(cl_float)},
         {"sample counts", pixels * sizeof(cl_uint)}};
     if (s.blend != Blend::Composite) buffers.push_back({"values", pixels * sizeof(cl_float)});
     if (s.classification == Classification::Preintegrated) {
@@ -216,6 +217,9 @@ struct RendererImpl {
     });
     count_buffer = cl_call("clCreateBuffer (sample counts)", [&] {
       return cl::Buffer(dev->context, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
+    });
+    depth_buffer = cl_call("clCreateBuffer (depth)", [&] {
+      return cl::Buffer(dev->context, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_float));
     });
     value_buffer = cl::Buffer();  // made by ensure_values when a blend mode needs it
     pixel_capacity = pixels;
@@ -324,6 +328,12 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   cl::Buffer light_buffer =
       detail::make_buffer(r.dev->context, lights.data(), lights.size() * sizeof(detail::Float4),
                           "clCreateBuffer (lights)");
+  const std::vector<detail::Float4> clip = detail::clip_half_spaces(settings);
+  cl::Buffer clip_buffer =
+      clip.empty() ? r.dummy_buffer
+                   : detail::make_buffer(r.dev->context, clip.data(),
+                                         clip.size() * sizeof(detail::Float4),
+                                         "clCreateBuffer (clip planes)");
   // By the names of kernels/raymarch.cl's signature; unused inputs get a
   // one-element dummy.
   detail::KernelArgs args(kernel);
@@ -336,8 +346,10 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
       .set("lights", light_buffer)
       .set("skip", skipping && !extreme_skip ? r.skip.buffer : r.dummy_buffer)
       .set("cell_range", skipping && extreme_skip ? r.cell_ranges : r.dummy_buffer)
+      .set("clip", clip_buffer)
       .set("image", r.image_buffer)
       .set("values", blend ? r.value_buffer : r.dummy_buffer)
+      .set("depths", r.depth_buffer)
       .set("sample_counts", r.count_buffer)
       .check_complete();
   cl::Event done;
@@ -353,6 +365,9 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   detail::cl_call("clEnqueueReadBuffer (image)", [&] {
     r.dev->queue.enqueueReadBuffer(r.image_buffer, CL_TRUE, 0, pixels * sizeof(detail::Float4),
                                    image.rgba.data());
+    image.depth.resize(pixels);
+    r.dev->queue.enqueueReadBuffer(r.depth_buffer, CL_TRUE, 0, pixels * sizeof(cl_float),
+                                   image.depth.data());
     if (blend) {
       image.value.resize(pixels);
       r.dev->queue.enqueueReadBuffer(r.value_buffer, CL_TRUE, 0, pixels * sizeof(cl_float),

@@ -1,6 +1,7 @@
 #include <clrender/error.hpp>
 #include <clrender/settings.hpp>
 #include <cmath>
+#include <glm/geometric.hpp>
 
 namespace clrender {
 
@@ -57,6 +58,35 @@ void RenderSettings::validate() const {
   }
   if (!(std::isfinite(shininess) && shininess >= 0.0 && shininess <= 10000.0)) {
     throw InputError("settings: shininess must be in [0, 10000]");
+  }
+  if (clip_planes.size() > std::size_t(kMaxClipPlanes)) {
+    throw InputError("settings: " + std::to_string(clip_planes.size()) +
+                     " clipping planes, at most " + std::to_string(kMaxClipPlanes));
+  }
+  for (std::size_t i = 0; i < clip_planes.size(); ++i) {
+    const ClipPlane& c = clip_planes[i];
+    const std::string where = "settings: clipping plane " + std::to_string(i);
+    const double len2 = glm::dot(c.normal, c.normal);
+    if (!(std::isfinite(len2) && std::isfinite(c.offset))) {
+      throw InputError(where + ": normal and offset must be finite");
+    }
+    if (!(len2 > 0.0)) throw InputError(where + ": normal must be non-zero");
+  }
+  if (crop) {
+    static const char* axes[] = {"x", "y", "z"};
+    for (int k = 0; k < 3; ++k) {
+      if (!(std::isfinite(crop->lo[k]) && std::isfinite(crop->hi[k]))) {
+        throw InputError(std::string("settings: crop box ") + axes[k] + " bounds must be finite");
+      }
+      if (!(crop->lo[k] < crop->hi[k])) {
+        throw InputError(std::string("settings: crop box ") + axes[k] + "0 = " +
+                         std::to_string(crop->lo[k]) + " must be below " + axes[k] + "1 = " +
+                         std::to_string(crop->hi[k]));
+      }
+    }
+  }
+  if (!(depth_threshold > 0.0 && depth_threshold <= 1.0)) {
+    throw InputError("settings: depth threshold must be in (0, 1]");
   }
 }
 

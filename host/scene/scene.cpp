@@ -220,6 +220,57 @@ std::string light_text(const Light& light) {
   return text;
 }
 
+// N numbers separated by commas (every one finite), or a one-line error
+// showing `form`.
+std::vector<double> number_list(const std::string& text, std::size_t n, const char* form,
+                                const std::string& label) {
+  std::vector<double> v;
+  const std::vector<std::string> parts = split(text, ',');
+  for (const std::string& p : parts) {
+    const std::optional<double> x = to_number(p);
+    if (!x) break;
+    v.push_back(*x);
+  }
+  if (parts.size() != n || v.size() != n) {
+    throw InputError(label + ": '" + text + "' is not " + form + " (" + std::to_string(n) +
+                     " finite numbers)");
+  }
+  return v;
+}
+
+// NX,NY,NZ,D: the half-space NX x + NY y + NZ z <= D is kept.
+ClipPlane parse_clip_plane(const std::string& text, const std::string& label) {
+  const std::vector<double> v = number_list(text, 4, "NX,NY,NZ,D", label);
+  ClipPlane c{{v[0], v[1], v[2]}, v[3]};
+  if (c.normal == glm::dvec3(0.0)) {
+    throw InputError(label + ": '" + text + "' has a zero normal");
+  }
+  return c;
+}
+
+std::string clip_plane_text(const ClipPlane& c) {
+  return vec3_text(c.normal) + "," + format_number(c.offset);
+}
+
+// X0,X1,Y0,Y1,Z0,Z1 with X0 < X1, Y0 < Y1, Z0 < Z1; empty: no crop box.
+std::optional<CropBox> parse_crop(const std::string& text, const std::string& label) {
+  if (text.empty()) return std::nullopt;
+  const std::vector<double> v = number_list(text, 6, "X0,X1,Y0,Y1,Z0,Z1", label);
+  CropBox b{{v[0], v[2], v[4]}, {v[1], v[3], v[5]}};
+  for (int k = 0; k < 3; ++k) {
+    if (!(b.lo[k] < b.hi[k])) {
+      const std::string axis(1, char('X' + k));
+      throw InputError(label + ": '" + text + "' has " + axis + "0 >= " + axis + "1");
+    }
+  }
+  return b;
+}
+
+std::string crop_text(const CropBox& b) {
+  return format_number(b.lo.x) + "," + format_number(b.hi.x) + "," + format_number(b.lo.y) + "," +
+         format_number(b.hi.y) + "," + format_number(b.lo.z) + "," + format_number(b.hi.z);
+}
+
 // AXIS[:POSITION]; empty: no slice view.
 std::optional<SliceView> parse_slice(const std::string& text, const std::string& label) {
   if (text.empty()) return std::nullopt;
@@ -540,6 +591,36 @@ std::vector<KeyDef> key_table() {
   t.push_back(number_key(
       "termination", "early ray termination opacity (1 = off)",
       [](auto& s) -> auto& { return s.settings.termination_opacity; }));
+  {
+    KeyDef clip = list_key<ClipPlane>(
+        "clip",
+        "clipping plane NX,NY,NZ,D: keep the half-space NX x + NY y + NZ z <= D (world); "
+        "repeatable, at most 6",
+        [](auto& s) -> auto& { return s.settings.clip_planes; }, parse_clip_plane,
+        clip_plane_text);
+    clip.set = [set = clip.set](Scene& s, const Texts& v, const std::string& label,
+                                const std::string& dir) {
+      if (v.size() > std::size_t(kMaxClipPlanes)) {
+        throw InputError(label + ": " + std::to_string(v.size()) + " planes, at most " +
+                         std::to_string(kMaxClipPlanes));
+      }
+      set(s, v, label, dir);
+    };
+    t.push_back(std::move(clip));
+  }
+  t.push_back(text_key(
+      "crop", "crop box X0,X1,Y0,Y1,Z0,Z1: keep only this world-space box",
+      [](Scene& s, const std::string& v, const std::string& label) {
+        s.settings.crop = parse_crop(v, label);
+      },
+      [](const Scene& s) -> std::optional<std::string> {
+        if (!s.settings.crop) return std::nullopt;
+        return crop_text(*s.settings.crop);
+      }));
+  t.push_back(number_key(
+      "depth-threshold",
+      "EXR depth channel Z: where a ray's opacity first reaches this, in (0, 1]",
+      [](auto& s) -> auto& { return s.settings.depth_threshold; }));
   // Tuning: how the render is computed, not what it shows.
   t.push_back(int_key(
       "rays-per-item",

@@ -16,6 +16,13 @@ struct Image {
   /// height, row 0 at the top), NaN where the ray misses the volume; empty
   /// for composite.
   std::vector<float> value;
+  /// Camera-space depth per pixel (width * height, row 0 at the top): the
+  /// distance from the eye along the viewing direction, world units, of the
+  /// first point where the ray's accumulated opacity reaches
+  /// RenderSettings::depth_threshold (blend max and min: of the extreme;
+  /// average: of the ray's entry); +inf where there is none. Empty when a
+  /// renderer does not compute it.
+  std::vector<float> depth;
 
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(std::size_t(w) * h * 4, 0.0f) {}

@@ -3,6 +3,7 @@
 /// Render settings: which integral, which classification, sampling.
 
 #include <glm/vec3.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,22 @@ struct Light {
 /// Image::value holds the value (docs/api.md, "Blend modes").
 enum class Blend { Composite, Max, Min, Average };
 
+/// A clipping plane: the half-space normal . x <= offset (world
+/// coordinates) is kept. The normal need not be unit length.
+struct ClipPlane {
+  glm::dvec3 normal{0.0, 0.0, 1.0};
+  double offset = 0.0;
+};
+
+/// A crop box: only world points with lo <= x <= hi (per axis) are kept.
+struct CropBox {
+  glm::dvec3 lo{0.0};
+  glm::dvec3 hi{0.0};
+};
+
+/// At most this many clipping planes (the crop box adds its six faces).
+constexpr int kMaxClipPlanes = 6;
+
 /// How a volume that came from a procedural field is sampled: trilinear
 /// interpolation of its grid, or the closed-form field in the kernel.
 enum class FieldEvaluation { Grid, Analytic };
@@ -68,6 +85,14 @@ struct RenderSettings {
   /// domain, of the attenuation peak an isosurface becomes (see
   /// TransferFunction::with_isosurface_peaks).
   double iso_peak_width = 0.02;
+
+  /// Clipping (docs/api.md, "Clipping"): each ray's interval inside the
+  /// volume is cut exactly to these half-spaces and to the crop box.
+  std::vector<ClipPlane> clip_planes;
+  std::optional<CropBox> crop;
+  /// Image::depth is the camera-space depth where a ray's accumulated
+  /// opacity first reaches this, in (0, 1].
+  double depth_threshold = 0.5;
 
   Silhouette silhouette = Silhouette::Off;
   Shading shading = Shading::None;

@@ -258,6 +258,23 @@ TEST_F(Cli, EveryGalleryScenePasses) {
   EXPECT_GE(scenes, 20);
 }
 
+// The gallery's row on a real scan (blend modes, clipping, a crop box):
+// when the sample data is there (tools/fetch_sample_data.sh, as CI does).
+TEST_F(Cli, GalleryRowScenesPass) {
+  const fs::path scenes = fs::path(CLRENDER_SOURCE_DIR) / "tools/gallery/scenes";
+  if (!fs::exists(fs::path(CLRENDER_SOURCE_DIR) / "data/ch2.nii.gz")) {
+    GTEST_SKIP() << "data/ch2.nii.gz absent (bash tools/fetch_sample_data.sh)";
+  }
+  int rendered = 0;
+  for (const auto& entry : fs::directory_iterator(scenes)) {
+    if (entry.path().filename().string().rfind("row_", 0) != 0) continue;
+    const Result r = run_cli("--scene " + entry.path().string() + " --size 16x16 -o " + out("g.exr"));
+    EXPECT_EQ(r.exit_code, 0) << entry.path() << ": " << r.stderr_text;
+    ++rendered;
+  }
+  EXPECT_EQ(rendered, 4);
+}
+
 TEST_F(Cli, SliceView) {
   const Result ok = run_cli("--slice y:0.3 --isolines 8 --size 32x24 -o " + out("s.png"));
   EXPECT_EQ(ok.exit_code, 0) << ok.stderr_text;
@@ -588,17 +605,17 @@ TEST_F(Cli, BlendMaxExrHasValueChannel) {
   std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(out("m.exr"));
   ASSERT_TRUE(in);
   const OIIO::ImageSpec spec = in->spec();
-  ASSERT_EQ(spec.nchannels, 5);
+  ASSERT_EQ(spec.nchannels, 6);  // R, G, B, A, Z, value
   std::vector<std::string> names(spec.channelnames.begin(), spec.channelnames.end());
   const int value = int(std::find(names.begin(), names.end(), "value") - names.begin());
   const int alpha = int(std::find(names.begin(), names.end(), "A") - names.begin());
-  ASSERT_LT(value, 5);
-  ASSERT_LT(alpha, 5);
-  std::vector<float> px(std::size_t(spec.width) * spec.height * 5);
-  ASSERT_TRUE(in->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, px.data()));
+  ASSERT_LT(value, 6);
+  ASSERT_LT(alpha, 6);
+  std::vector<float> px(std::size_t(spec.width) * spec.height * 6);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 6, OIIO::TypeDesc::FLOAT, px.data()));
   int misses = 0, hits = 0;
-  for (std::size_t i = 0; i < px.size() / 5; ++i) {
-    const float v = px[i * 5 + value], a = px[i * 5 + alpha];
+  for (std::size_t i = 0; i < px.size() / 6; ++i) {
+    const float v = px[i * 6 + value], a = px[i * 6 + alpha];
     if (std::isnan(v)) {
       EXPECT_EQ(a, 0.0f);
       ++misses;
@@ -615,4 +632,69 @@ TEST_F(Cli, BlendMaxExrHasValueChannel) {
   std::unique_ptr<OIIO::ImageInput> png = OIIO::ImageInput::open(out("m.png"));
   ASSERT_TRUE(png);
   EXPECT_EQ(png->spec().nchannels, 4);
+}
+
+// Bad clipping, crop and depth values: one line naming the flag and what is
+// wrong, a non-zero exit, no output file.
+TEST_F(Cli, BadClippingCropAndDepthThreshold) {
+  const std::string o = " -o " + out("x.exr");
+  expect_one_line_error(run_cli("--clip 0,0,0,1" + o), "--clip: '0,0,0,1' has a zero normal");
+  expect_one_line_error(run_cli("--clip 1,0,0" + o), "--clip: '1,0,0' is not NX,NY,NZ,D");
+  expect_one_line_error(run_cli("--clip 1,0,nan,0" + o), "--clip: '1,0,nan,0'");
+  expect_one_line_error(run_cli("--clip 1,0,0,inf" + o), "--clip: '1,0,0,inf'");
+  std::string seven;
+  for (int i = 0; i < 7; ++i) seven += " --clip 1,0,0," + std::to_string(i);
+  expect_one_line_error(run_cli(seven + o), "--clip: 7 planes, at most 6");
+  expect_one_line_error(run_cli("--crop 1,0,0,1,0,1" + o), "--crop: '1,0,0,1,0,1' has X0 >= X1");
+  expect_one_line_error(run_cli("--crop 0,1,0,1,0.5,0.5" + o), "has Z0 >= Z1");
+  expect_one_line_error(run_cli("--crop 0,1,0,1" + o), "is not X0,X1,Y0,Y1,Z0,Z1");
+  expect_one_line_error(run_cli("--depth-threshold 0" + o), "depth threshold must be in (0, 1]");
+  expect_one_line_error(run_cli("--depth-threshold 1.5" + o), "depth threshold");
+  expect_one_line_error(run_cli("--depth-threshold nan" + o), "depth-threshold");
+  EXPECT_FALSE(fs::exists(out("x.exr")));
+  // The scene format refuses the same values, naming the file and key.
+  const std::string scene = out("bad.json");
+  std::ofstream(scene) << R"({"clip": ["0,0,0,1"]})";
+  expect_one_line_error(run_cli("--scene " + scene + o), "bad.json");
+  std::ofstream(scene) << R"({"crop": "0,1,0,1,0,1", "clip": "1,0,0,0"})";
+  EXPECT_EQ(run_cli("--scene " + scene + " --size 8x8" + o).exit_code, 0) << "a single plane";
+  fs::remove(out("x.exr"));
+  std::ofstream(scene) << R"({"depth-threshold": -1})";
+  expect_one_line_error(run_cli("--scene " + scene + o), "depth threshold");
+  EXPECT_FALSE(fs::exists(out("x.exr")));
+}
+
+// EXR gets the depth channel Z: the camera-space depth where the opacity
+// first reaches --depth-threshold, +inf where it never does; a crop box
+// and clipping planes make whole regions miss.
+TEST_F(Cli, ExrHasADepthChannel) {
+  const std::string tf = out("clear.json");  // isosurfaces only
+  std::ofstream(tf) << R"({"colors": [[0, 1, 1, 1], [1, 1, 1, 1]],
+                           "attenuation": [[0, 0], [1, 0]]})";
+  const Result r = run_cli("--volume builtin:sphere:32 --tf " + tf +
+                           " --iso 0.5:0.9:#ffffff --projection orthographic --size 32x32"
+                           " --crop -1,1,-1,0.5,-1,1 --clip 1,0,0,0.6 -o " +
+                           out("z.exr"));
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(out("z.exr"));
+  ASSERT_TRUE(in);
+  const OIIO::ImageSpec spec = in->spec();
+  ASSERT_EQ(spec.nchannels, 5);
+  EXPECT_EQ(spec.channelnames[4], "Z");
+  std::vector<float> px(std::size_t(spec.width) * spec.height * 5);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, px.data()));
+  int finite = 0, infinite = 0;
+  for (std::size_t i = 0; i < px.size() / 5; ++i) {
+    const float z = px[i * 5 + 4], a = px[i * 5 + 3];
+    if (std::isinf(z)) {
+      EXPECT_LT(a, 0.5f);
+      ++infinite;
+    } else {
+      EXPECT_GE(a, 0.5f);
+      EXPECT_GT(z, 0.0f);
+      ++finite;
+    }
+  }
+  EXPECT_GT(finite, 50);
+  EXPECT_GT(infinite, 50);
 }
