@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Renders the paper's figures from the scene files in tools/gallery/scenes
 # (fig*.json), and a row of blend modes and clipping on a real scan
-# (row_*.json, when tools/fetch_sample_data.sh has fetched it), into a
+# (row*.json, when tools/fetch_sample_data.sh has fetched it), into a
 # folder, with a labelled contact sheet of all of them.
 #   bash tools/gallery.sh [OUT_DIR] [--update-readme]
 # --update-readme also writes the small contact sheet shown in README.md.
@@ -38,7 +38,7 @@ done
 # scan (tools/fetch_sample_data.sh; the row is left out when it is absent).
 row=()
 if [ -s data/ch2.nii.gz ]; then
-  for scene in tools/gallery/scenes/row_*.json; do
+  for scene in tools/gallery/scenes/row*.json; do
     name=$(basename "$scene" .json)
     title=$(sed -n 's/.*"title": "\(.*\)".*/\1/p' "$scene")
     echo "gallery: $name"

@@ -47,9 +47,9 @@ TEST(KernelArgs, RaymarchArgumentsBindByName) {
       dev.programs.get("raymarch.cl", "-DCLR_FIELD=0 -DCLR_VOXEL_T=float -DCLR_VOXEL_KIND=3");
   cl::Kernel kernel(program, "raymarch");
   detail::KernelArgs args(kernel);
-  const std::vector<std::string> expected = {"params",     "volume",    "tf",     "table",
-                                             "iso",        "iso_count", "lights", "skip",
-                                             "cell_range", "image",     "values", "sample_counts"};
+  const std::vector<std::string> expected = {
+      "params", "volume", "tf",   "table", "iso",    "iso_count", "lights",
+      "skip",   "cell_range", "clip", "image", "values", "depths",   "sample_counts"};
   EXPECT_EQ(args.names(), expected);
   EXPECT_THROW(args.set("no_such_argument", cl_int(0)), Error);
   args.set("iso_count", cl_int(0));

@@ -267,7 +267,7 @@ TEST_F(Cli, GalleryRowScenesPass) {
   }
   int rendered = 0;
   for (const auto& entry : fs::directory_iterator(scenes)) {
-    if (entry.path().filename().string().rfind("row_", 0) != 0) continue;
+    if (entry.path().filename().string().rfind("row", 0) != 0) continue;
     const Result r = run_cli("--scene " + entry.path().string() + " --size 16x16 -o " + out("g.exr"));
     EXPECT_EQ(r.exit_code, 0) << entry.path() << ": " << r.stderr_text;
     ++rendered;

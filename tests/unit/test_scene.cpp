@@ -34,7 +34,8 @@ const char* kEveryKey = R"({
   "silhouette": "off", "shading": "transmissive",
   "light": ["0.3,0.4,1", "0.2,0.3,-1:#ffeedd:0.8:world"], "ambient": 0.1,
   "specular": "#808080", "shininess": 16, "step": 0.37, "size": "20x16",
-  "termination": 0.95, "rays-per-item": 4, "slice": "y:0.3", "isolines": 8,
+  "termination": 0.95, "clip": ["1,0,0,0.5", "0,-2,1,0.25"], "crop": "-1,0.5,-0.5,1,0,2",
+  "depth-threshold": 0.3, "rays-per-item": 4, "slice": "y:0.3", "isolines": 8,
   "title": "every key", "no-empty-space-skipping": true, "projection": "orthographic",
   "azimuth": 30.5, "elevation": -15, "zoom": 1.2, "fov": 45, "eye": [3, 1, 0],
   "look-at": [0, 1, 0], "up": [0, 0, 1], "spacing-scale": 2, "background": "0,0,0,0.5",
@@ -107,14 +108,15 @@ TEST(Scene, PathsAreRelativeToTheSceneAndWrittenRelativeToTheTarget) {
 
 TEST(Scene, DefaultsAreTheOnesTheCliHasAlwaysWritten) {
   // clrender --save-scene s.json before the scene moved into the library,
-  // plus the keys added since (blend).
+  // plus the keys added since (blend, depth-threshold).
   const json before = json::parse(R"({
     "volume": "builtin:coulomb", "raw-type": "uint8", "raw-endian": "little",
     "integral": "scale-invariant", "blend": "composite", "classification": "preintegrated",
     "table-size": 256,
     "iso-width": 0.02, "field": "grid", "silhouette": "off", "shading": "none",
     "ambient": 0.2, "specular": "0.5,0.5,0.5", "shininess": 32, "step": 0.5,
-    "size": "512x512", "termination": 0.99, "rays-per-item": 0, "isolines": 16,
+    "size": "512x512", "termination": 0.99, "depth-threshold": 0.5, "rays-per-item": 0,
+    "isolines": 16,
     "projection": "perspective", "azimuth": 0, "elevation": 0, "zoom": 1, "fov": 30,
     "spacing-scale": 1, "output": "clrender.png", "fps": 10})");
   EXPECT_EQ(json::parse(clrender::scene_to_json(Scene{})), before);

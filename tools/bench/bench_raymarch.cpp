@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <glm/geometric.hpp>
 #include <map>
 #include <memory>
 #include <thread>
@@ -92,6 +93,9 @@ struct Variant {
   Silhouette silhouette = Silhouette::Off;
   bool empty_space_skipping = true;
   Blend blend = Blend::Composite;
+  /// A clipping plane through the box's centre and a crop box of its
+  /// middle 80 % per axis.
+  bool clipped = false;
 };
 
 void BM_Raymarch(benchmark::State& state, Variant v) {
@@ -113,10 +117,17 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   const VoxelType type = v.type;
   const FieldEvaluation eval = v.eval;
   (void)integral;
+  const Volume vol = eval == FieldEvaluation::Analytic
+                         ? Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, n)
+                         : volume(n, type);
+  if (v.clipped) {
+    const glm::dvec3 lo = vol.box_min(), hi = vol.box_max(), centre = 0.5 * (lo + hi);
+    const glm::dvec3 normal(1.0, 0.3, 0.2);
+    settings.clip_planes = {{normal, glm::dot(normal, centre)}};
+    settings.crop = CropBox{lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)};
+  }
   Renderer renderer(device());
-  renderer.set_volume(eval == FieldEvaluation::Analytic
-                          ? Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, n)
-                          : volume(n, type));
+  renderer.set_volume(vol);
   renderer.set_transfer_function(bench_tf());
   Camera camera;
   camera.azimuth_deg = 30.0;
@@ -261,6 +272,7 @@ std::string variant_name(const Variant& v) {
     name += std::string("_silhouette_") + to_string(v.silhouette);
   if (!v.empty_space_skipping) name += "_no_skip";
   if (v.blend != Blend::Composite) name += std::string("_blend_") + to_string(v.blend);
+  if (v.clipped) name += "_clipped";
   std::replace(name.begin(), name.end(), '-', '_');
   return name;
 }
@@ -318,6 +330,15 @@ void register_raymarch_benchmarks() {
   }
   // What skipping the cells that cannot raise the maximum saves.
   add_raymarch({SI, PRE, V::UInt16, GRID, false, Shading::None, Silhouette::Off, false, Blend::Max},
+               {{128}, {0}, {0}});
+  // Clipping (a plane through the centre and a crop box): the frame is
+  // shorter; compare samples per second with the unclipped rows.
+  for (Variant v : {Variant{SI, PRE, V::UInt16}, Variant{SI, POST, V::UInt16}}) {
+    v.clipped = true;
+    add_raymarch(v, {{128}, {0}, {0}});
+  }
+  add_raymarch({SI, PRE, V::UInt16, GRID, false, Shading::None, Silhouette::Off, true, Blend::Max,
+                true},
                {{128}, {0}, {0}});
   // Standard pre-integration with 3D lookups for every segment (the
   // paper's section 6 comparison against the 2D scale-invariant lookups).
