@@ -19,15 +19,21 @@ for tool in "$CLI" "$CLAIMS"; do
   [ -x "$tool" ] || { echo "gallery: $tool not found; build first (see README)" >&2; exit 1; }
 done
 mkdir -p "$OUT"
-tiles=()
-for scene in tools/gallery/scenes/fig*.json; do
+# tile SCENE TEXT_COLOUR: renders a scene to OUT/NAME.png and prints the
+# path of its labelled 256x256 tile.
+tile() {
+  local scene=$1 color=$2 name title
   name=$(basename "$scene" .json)
   title=$(sed -n 's/.*"title": "\(.*\)".*/\1/p' "$scene")
-  echo "gallery: $name"
-  "$CLI" --scene "$scene" -o "$OUT/$name.png"
+  echo "gallery: $name" >&2
+  "$CLI" --scene "$scene" -o "$OUT/$name.png" >&2
   oiiotool "$OUT/$name.png" --resize 256x256 --ch R,G,B \
-    --text:x=8:y=248:size=15:color=0,0,0:font="$FONT" "$title" -o "$OUT/.tile_$name.png"
-  tiles+=("$OUT/.tile_$name.png")
+    --text:x=8:y=248:size=15:color="$color":font="$FONT" "$title" -o "$OUT/.tile_$name.png" >&2
+  echo "$OUT/.tile_$name.png"
+}
+tiles=()
+for scene in tools/gallery/scenes/fig*.json; do
+  tiles+=("$(tile "$scene" 0,0,0)")
 done
 while (( ${#tiles[@]} % 4 )); do  # white tiles complete the last row
   blank="$OUT/.tile_blank_${#tiles[@]}.png"
@@ -39,13 +45,7 @@ done
 row=()
 if [ -s data/ch2.nii.gz ]; then
   for scene in tools/gallery/scenes/row*.json; do
-    name=$(basename "$scene" .json)
-    title=$(sed -n 's/.*"title": "\(.*\)".*/\1/p' "$scene")
-    echo "gallery: $name"
-    "$CLI" --scene "$scene" -o "$OUT/$name.png"
-    oiiotool "$OUT/$name.png" --resize 256x256 --ch R,G,B \
-      --text:x=8:y=248:size=15:color=1,1,1:font="$FONT" "$title" -o "$OUT/.tile_$name.png"
-    row+=("$OUT/.tile_$name.png")
+    row+=("$(tile "$scene" 1,1,1)")
   done
   tiles+=("${row[@]}")
 else
