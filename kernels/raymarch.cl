@@ -117,18 +117,27 @@ typedef struct {
   vf vn;
 } Segment;
 
+/* The contribution that took a ray's opacity across the depth threshold:
+ * its stretch [x0, x1] and the opacity before and after it (a1 = 0 until
+ * one does). */
+typedef struct {
+  vf x0, x1, a0, a1;
+} Crossing;
+
 /* An integrator's state along the rays: what is composited so far, the
  * samples taken and the current segment, whose back end (s_b, g_b, x_b) is
  * the sample an integrator carries to the next segment; the blend modes'
  * value so far (normalised: the max or min, or the integral of s over
  * length); the depth output, the distance along the ray where the opacity
- * reached P->depth_threshold (blend max, min: of the extreme), else +inf. */
+ * reached P->depth_threshold (blend max, min: of the extreme), else +inf,
+ * found at the end from `crossing` (composite). */
 typedef struct {
   rgba acc;
   vi count;
   Segment S;
   vf value;
   vf depth;
+  Crossing crossing;
 } March;
 
 /* Value normalised to the transfer-function domain, and the world gradient
@@ -147,17 +156,30 @@ CLR_INLINE vf falling_sign(vf s_f, vf s_b) {
 
 /* The depth output, after a contribution over [x0, x1] (x0 = x1 for an
  * isosurface) took the opacity from a0 to m->acc.a: the lanes that crossed
- * the threshold A there record where, taking the contribution's
- * attenuation as uniform over it: -ln(1 - a) grows linearly from x0 to x1.
- * Opacity never falls, so each lane records once. */
+ * the threshold A there keep it (opacity never falls, so each lane keeps
+ * one). Branch-free: a test of CLR_ANY here cost 8-16 % of a
+ * post-classified frame on PoCL, the selects nothing measurable. */
 CLR_INLINE void note_depth(March* m, const Inputs* in, vf a0, vf x0, vf x1) {
   const float A = in->P->depth_threshold;
   const vi reached = (a0 < A) & (m->acc.a >= A);
-  if (!CLR_ANY(reached)) return;
-  const vf t = log((1.0f - A) / (1.0f - a0)) / log((1.0f - m->acc.a) / (1.0f - a0));
-  /* t is NaN for A = a = 1 (where the contribution makes it opaque) and 0 / 0. */
-  const vf x = mix(x0, x1, select(clamp(t, 0.0f, 1.0f), (vf)(1.0f), isnan(t)));
-  m->depth = select(m->depth, x, reached);
+  Crossing* c = &m->crossing;
+  c->x0 = select(c->x0, x0, reached);
+  c->x1 = select(c->x1, x1, reached);
+  c->a0 = select(c->a0, a0, reached);
+  c->a1 = select(c->a1, m->acc.a, reached);
+}
+
+/* Where in the crossing contribution the threshold lies, taking its
+ * attenuation as uniform over it: -ln(1 - a) grows linearly from x0 to x1. */
+CLR_INLINE void finish_depth(March* m, const Inputs* in) {
+  const float A = in->P->depth_threshold;
+  const Crossing* c = &m->crossing;
+  const vi found = c->a1 >= A;
+  if (!CLR_ANY(found)) return;
+  const vf t = log((1.0f - A) / (1.0f - c->a0)) / log((1.0f - c->a1) / (1.0f - c->a0));
+  /* t is NaN for A = a1 = 1 (the contribution made the ray opaque) and 0 / 0. */
+  const vf x = mix(c->x0, c->x1, select(clamp(t, 0.0f, 1.0f), (vf)(1.0f), isnan(t)));
+  m->depth = select(m->depth, x, found);
 }
 
 /* ------------------------------------------------------------------------
@@ -688,6 +710,7 @@ CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
     active &= (i < segments) & (m->acc.a < term);
   }
   integrate_end(m, in, r, hit & (m->acc.a < term));
+  if (CLR_BLEND == CLR_BLEND_COMPOSITE) finish_depth(m, in);
 }
 
 /* The host binds these arguments by name (host/render/renderer.cpp, through
@@ -736,6 +759,7 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   m.S.vn = 0.0f;
   m.value = 0.0f;
   m.depth = INFINITY;
+  m.crossing.x0 = m.crossing.x1 = m.crossing.a0 = m.crossing.a1 = 0.0f;
   march_ray(&m, &in, &r, hit);
   /* Camera-space depth: along the viewing direction (perspective rays
    * leave the eye, orthographic ones its plane). */

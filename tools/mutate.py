@@ -245,8 +245,8 @@ M: List[Mutant] = [
     Mutant("depth_at_contribution_end",
            "the depth output is the end of the contribution that crossed the threshold, not "
            "where inside it the threshold is reached",
-           R, "const vf x = mix(x0, x1, select(clamp(t, 0.0f, 1.0f), (vf)(1.0f), isnan(t)));",
-           "const vf x = x1;",
+           R, "const vf x = mix(c->x0, c->x1, select(clamp(t, 0.0f, 1.0f), (vf)(1.0f), isnan(t)));",
+           "const vf x = c->x1;",
            "*Depth*:*Clip*"),
 ]
 
