@@ -60,7 +60,23 @@ const char* to_string(VoxelType type) {
 
 Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
                std::vector<std::byte> data)
-    : dims_(dims), spacing_(spacing), origin_(origin), type_(type), data_(std::move(data)) {
+    : dims_(dims), spacing_(spacing), origin_(origin), type_(type), size_(data.size()) {
+  // The vector moved into a shared block; the pointer aliases its bytes.
+  auto block = std::make_shared<const std::vector<std::byte>>(std::move(data));
+  data_ = std::shared_ptr<const std::byte>(block, block->data());
+  validate_and_measure();
+}
+
+Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
+               std::shared_ptr<const std::byte> data, std::size_t size)
+    : dims_(dims), spacing_(spacing), origin_(origin), type_(type), data_(std::move(data)),
+      size_(size) {
+  validate_and_measure();
+}
+
+void Volume::validate_and_measure() {
+  const glm::ivec3 dims = dims_;
+  const glm::dvec3 spacing = spacing_, origin = origin_;
   for (int a = 0; a < 3; ++a) {
     if (dims[a] < 2) {
       std::ostringstream m;
@@ -74,18 +90,18 @@ Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType
     }
     if (!std::isfinite(origin[a])) throw InputError("volume: origin is not finite");
   }
-  const std::size_t expected = voxel_count() * voxel_size(type);
-  if (data_.size() != expected) {
+  const std::size_t expected = voxel_count() * voxel_size(type_);
+  if (size_ != expected || (size_ > 0 && !data_)) {
     std::ostringstream m;
-    m << "volume: " << data_.size() << " bytes of data for " << dims.x << "x" << dims.y << "x"
-      << dims.z << " " << to_string(type) << " voxels (expected " << expected << ")";
+    m << "volume: " << (data_ ? size_ : 0) << " bytes of data for " << dims.x << "x" << dims.y << "x"
+      << dims.z << " " << to_string(type_) << " voxels (expected " << expected << ")";
     throw InputError(m.str());
   }
   value_min_ = std::numeric_limits<double>::infinity();
   value_max_ = -value_min_;
   const std::size_t n = voxel_count();
   for (std::size_t i = 0; i < n; ++i) {
-    double v = load_voxel(type_, data_.data(), i);
+    double v = load_voxel(type_, data_.get(), i);
     if (!std::isfinite(v)) {
       std::ostringstream m;
       const std::size_t nx = std::size_t(dims.x), ny = std::size_t(dims.y);
@@ -130,7 +146,7 @@ std::size_t Volume::voxel_count() const {
 
 double Volume::voxel(int i, int j, int k) const {
   std::size_t index = (std::size_t(k) * dims_.y + j) * dims_.x + i;
-  return load_voxel(type_, data_.data(), index);
+  return load_voxel(type_, data_.get(), index);
 }
 
 glm::dvec3 Volume::box_max() const { return origin_ + glm::dvec3(dims_ - 1) * spacing_; }

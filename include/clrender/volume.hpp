@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <glm/vec3.hpp>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -18,15 +19,43 @@ enum class VoxelType { UInt8, Int16, UInt16, Float32 };
 std::size_t voxel_size(VoxelType type);
 const char* to_string(VoxelType type);
 
+/// A read-only view of a volume's voxel bytes (what `std::vector` offered
+/// callers of Volume::bytes: data(), size(), iteration).
+class VoxelBytes {
+ public:
+  VoxelBytes(const std::byte* data, std::size_t size) : data_(data), size_(size) {}
+  const std::byte* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  const std::byte* begin() const { return data_; }
+  const std::byte* end() const { return data_ + size_; }
+  std::byte operator[](std::size_t i) const { return data_[i]; }
+
+ private:
+  const std::byte* data_;
+  std::size_t size_;
+};
+
 /// A regular grid of scalar samples. Voxel (i, j, k) sits at
 /// origin + (i*dx, j*dy, k*dz) in world space; x varies fastest in memory.
 /// The volume's box runs from the first voxel centre to the last.
 /// A Volume is valid once constructed (dims >= 2 on every axis, positive
 /// finite spacing, data of the right size, finite values).
+///
+/// The voxels are immutable and shared: copies of a Volume (a Renderer's,
+/// scaled()) share one block of voxels instead of copying it.
 class Volume {
  public:
   Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
          std::vector<std::byte> data);
+
+  /// Voxels the caller keeps (a numpy array, a mapped file), used in place:
+  /// no copy is made. `data` points at `size` bytes that must not change
+  /// while any copy of the Volume lives; the shared_ptr's owner (its
+  /// deleter, or an aliasing shared_ptr's block) keeps them alive.
+  /// Validated as the other constructor.
+  Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
+         std::shared_ptr<const std::byte> data, std::size_t size);
 
   /// Convenience: a float32 volume from values (x fastest).
   static Volume from_floats(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin,
@@ -40,7 +69,7 @@ class Volume {
   glm::dvec3 spacing() const { return spacing_; }
   glm::dvec3 origin() const { return origin_; }
   VoxelType type() const { return type_; }
-  const std::vector<std::byte>& bytes() const { return data_; }
+  VoxelBytes bytes() const { return {data_.get(), size_}; }
   std::size_t voxel_count() const;
 
   /// Smallest and largest voxel value.
@@ -60,11 +89,14 @@ class Volume {
   Volume scaled(double k) const;
 
  private:
+  void validate_and_measure();  // the checks of the constructors; value_min_, value_max_
+
   glm::ivec3 dims_;
   glm::dvec3 spacing_;
   glm::dvec3 origin_;
   VoxelType type_;
-  std::vector<std::byte> data_;
+  std::shared_ptr<const std::byte> data_;  // shared by copies, never changed
+  std::size_t size_ = 0;
   double value_min_ = 0.0;
   double value_max_ = 0.0;
   std::optional<ProceduralField> field_;

@@ -51,3 +51,44 @@ TEST(Volume, ScaledMultipliesSpacingAndOrigin) {
   EXPECT_THROW(v.scaled(0.0), InputError);
   EXPECT_THROW(v.scaled(-2.0), InputError);
 }
+
+TEST(Volume, CallerStorageIsUsedInPlaceAndKeptAliveByItsOwner) {
+  // The caller's bytes (a numpy array in the Python module): no copy, and
+  // the owner's deleter runs once the last copy of the Volume is gone.
+  auto values = std::make_shared<std::vector<std::uint8_t>>(
+      std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 200});
+  int released = 0;
+  const std::byte* raw = reinterpret_cast<const std::byte*>(values->data());
+  {
+    std::shared_ptr<const std::byte> data(raw, [values, &released](const std::byte*) {
+      ++released;
+    });
+    Volume v({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt8, std::move(data), 8);
+    EXPECT_EQ(v.bytes().data(), raw);
+    EXPECT_EQ(v.bytes().size(), 8u);
+    EXPECT_EQ(v.value_max(), 200.0);
+    EXPECT_EQ(v.voxel(1, 1, 1), 200.0);
+    const Volume copy = v;
+    const Volume big = v.scaled(10.0);
+    EXPECT_EQ(copy.bytes().data(), raw);
+    EXPECT_EQ(big.bytes().data(), raw);
+    EXPECT_EQ(released, 0);
+  }
+  EXPECT_EQ(released, 1);
+}
+
+TEST(Volume, CopiesShareTheirVoxels) {
+  const Volume v = Volume::from_floats({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, std::vector<float>(8, 3));
+  const Volume copy = v;
+  EXPECT_EQ(copy.bytes().data(), v.bytes().data());
+  EXPECT_EQ(v.scaled(2.0).bytes().data(), v.bytes().data());
+}
+
+TEST(Volume, CallerStorageOfTheWrongSizeOrNoneIsRefused) {
+  std::vector<std::uint8_t> bytes(8, 1);
+  const std::shared_ptr<const std::byte> borrowed(reinterpret_cast<const std::byte*>(bytes.data()),
+                                                  [](const std::byte*) {});
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt8, borrowed, 7), InputError);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt16, borrowed, 8), InputError);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt8, nullptr, 8), InputError);
+}
