@@ -12,6 +12,15 @@ option(CLRENDER_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CLRENDER_BUILD_BENCH "Build the Google Benchmark kernel benchmarks" ON)
 option(CLRENDER_SANITIZE "Build host code with AddressSanitizer and UBSan" OFF)
 option(CLRENDER_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
+# Off in sanitized builds: an instrumented module needs the sanitizer
+# runtime preloaded into the interpreter.
+if(CLRENDER_SANITIZE OR CLRENDER_BUILD_FUZZERS)
+  set(_clrender_python_default OFF)
+else()
+  set(_clrender_python_default ON)
+endif()
+option(CLRENDER_BUILD_PYTHON "Build the Python module (python/) when Python 3 and pybind11 are found"
+       ${_clrender_python_default})
 
 # Everything comes from the system (Debian packages); nothing is downloaded.
 find_package(OpenCL 1.2 REQUIRED)
@@ -47,6 +56,9 @@ endif()
 add_subdirectory(kernels)
 add_subdirectory(host)
 add_subdirectory(tools)
+if(CLRENDER_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 include(cmake/install.cmake)
 
 if(CLRENDER_BUILD_TESTS)

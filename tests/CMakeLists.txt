@@ -52,3 +52,7 @@ add_test(NAME package.install_and_build_example
 set_tests_properties(package.install_and_build_example PROPERTIES TIMEOUT 600)
 # The claims of the paper's figures (tools/claims), asserted.
 target_link_libraries(clrender_render_tests PRIVATE clrender_claims_lib)
+# The Python module's tests (tests/python), when the module is built.
+if(TARGET clrender_python)
+  add_subdirectory(python)
+endif()

@@ -1,0 +1,672 @@
+// clrender._clrender: the C++ half of the Python module. It exposes the
+// library's Scene (and its key table), volumes made from numpy arrays
+// without a copy, the devices, and a renderer that keeps the uploaded
+// volume and tables between frames. The Python half
+// (python/clrender/__init__.py) turns keyword arguments into scene keys.
+//
+// Rendering releases the GIL. Arrays handed to Python (images, a volume's
+// voxels) share the C++ object's memory through a capsule; arrays taken
+// from Python are kept alive by a reference released under the GIL.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <climits>
+#include <cstdlib>
+#include <clrender/device.hpp>
+#include <clrender/error.hpp>
+#include <clrender/io.hpp>
+#include <clrender/renderer.hpp>
+#include <clrender/scene.hpp>
+#include <clrender/slice.hpp>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace py = pybind11;
+using namespace clrender;
+
+namespace {
+
+// The module's exception types (created in PYBIND11_MODULE, owned by the
+// module object; these handles borrow them).
+py::handle error_type, input_error_type, device_error_type, build_error_type;
+
+py::handle make_exception(py::module_& m, const char* name, py::tuple bases, const char* doc) {
+  const std::string qualified = std::string("clrender.") + name;
+  PyObject* type = PyErr_NewExceptionWithDoc(qualified.c_str(), doc, bases.ptr(), nullptr);
+  if (!type) throw py::error_already_set();
+  m.attr(name) = py::reinterpret_steal<py::object>(type);
+  return type;
+}
+
+// --- Volumes from numpy -------------------------------------------------------
+
+std::optional<VoxelType> kept_type(const py::dtype& dtype) {
+  // Only native byte order is kept as is ('=' native, '|' not applicable).
+  const char order = dtype.attr("byteorder").cast<std::string>()[0];
+  if (order != '=' && order != '|') return std::nullopt;
+  const char kind = dtype.kind();
+  const auto size = dtype.itemsize();
+  if (kind == 'u' && size == 1) return VoxelType::UInt8;
+  if (kind == 'i' && size == 2) return VoxelType::Int16;
+  if (kind == 'u' && size == 2) return VoxelType::UInt16;
+  if (kind == 'f' && size == 4) return VoxelType::Float32;
+  return std::nullopt;
+}
+
+const char* numpy_name(VoxelType type) {
+  switch (type) {
+    case VoxelType::UInt8:
+      return "uint8";
+    case VoxelType::Int16:
+      return "int16";
+    case VoxelType::UInt16:
+      return "uint16";
+    case VoxelType::Float32:
+      return "float32";
+  }
+  return "float32";
+}
+
+std::string shape_text(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) {
+    s += (i ? ", " : "") + std::to_string(a.shape(i));
+  }
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+/// A Volume over a numpy array indexed [z, y, x]. uint8, int16, uint16 and
+/// float32 arrays in C order and native byte order are used in place; other
+/// layouts are copied to C order, bool to uint8 and other real types to
+/// float32 (as the NRRD reader converts them).
+Volume volume_from_array(const py::array& array, glm::dvec3 spacing, glm::dvec3 origin) {
+  const py::dtype dtype = array.dtype();
+  const char kind = dtype.kind();
+  const std::string dtype_name = py::str(py::handle(dtype)).cast<std::string>();
+  if (kind == 'c') {
+    throw py::type_error("volume: complex arrays (" + dtype_name +
+                         ") are not supported; give the real part or the magnitude");
+  }
+  if (kind == 'O') throw py::type_error("volume: object arrays are not supported");
+  if (kind != 'b' && kind != 'i' && kind != 'u' && kind != 'f') {
+    throw py::type_error("volume: arrays of " + dtype_name + " are not supported (real numbers)");
+  }
+  if (array.ndim() != 3) {
+    throw InputError("volume: the array has shape " + shape_text(array) +
+                     "; it needs 3 axes, indexed [z, y, x]");
+  }
+  if (array.size() == 0) throw InputError("volume: the array is empty, shape " + shape_text(array));
+  for (py::ssize_t a = 0; a < 3; ++a) {
+    if (array.shape(a) > INT_MAX) throw InputError("volume: shape " + shape_text(array) + " is too large");
+  }
+  const std::optional<VoxelType> kept = kept_type(dtype);
+  const VoxelType type = kept ? *kept : kind == 'b' ? VoxelType::UInt8 : VoxelType::Float32;
+  // The same object when the array is already C-contiguous of that type.
+  const py::array c_order = py::module_::import("numpy").attr("ascontiguousarray")(
+      array, py::dtype(numpy_name(type)));
+  const glm::ivec3 dims(int(c_order.shape(2)), int(c_order.shape(1)), int(c_order.shape(0)));
+  const std::size_t size = std::size_t(c_order.nbytes());
+  const auto* bytes = static_cast<const std::byte*>(c_order.data());
+  auto* reference = new py::object(c_order);
+  // The Volume (and its copies, a Renderer's among them) keep the array;
+  // the last one may go on a thread without the GIL.
+  std::shared_ptr<const std::byte> data(bytes, [reference](const std::byte*) {
+    if (!Py_IsInitialized()) return;  // at exit: left to the interpreter
+    py::gil_scoped_acquire gil;
+    delete reference;
+  });
+  py::gil_scoped_release unlocked;  // the check reads every voxel
+  return Volume(dims, spacing, origin, type, std::move(data), size);
+}
+
+/// The voxels of `volume` as a read-only array [z, y, x] sharing its memory;
+/// `owner` (the Python Volume) keeps it alive.
+py::array voxel_array(const Volume& volume, py::handle owner) {
+  const glm::ivec3 d = volume.dims();
+  const py::dtype dtype(numpy_name(volume.type()));
+  const auto item = py::ssize_t(voxel_size(volume.type()));
+  py::array a(dtype, {py::ssize_t(d.z), py::ssize_t(d.y), py::ssize_t(d.x)},
+              {item * d.x * d.y, item * d.x, item}, volume.bytes().data(), owner);
+  // Copies of the Volume share these bytes and never expect them to change.
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
+py::tuple vec3_tuple(glm::dvec3 v) { return py::make_tuple(v.x, v.y, v.z); }
+
+glm::dvec3 vec3_of(const std::vector<double>& v, const char* what) {
+  if (v.size() != 3) throw InputError(std::string(what) + ": needs 3 numbers (x, y, z)");
+  return {v[0], v[1], v[2]};
+}
+
+// --- Images to numpy ----------------------------------------------------------
+
+/// rgba (height, width, 4) and value (height, width) or None, sharing the
+/// image's memory.
+std::pair<py::array, py::object> image_arrays(Image&& image) {
+  auto* held = new Image(std::move(image));
+  const py::capsule owner(held, [](void* p) { delete static_cast<Image*>(p); });
+  const py::ssize_t h = held->height, w = held->width;
+  py::array rgba(py::dtype::of<float>(), {h, w, py::ssize_t(4)}, held->rgba.data(), owner);
+  py::object value = py::none();
+  if (!held->value.empty()) {
+    value = py::array(py::dtype::of<float>(), {h, w}, held->value.data(), owner);
+  }
+  return {rgba, value};
+}
+
+/// An Image from a float array (height, width, 4) and an optional value
+/// channel (height, width).
+Image image_of(const py::array& rgba_in, const py::object& value_in) {
+  const auto rgba = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(rgba_in);
+  if (!rgba || rgba.ndim() != 3 || rgba.shape(2) != 4 || rgba.shape(0) < 1 || rgba.shape(1) < 1) {
+    throw InputError("image: needs a float array of shape (height, width, 4), got " +
+                     shape_text(rgba_in));
+  }
+  Image image(int(rgba.shape(1)), int(rgba.shape(0)));
+  std::copy(rgba.data(), rgba.data() + rgba.size(), image.rgba.begin());
+  if (!value_in.is_none()) {
+    const auto value = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(value_in);
+    if (!value || value.ndim() != 2 || value.shape(0) != rgba.shape(0) ||
+        value.shape(1) != rgba.shape(1)) {
+      throw InputError("image: the value channel needs shape (height, width)");
+    }
+    image.value.assign(value.data(), value.data() + value.size());
+  }
+  return image;
+}
+
+// --- Devices --------------------------------------------------------------------
+
+DeviceSelector selector_of(const std::string& name, const std::string& type) {
+  return {name, type.empty() ? std::nullopt
+                             : std::optional<DeviceType>(parse_device_type(type, "device-type"))};
+}
+
+// One Device per selector for the whole process, so that successive
+// renders reuse its context and compiled programs (the CLI makes one per
+// run). Cleared at interpreter exit (atexit), before the OpenCL runtime
+// goes away; a renderer still alive keeps its own reference.
+std::mutex devices_mutex;
+std::map<std::string, std::shared_ptr<Device>>* devices = new std::map<std::string, std::shared_ptr<Device>>;
+
+std::shared_ptr<Device> shared_device(const std::string& name, const std::string& type) {
+  const DeviceSelector selector = selector_of(name, type);
+  // The environment is part of the choice when the selector is empty.
+  auto env = [](const char* n) -> std::string {
+    const char* v = std::getenv(n);
+    return v ? v : "";
+  };
+  const std::string key = name + '\n' + type + '\n' + env("CLRENDER_DEVICE") + '\n' +
+                          env("CLRENDER_DEVICE_TYPE");
+  {
+    std::lock_guard<std::mutex> lock(devices_mutex);
+    if (auto it = devices->find(key); it != devices->end()) return it->second;
+  }
+  auto device = std::make_shared<Device>(selector);  // outside the lock: slow
+  std::lock_guard<std::mutex> lock(devices_mutex);
+  return devices->emplace(key, device).first->second;
+}
+
+py::dict device_dict(const DeviceInfo& d) {
+  py::dict out;
+  out["platform_index"] = d.platform_index;
+  out["device_index"] = d.device_index;
+  out["platform"] = d.platform_name;
+  out["name"] = d.device_name;
+  out["type"] = to_string(d.type);
+  out["version"] = d.version;
+  out["global_mem_bytes"] = d.global_mem_bytes;
+  out["max_alloc_bytes"] = d.max_alloc_bytes;
+  out["compute_units"] = d.compute_units;
+  return out;
+}
+
+// --- Scenes ----------------------------------------------------------------------
+
+/// What decides the volume: the scene's volume keys (a scene holding only
+/// its volume source, as JSON, so a key added to the format counts too),
+/// or the volume given from Python (by generation) and the spacing scale.
+std::string volume_key(const Scene& s, long given_generation) {
+  if (given_generation >= 0) {
+    return "given " + std::to_string(given_generation) + " " + scene_value_text(s, "spacing-scale");
+  }
+  Scene probe;
+  probe.volume = s.volume;
+  return scene_to_json(probe, {"", false, false, false});
+}
+
+/// What decides the transfer function besides the volume, the same way.
+std::string tf_key(const Scene& s) {
+  Scene probe;
+  probe.tf = s.tf;
+  return scene_to_json(probe, {"", false, false, false});
+}
+
+std::string metadata_json(const Scene& scene) {
+  SceneWriteOptions options;
+  options.pretty = false;
+  options.output_path = false;
+  return scene_to_json(scene, options);
+}
+
+// --- The renderer --------------------------------------------------------------
+
+struct Frame {
+  Image image;
+  RenderStats stats;
+  std::string scene_json;
+  double wall_ms = 0.0;
+};
+
+/// A scene's renders on one device: the volume is loaded and uploaded, and
+/// the transfer function loaded and handed over, only when what decides
+/// them changes; a new camera or new settings cost one launch (and a table
+/// build when the table's inputs changed). Locked: a renderer shared by
+/// Python threads renders one frame at a time. The lock is never taken
+/// with the GIL held (the bindings release it first): a render may need the
+/// GIL to let go of an array.
+class SceneRenderer {
+ public:
+  /// A volume given from Python (an array, read_volume) instead of the
+  /// scene's source; nullopt: the scene's again.
+  void set_volume(std::optional<Volume> volume) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    given_ = std::move(volume);
+    ++given_generation_;
+    volume_key_.clear();
+  }
+
+  /// The next render reloads the transfer function (a file changed on disk).
+  void reload_transfer_function() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    tf_key_.clear();
+  }
+
+  /// One image, or the scene's turntable frames. Called without the GIL.
+  std::vector<Frame> render(const Scene& scene) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    scene.validate();
+    prepare(scene);
+    // A volume from Python has no source a scene could name.
+    Scene recorded = scene;
+    if (given_) {
+      recorded.volume = VolumeSource{};
+      recorded.volume.spec.clear();
+      recorded.volume.spacing_scale = scene.volume.spacing_scale;
+    }
+    std::vector<Frame> frames;
+    if (scene.output.slice) {
+      frames.push_back({render_slice(*volume_, *tf_, slice_settings(scene)), {},
+                        metadata_json(recorded)});
+      return frames;
+    }
+    upload(scene);
+    const int n = scene.output.turntable;
+    for (int k = 0; k < std::max(n, 1); ++k) {
+      Scene frame = recorded;
+      if (n > 0) {
+        frame.camera = turntable_camera(scene.camera, k, n);
+        frame.output.turntable = 0;
+      }
+      frames.push_back(render_one(frame));
+    }
+    if (n == 0) {
+      // --frames N: N more renders, timed (as the CLI's timing run).
+      for (int f = 0; f < scene.output.frames; ++f) {
+        const Frame timed = render_one(scene);
+        timed_kernel_ms_.push_back(timed.stats.kernel_ms);
+        timed_wall_ms_.push_back(timed.wall_ms);
+      }
+    }
+    return frames;
+  }
+
+  std::map<std::string, long> counters() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return {{"volume_uploads", volume_uploads_},
+            {"volume_loads", volume_loads_},
+            {"transfer_function_sets", tf_sets_},
+            {"table_builds", table_builds_},
+            {"renders", renders_}};
+  }
+
+  std::string device() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return device_ ? device_->description() : "";
+  }
+
+  std::pair<std::vector<double>, std::vector<double>> take_timings() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto out = std::make_pair(std::move(timed_kernel_ms_), std::move(timed_wall_ms_));
+    timed_kernel_ms_.clear();
+    timed_wall_ms_.clear();
+    return out;
+  }
+
+  std::optional<Volume> volume() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return volume_;
+  }
+
+ private:
+  void prepare(const Scene& scene) {
+    const std::string vkey = volume_key(scene, given_ ? given_generation_ : -1);
+    if (vkey != volume_key_) {
+      volume_.reset();
+      volume_key_.clear();
+      if (given_) {
+        const double k = scene.volume.spacing_scale;
+        volume_ = k == 1.0 ? *given_ : given_->scaled(k);
+      } else {
+        volume_ = load_volume(scene);
+      }
+      ++volume_loads_;
+      volume_key_ = vkey;
+      uploaded_ = false;
+      tf_key_.clear();  // the default transfer function depends on the volume
+    }
+    const std::string tkey = tf_key(scene);
+    if (tkey != tf_key_) {
+      tf_.reset();
+      tf_key_.clear();
+      tf_ = load_transfer_function(scene, *volume_);
+      tf_key_ = tkey;
+      tf_set_ = false;
+    }
+  }
+
+  void upload(const Scene& scene) {
+    const std::string dkey = scene.output.device + '\n' + scene.output.device_type;
+    if (!renderer_ || dkey != device_key_) {
+      renderer_.reset();
+      device_ = shared_device(scene.output.device, scene.output.device_type);
+      renderer_.emplace(*device_);
+      device_key_ = dkey;
+      uploaded_ = tf_set_ = false;
+    }
+    if (!uploaded_) {
+      renderer_->set_volume(*volume_);
+      ++volume_uploads_;
+      uploaded_ = true;
+    }
+    if (!tf_set_) {
+      renderer_->set_transfer_function(*tf_);
+      ++tf_sets_;
+      tf_set_ = true;
+    }
+  }
+
+  Frame render_one(const Scene& frame) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Image image = renderer_->render(frame.camera, frame.settings, frame.tuning);
+    const auto t1 = std::chrono::steady_clock::now();
+    const RenderStats& stats = renderer_->last_stats();
+    ++renders_;
+    if (stats.table_rebuilt) ++table_builds_;
+    return {std::move(image), stats, metadata_json(frame),
+            std::chrono::duration<double, std::milli>(t1 - t0).count()};
+  }
+
+  mutable std::mutex mutex_;
+  std::optional<Volume> given_;
+  long given_generation_ = 0;
+  std::optional<Volume> volume_;
+  std::string volume_key_;
+  std::optional<TransferFunction> tf_;
+  std::string tf_key_;
+  std::shared_ptr<Device> device_;  // declared before renderer_: outlives it
+  std::optional<Renderer> renderer_;
+  std::string device_key_;
+  bool uploaded_ = false, tf_set_ = false;
+  long volume_uploads_ = 0, volume_loads_ = 0, tf_sets_ = 0, table_builds_ = 0, renders_ = 0;
+  std::vector<double> timed_kernel_ms_, timed_wall_ms_;
+};
+
+py::dict stats_dict(const Frame& f) {
+  py::dict d;
+  d["kernel_ms"] = f.stats.kernel_ms;
+  d["samples"] = f.stats.samples;
+  d["table_ms"] = f.stats.table_ms;
+  d["table_rebuilt"] = f.stats.table_rebuilt;
+  d["wall_ms"] = f.wall_ms;
+  return d;
+}
+
+const char* kind_name(SceneKey::Kind k) {
+  switch (k) {
+    case SceneKey::Kind::Value:
+      return "value";
+    case SceneKey::Kind::List:
+      return "list";
+    case SceneKey::Kind::Vector3:
+      return "vector3";
+    case SceneKey::Kind::Switch:
+      return "switch";
+  }
+  return "value";
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_clrender, m) {
+  m.doc() = "clrender's C++ core; use the clrender package, not this module";
+  m.attr("__version__") = CLRENDER_VERSION;
+
+  const py::module_ builtins = py::module_::import("builtins");
+  error_type = make_exception(m, "Error", py::make_tuple(builtins.attr("Exception")),
+                              "Base of every error clrender raises.");
+  input_error_type = make_exception(
+      m, "InputError", py::make_tuple(error_type, builtins.attr("ValueError")),
+      "Bad input: a file, key or value that cannot be used (one line naming it).");
+  device_error_type = make_exception(
+      m, "DeviceError", py::make_tuple(error_type, builtins.attr("RuntimeError")),
+      "An OpenCL call failed (the call, the CL_* code and a hint).");
+  build_error_type = make_exception(m, "BuildError", py::make_tuple(device_error_type),
+                                    "A kernel program failed to build (with the build log).");
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const BuildError& e) {
+      PyErr_SetString(build_error_type.ptr(), e.what());
+    } catch (const DeviceError& e) {
+      PyErr_SetString(device_error_type.ptr(), e.what());
+    } catch (const InputError& e) {
+      PyErr_SetString(input_error_type.ptr(), e.what());
+    } catch (const Error& e) {
+      PyErr_SetString(error_type.ptr(), e.what());
+    }
+  });
+  py::module_::import("atexit").attr("register")(py::cpp_function([] {
+    std::map<std::string, std::shared_ptr<Device>> gone;
+    {
+      std::lock_guard<std::mutex> lock(devices_mutex);
+      gone.swap(*devices);
+    }
+    py::gil_scoped_release unlocked;  // a Device's destructor waits for its queue
+    gone.clear();
+  }));
+
+  // --- The scene format ---
+  m.def(
+      "scene_keys",
+      [] {
+        py::list keys;
+        const Scene defaults;
+        for (const SceneKey& k : scene_keys()) {
+          keys.append(py::make_tuple(k.name, kind_name(k.kind), k.help, k.value_type,
+                                     scene_value_text(defaults, k.name)));
+        }
+        return keys;
+      },
+      "The scene format's keys: (name, kind, help, value type, default text).");
+
+  py::class_<Scene>(m, "Scene", "clrender::Scene: a whole render as one value.")
+      .def(py::init<>())
+      .def_static("parse", &parse_scene, py::arg("json"), py::arg("source_name"),
+                  py::arg("base_dir"))
+      .def_static("read", &read_scene, py::arg("path"))
+      .def("copy", [](const Scene& s) { return Scene(s); })
+      .def("apply", &apply_scene_values, py::arg("values"), py::arg("base_dir") = "",
+           py::arg("key_prefix") = "")
+      .def("validate", &Scene::validate)
+      .def("value_text", &scene_value_text, py::arg("key"))
+      .def(
+          "to_json",
+          [](const Scene& s, bool defaults, bool pretty, bool output_path) {
+            SceneWriteOptions o;
+            o.defaults = defaults;
+            o.pretty = pretty;
+            o.output_path = output_path;
+            return scene_to_json(s, o);
+          },
+          py::arg("defaults") = true, py::arg("pretty") = false, py::arg("output_path") = true)
+      .def_property_readonly("output_path", [](const Scene& s) { return s.output.path; })
+      .def_property_readonly("background", [](const Scene& s) -> py::object {
+        if (!s.background) return py::none();
+        const glm::dvec4 c = *s.background;
+        return py::make_tuple(c.r, c.g, c.b, c.a);
+      });
+
+  // --- Volumes ---
+  py::class_<Volume>(m, "Volume", R"(A volume: voxels indexed [z, y, x] (x fastest), spacing and origin in x, y, z.
+
+Volume(array, spacing=(1, 1, 1), origin=(0, 0, 0)): uint8, int16, uint16 and
+float32 arrays in C order are used in place (no copy; the array must not
+change while the volume is in use); other layouts and types are copied
+(bool to uint8, other real types to float32).)")
+      .def(py::init([](const py::array& array, const std::vector<double>& spacing,
+                       const std::vector<double>& origin) {
+             return volume_from_array(array, vec3_of(spacing, "spacing"),
+                                      vec3_of(origin, "origin"));
+           }),
+           py::arg("array"), py::arg("spacing") = std::vector<double>{1, 1, 1},
+           py::arg("origin") = std::vector<double>{0, 0, 0})
+      .def_static(
+          "_load",
+          [](const Scene& scene) {
+            py::gil_scoped_release unlocked;
+            return load_volume(scene);
+          },
+          "The volume of a scene (its volume, raw-* and spacing-scale keys).")
+      .def_property_readonly(
+          "array", [](py::object self) { return voxel_array(self.cast<const Volume&>(), self); },
+          "The voxels, [z, y, x], read-only, sharing the volume's memory.")
+      .def_property_readonly("shape",
+                             [](const Volume& v) {
+                               const glm::ivec3 d = v.dims();
+                               return py::make_tuple(d.z, d.y, d.x);
+                             })
+      .def_property_readonly("dims",
+                             [](const Volume& v) {
+                               const glm::ivec3 d = v.dims();
+                               return py::make_tuple(d.x, d.y, d.z);
+                             })
+      .def_property_readonly("spacing", [](const Volume& v) { return vec3_tuple(v.spacing()); })
+      .def_property_readonly("origin", [](const Volume& v) { return vec3_tuple(v.origin()); })
+      .def_property_readonly("dtype", [](const Volume& v) { return numpy_name(v.type()); })
+      .def_property_readonly("value_range",
+                             [](const Volume& v) {
+                               return py::make_tuple(v.value_min(), v.value_max());
+                             })
+      .def_property_readonly("field",
+                             [](const Volume& v) -> py::object {
+                               if (!v.field()) return py::none();
+                               return py::str(v.field()->name());
+                             })
+      .def("scaled", &Volume::scaled, py::arg("k"),
+           "The same voxels (shared) with spacing and origin times k.")
+      .def("__repr__", [](const Volume& v) {
+        const glm::ivec3 d = v.dims();
+        const glm::dvec3 s = v.spacing();
+        return "clrender.Volume(shape=(" + std::to_string(d.z) + ", " + std::to_string(d.y) +
+               ", " + std::to_string(d.x) + "), dtype=" + numpy_name(v.type()) + ", spacing=(" +
+               py::str(py::float_(s.x)).cast<std::string>() + ", " +
+               py::str(py::float_(s.y)).cast<std::string>() + ", " +
+               py::str(py::float_(s.z)).cast<std::string>() + "))";
+      });
+
+  // --- Rendering ---
+  const auto release = py::call_guard<py::gil_scoped_release>();
+  py::class_<SceneRenderer>(m, "SceneRenderer")
+      .def(py::init<>())
+      .def("set_volume", &SceneRenderer::set_volume, py::arg("volume"), release)
+      .def("reload_transfer_function", &SceneRenderer::reload_transfer_function, release)
+      .def("counters", &SceneRenderer::counters, release)
+      .def("device", &SceneRenderer::device, release)
+      .def("volume", &SceneRenderer::volume, release)
+      .def("take_timings", &SceneRenderer::take_timings, release)
+      .def(
+          "render",
+          [](SceneRenderer& r, const Scene& scene) {
+            std::vector<Frame> frames;
+            {
+              py::gil_scoped_release unlocked;
+              frames = r.render(scene);
+            }
+            py::list out;
+            for (Frame& f : frames) {
+              py::dict stats = stats_dict(f);
+              std::string json = std::move(f.scene_json);
+              auto [rgba, value] = image_arrays(std::move(f.image));
+              out.append(py::make_tuple(rgba, value, stats, json));
+            }
+            return out;
+          },
+          py::arg("scene"),
+          "[(rgba, value or None, stats, scene JSON)], one per frame; without the GIL.");
+
+  m.def(
+      "list_devices",
+      [] {
+        py::list out;
+        for (const DeviceInfo& d : list_devices()) out.append(device_dict(d));
+        return out;
+      },
+      "Every OpenCL device of every platform.");
+  m.def(
+      "device_description",
+      [](const std::string& name, const std::string& type) {
+        return shared_device(name, type)->description();
+      },
+      py::arg("name") = "", py::arg("type") = "", release);
+
+  // --- Files ---
+  m.def(
+      "write_image",
+      [](const std::string& path, const py::array& rgba, const py::object& value,
+         const py::object& background, const std::string& scene_json) {
+        Image image = image_of(rgba, value);
+        std::optional<glm::dvec4> bg;
+        if (!background.is_none()) {
+          const auto c = background.cast<std::vector<double>>();
+          if (c.size() != 3 && c.size() != 4) {
+            throw InputError("background: needs 3 or 4 values R,G,B[,A] in [0, 1]");
+          }
+          bg = glm::dvec4(c[0], c[1], c[2], c.size() == 4 ? c[3] : 1.0);
+        }
+        py::gil_scoped_release unlocked;
+        write_image(path, image, bg, ImageMetadata{scene_json, scene_json});
+      },
+      py::arg("path"), py::arg("rgba"), py::arg("value") = py::none(),
+      py::arg("background") = py::none(), py::arg("scene_json") = "");
+  m.def(
+      "check_transfer_function",
+      [](const std::string& json, const std::string& source) {
+        (void)parse_transfer_function(json, source);
+      },
+      py::arg("json"), py::arg("source"),
+      "Raises InputError unless `json` is a valid transfer function.");
+  m.def("builtin_presets", [] {
+    py::list out;
+    for (const PresetInfo& p : builtin_presets()) out.append(py::make_tuple(p.name, p.description));
+    return out;
+  });
+}

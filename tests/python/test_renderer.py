@@ -1,0 +1,86 @@
+"""clrender.Renderer keeps the uploaded volume and tables between frames."""
+import numpy as np
+import pytest
+
+import clrender
+from conftest import assert_same_image
+
+
+def blob(n=20):
+    z, y, x = np.mgrid[-1:1:n * 1j, -1:1:n * 1j, -1:1:n * 1j]
+    # Off centre and elongated: turning the camera changes the picture.
+    return np.exp(-3 * ((x - 0.3) ** 2 + 2 * y * y + 0.5 * z * z)).astype(np.float32)
+
+
+def test_a_camera_change_costs_one_launch_and_a_transfer_function_change_no_upload():
+    r = clrender.Renderer(blob(), iso=[(0.5, 0.5, "#ff8800")], size=(24, 24))
+    first = r.render()
+    s = r.stats
+    assert (s["volume_uploads"], s["volume_loads"], s["transfer_function_sets"],
+            s["table_builds"], s["renders"]) == (1, 1, 1, 1, 1)
+    turned = r.render(azimuth=40, elevation=10, zoom=1.3)
+    s = r.stats
+    assert (s["volume_uploads"], s["table_builds"], s["renders"]) == (1, 1, 2)
+    assert s["table_rebuilt"] is False
+    assert not np.array_equal(turned, first)
+    # A new transfer function: handed over and its table built; the volume stays.
+    r.set(tf=clrender.TransferFunction(colors=[(0, (1, 1, 1))], attenuation=[(0, 0), (1, 5)]))
+    r.render()
+    s = r.stats
+    assert (s["volume_uploads"], s["transfer_function_sets"], s["table_builds"]) == (1, 2, 2)
+    assert s["table_rebuilt"] is True
+    # The step does not touch the scale-invariant table.
+    r.render(step=0.25)
+    assert r.stats["table_builds"] == 2
+    # A new volume is uploaded.
+    r.set(blob(16))
+    r.render()
+    assert r.stats["volume_uploads"] == 2
+
+
+def test_frames_of_a_renderer_equal_one_shot_renders():
+    iso = [(0.4, 0.5, "#3366ff")]
+    r = clrender.Renderer(blob(), iso=iso, size=(20, 16))
+    for a in (0, 90, 200):
+        assert_same_image(r.render(azimuth=a), clrender.render(blob(), iso=iso, azimuth=a,
+                                                               size=(20, 16)), f"azimuth {a}")
+
+
+def test_keys_of_render_are_for_one_frame_and_set_keeps_them():
+    r = clrender.Renderer(blob(), iso=[(0.5, 0.5, "#ffffff")], size=(16, 16))
+    base = r.render()
+    r.render(azimuth=90)
+    assert_same_image(r.render(), base, "after a one-frame change")
+    assert r.scene["azimuth"] == 0
+    r.set(azimuth=90)
+    assert r.scene["azimuth"] == 90
+    turned = r.render()
+    assert not np.array_equal(turned, base)
+    r.set(azimuth=None)  # back to the default
+    assert_same_image(r.render(), base, "reset")
+    # A per-frame transfer function, then the renderer's own again.
+    r.render(tf="mri")
+    assert_same_image(r.render(), base, "after a one-frame transfer function")
+    with pytest.raises(TypeError):
+        r.render(volume=blob())
+
+
+def test_an_array_changed_in_place_is_taken_when_set_again():
+    a = blob()
+    r = clrender.Renderer(a, iso=[(0.5, 0.5, "#ffffff")], size=(16, 16))
+    before = r.render()
+    a[:, :, : a.shape[2] // 2] = 0  # the caller's own array, changed
+    r.set(a)
+    after = r.render()
+    assert r.stats["volume_uploads"] == 2
+    assert not np.array_equal(before, after)
+    assert_same_image(after, clrender.render(a.copy(), iso=[(0.5, 0.5, "#ffffff")], size=(16, 16)),
+                      "after set()")
+
+
+def test_the_device_and_the_volume():
+    r = clrender.Renderer("builtin:sphere:24", size=(8, 8))
+    r.render()
+    assert r.stats["device"]
+    v = r.volume
+    assert isinstance(v, clrender.Volume) and v.shape == (24, 24, 24) and v.field == "sphere"
