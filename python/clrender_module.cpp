@@ -13,13 +13,13 @@
 
 #include <chrono>
 #include <climits>
-#include <cstdlib>
 #include <clrender/device.hpp>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/scene.hpp>
 #include <clrender/slice.hpp>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -104,13 +104,14 @@ Volume volume_from_array(const py::array& array, glm::dvec3 spacing, glm::dvec3 
   }
   if (array.size() == 0) throw InputError("volume: the array is empty, shape " + shape_text(array));
   for (py::ssize_t a = 0; a < 3; ++a) {
-    if (array.shape(a) > INT_MAX) throw InputError("volume: shape " + shape_text(array) + " is too large");
+    if (array.shape(a) > INT_MAX)
+      throw InputError("volume: shape " + shape_text(array) + " is too large");
   }
   const std::optional<VoxelType> kept = kept_type(dtype);
   const VoxelType type = kept ? *kept : kind == 'b' ? VoxelType::UInt8 : VoxelType::Float32;
   // The same object when the array is already C-contiguous of that type.
-  const py::array c_order = py::module_::import("numpy").attr("ascontiguousarray")(
-      array, py::dtype(numpy_name(type)));
+  const py::array c_order =
+      py::module_::import("numpy").attr("ascontiguousarray")(array, py::dtype(numpy_name(type)));
   const glm::ivec3 dims(int(c_order.shape(2)), int(c_order.shape(1)), int(c_order.shape(0)));
   const std::size_t size = std::size_t(c_order.nbytes());
   const auto* bytes = static_cast<const std::byte*>(c_order.data());
@@ -173,7 +174,8 @@ Image image_of(const py::array& rgba_in, const py::object& value_in) {
   Image image(int(rgba.shape(1)), int(rgba.shape(0)));
   std::copy(rgba.data(), rgba.data() + rgba.size(), image.rgba.begin());
   if (!value_in.is_none()) {
-    const auto value = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(value_in);
+    const auto value =
+        py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(value_in);
     if (!value || value.ndim() != 2 || value.shape(0) != rgba.shape(0) ||
         value.shape(1) != rgba.shape(1)) {
       throw InputError("image: the value channel needs shape (height, width)");
@@ -195,7 +197,8 @@ DeviceSelector selector_of(const std::string& name, const std::string& type) {
 // run). Cleared at interpreter exit (atexit), before the OpenCL runtime
 // goes away; a renderer still alive keeps its own reference.
 std::mutex devices_mutex;
-std::map<std::string, std::shared_ptr<Device>>* devices = new std::map<std::string, std::shared_ptr<Device>>;
+std::map<std::string, std::shared_ptr<Device>>* devices =
+    new std::map<std::string, std::shared_ptr<Device>>;
 
 std::shared_ptr<Device> shared_device(const std::string& name, const std::string& type) {
   const DeviceSelector selector = selector_of(name, type);
@@ -204,8 +207,8 @@ std::shared_ptr<Device> shared_device(const std::string& name, const std::string
     const char* v = std::getenv(n);
     return v ? v : "";
   };
-  const std::string key = name + '\n' + type + '\n' + env("CLRENDER_DEVICE") + '\n' +
-                          env("CLRENDER_DEVICE_TYPE");
+  const std::string key =
+      name + '\n' + type + '\n' + env("CLRENDER_DEVICE") + '\n' + env("CLRENDER_DEVICE_TYPE");
   {
     std::lock_guard<std::mutex> lock(devices_mutex);
     if (auto it = devices->find(key); it != devices->end()) return it->second;
@@ -304,8 +307,8 @@ class SceneRenderer {
     }
     std::vector<Frame> frames;
     if (scene.output.slice) {
-      frames.push_back({render_slice(*volume_, *tf_, slice_settings(scene)), {},
-                        metadata_json(recorded)});
+      frames.push_back(
+          {render_slice(*volume_, *tf_, slice_settings(scene)), {}, metadata_json(recorded)});
       return frames;
     }
     upload(scene);
@@ -463,12 +466,12 @@ PYBIND11_MODULE(_clrender, m) {
   const py::module_ builtins = py::module_::import("builtins");
   error_type = make_exception(m, "Error", py::make_tuple(builtins.attr("Exception")),
                               "Base of every error clrender raises.");
-  input_error_type = make_exception(
-      m, "InputError", py::make_tuple(error_type, builtins.attr("ValueError")),
-      "Bad input: a file, key or value that cannot be used (one line naming it).");
-  device_error_type = make_exception(
-      m, "DeviceError", py::make_tuple(error_type, builtins.attr("RuntimeError")),
-      "An OpenCL call failed (the call, the CL_* code and a hint).");
+  input_error_type =
+      make_exception(m, "InputError", py::make_tuple(error_type, builtins.attr("ValueError")),
+                     "Bad input: a file, key or value that cannot be used (one line naming it).");
+  device_error_type =
+      make_exception(m, "DeviceError", py::make_tuple(error_type, builtins.attr("RuntimeError")),
+                     "An OpenCL call failed (the call, the CL_* code and a hint).");
   build_error_type = make_exception(m, "BuildError", py::make_tuple(device_error_type),
                                     "A kernel program failed to build (with the build log).");
   py::register_exception_translator([](std::exception_ptr p) {
@@ -536,7 +539,8 @@ PYBIND11_MODULE(_clrender, m) {
       });
 
   // --- Volumes ---
-  py::class_<Volume>(m, "Volume", R"(A volume: voxels indexed [z, y, x] (x fastest), spacing and origin in x, y, z.
+  py::class_<Volume>(
+      m, "Volume", R"(A volume: voxels indexed [z, y, x] (x fastest), spacing and origin in x, y, z.
 
 Volume(array, spacing=(1, 1, 1), origin=(0, 0, 0)): uint8, int16, uint16 and
 float32 arrays in C order are used in place (no copy; the array must not
@@ -572,10 +576,9 @@ change while the volume is in use); other layouts and types are copied
       .def_property_readonly("spacing", [](const Volume& v) { return vec3_tuple(v.spacing()); })
       .def_property_readonly("origin", [](const Volume& v) { return vec3_tuple(v.origin()); })
       .def_property_readonly("dtype", [](const Volume& v) { return numpy_name(v.type()); })
-      .def_property_readonly("value_range",
-                             [](const Volume& v) {
-                               return py::make_tuple(v.value_min(), v.value_max());
-                             })
+      .def_property_readonly(
+          "value_range",
+          [](const Volume& v) { return py::make_tuple(v.value_min(), v.value_max()); })
       .def_property_readonly("field",
                              [](const Volume& v) -> py::object {
                                if (!v.field()) return py::none();
@@ -586,8 +589,8 @@ change while the volume is in use); other layouts and types are copied
       .def("__repr__", [](const Volume& v) {
         const glm::ivec3 d = v.dims();
         const glm::dvec3 s = v.spacing();
-        return "clrender.Volume(shape=(" + std::to_string(d.z) + ", " + std::to_string(d.y) +
-               ", " + std::to_string(d.x) + "), dtype=" + numpy_name(v.type()) + ", spacing=(" +
+        return "clrender.Volume(shape=(" + std::to_string(d.z) + ", " + std::to_string(d.y) + ", " +
+               std::to_string(d.x) + "), dtype=" + numpy_name(v.type()) + ", spacing=(" +
                py::str(py::float_(s.x)).cast<std::string>() + ", " +
                py::str(py::float_(s.y)).cast<std::string>() + ", " +
                py::str(py::float_(s.z)).cast<std::string>() + "))";

@@ -12,6 +12,7 @@ PACKAGES=(
   libteem-dev zlib1g-dev
   libniftiio-dev libinsighttoolkit5-dev
   clang-14 libclang-rt-14-dev
+  python3-dev pybind11-dev python3-numpy python3-pytest python3-openimageio
 )
 
 missing=()

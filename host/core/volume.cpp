@@ -69,7 +69,11 @@ Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType
 
 Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
                std::shared_ptr<const std::byte> data, std::size_t size)
-    : dims_(dims), spacing_(spacing), origin_(origin), type_(type), data_(std::move(data)),
+    : dims_(dims),
+      spacing_(spacing),
+      origin_(origin),
+      type_(type),
+      data_(std::move(data)),
       size_(size) {
   validate_and_measure();
 }
@@ -93,8 +97,8 @@ void Volume::validate_and_measure() {
   const std::size_t expected = voxel_count() * voxel_size(type_);
   if (size_ != expected || (size_ > 0 && !data_)) {
     std::ostringstream m;
-    m << "volume: " << (data_ ? size_ : 0) << " bytes of data for " << dims.x << "x" << dims.y << "x"
-      << dims.z << " " << to_string(type_) << " voxels (expected " << expected << ")";
+    m << "volume: " << (data_ ? size_ : 0) << " bytes of data for " << dims.x << "x" << dims.y
+      << "x" << dims.z << " " << to_string(type_) << " voxels (expected " << expected << ")";
     throw InputError(m.str());
   }
   value_min_ = std::numeric_limits<double>::infinity();

@@ -60,9 +60,8 @@ TEST(Volume, CallerStorageIsUsedInPlaceAndKeptAliveByItsOwner) {
   int released = 0;
   const std::byte* raw = reinterpret_cast<const std::byte*>(values->data());
   {
-    std::shared_ptr<const std::byte> data(raw, [values, &released](const std::byte*) {
-      ++released;
-    });
+    std::shared_ptr<const std::byte> data(raw,
+                                          [values, &released](const std::byte*) { ++released; });
     Volume v({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt8, std::move(data), 8);
     EXPECT_EQ(v.bytes().data(), raw);
     EXPECT_EQ(v.bytes().size(), 8u);
