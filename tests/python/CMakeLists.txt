@@ -12,12 +12,6 @@ foreach(_file IN LISTS CLRENDER_PYTEST_FILES)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(python.${_name} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 600)
 endforeach()
-# The example of examples/python runs and writes its picture.
-add_test(NAME python.example
-         COMMAND ${CLRENDER_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/render_volume.py
-                 ${CMAKE_CURRENT_BINARY_DIR}/example.png
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(python.example PROPERTIES ENVIRONMENT "${_env}")
 # `cmake --install --component python` into a fresh prefix gives an
 # importable package that renders.
 add_test(NAME python.installed_package_imports_and_renders

@@ -129,3 +129,23 @@ def test_devices_keys_and_signature():
     assert {"spacing_scale", "look_at", "no_empty_space_skipping", "tf_preset"} <= keys
     assert "spacing_scale" in clrender.render.__doc__
     assert clrender.__version__
+
+
+def test_the_readme_example_runs(tmp_path, monkeypatch):
+    # The README's Python section, as written, and its picture's example.
+    from conftest import SOURCE_DIR
+    text = open(os.path.join(SOURCE_DIR, "README.md")).read()
+    section = text[text.index("\n## Python\n"):]
+    code = section[section.index("```python\n") + 10:section.index("```\n", 10)]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    assert (tmp_path / "blobs.png").exists()
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, os.path.join(SOURCE_DIR, "examples/python/render_volume.py"),
+                        str(tmp_path / "example.png")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    import OpenImageIO as oiio
+    readme = oiio.ImageInput.open(str(tmp_path / "blobs.png")).read_image()
+    example = oiio.ImageInput.open(str(tmp_path / "example.png")).read_image()
+    np.testing.assert_array_equal(readme, example)
