@@ -60,20 +60,6 @@ std::optional<VoxelType> kept_type(const py::dtype& dtype) {
   return std::nullopt;
 }
 
-const char* numpy_name(VoxelType type) {
-  switch (type) {
-    case VoxelType::UInt8:
-      return "uint8";
-    case VoxelType::Int16:
-      return "int16";
-    case VoxelType::UInt16:
-      return "uint16";
-    case VoxelType::Float32:
-      return "float32";
-  }
-  return "float32";
-}
-
 std::string shape_text(const py::array& a) {
   std::string s = "(";
   for (py::ssize_t i = 0; i < a.ndim(); ++i) {
@@ -85,7 +71,8 @@ std::string shape_text(const py::array& a) {
 /// A Volume over a numpy array indexed [z, y, x]. uint8, int16, uint16 and
 /// float32 arrays in C order and native byte order are used in place; other
 /// layouts are copied to C order, bool to uint8 and other real types to
-/// float32 (as the NRRD reader converts them).
+/// float32 (as the NRRD reader converts them). The voxel types' names
+/// (to_string) are numpy's.
 Volume volume_from_array(const py::array& array, glm::dvec3 spacing, glm::dvec3 origin) {
   const py::dtype dtype = array.dtype();
   const char kind = dtype.kind();
@@ -111,7 +98,7 @@ Volume volume_from_array(const py::array& array, glm::dvec3 spacing, glm::dvec3 
   const VoxelType type = kept ? *kept : kind == 'b' ? VoxelType::UInt8 : VoxelType::Float32;
   // The same object when the array is already C-contiguous of that type.
   const py::array c_order =
-      py::module_::import("numpy").attr("ascontiguousarray")(array, py::dtype(numpy_name(type)));
+      py::module_::import("numpy").attr("ascontiguousarray")(array, py::dtype(to_string(type)));
   const glm::ivec3 dims(int(c_order.shape(2)), int(c_order.shape(1)), int(c_order.shape(0)));
   const std::size_t size = std::size_t(c_order.nbytes());
   const auto* bytes = static_cast<const std::byte*>(c_order.data());
@@ -131,7 +118,7 @@ Volume volume_from_array(const py::array& array, glm::dvec3 spacing, glm::dvec3 
 /// `owner` (the Python Volume) keeps it alive.
 py::array voxel_array(const Volume& volume, py::handle owner) {
   const glm::ivec3 d = volume.dims();
-  const py::dtype dtype(numpy_name(volume.type()));
+  const py::dtype dtype(to_string(volume.type()));
   const auto item = py::ssize_t(voxel_size(volume.type()));
   py::array a(dtype, {py::ssize_t(d.z), py::ssize_t(d.y), py::ssize_t(d.x)},
               {item * d.x * d.y, item * d.x, item}, volume.bytes().data(), owner);
@@ -546,8 +533,10 @@ Volume(array, spacing=(1, 1, 1), origin=(0, 0, 0)): uint8, int16, uint16 and
 float32 arrays in C order are used in place (no copy; the array must not
 change while the volume is in use); other layouts and types are copied
 (bool to uint8, other real types to float32).)")
-      .def(py::init([](const py::array& array, const std::vector<double>& spacing,
+      .def(py::init([](const py::object& values, const std::vector<double>& spacing,
                        const std::vector<double>& origin) {
+             // Anything numpy takes for an array (nested lists, array-likes).
+             const py::array array = py::module_::import("numpy").attr("asarray")(values);
              return volume_from_array(array, vec3_of(spacing, "spacing"),
                                       vec3_of(origin, "origin"));
            }),
@@ -575,7 +564,7 @@ change while the volume is in use); other layouts and types are copied
                              })
       .def_property_readonly("spacing", [](const Volume& v) { return vec3_tuple(v.spacing()); })
       .def_property_readonly("origin", [](const Volume& v) { return vec3_tuple(v.origin()); })
-      .def_property_readonly("dtype", [](const Volume& v) { return numpy_name(v.type()); })
+      .def_property_readonly("dtype", [](const Volume& v) { return to_string(v.type()); })
       .def_property_readonly(
           "value_range",
           [](const Volume& v) { return py::make_tuple(v.value_min(), v.value_max()); })
@@ -590,7 +579,7 @@ change while the volume is in use); other layouts and types are copied
         const glm::ivec3 d = v.dims();
         const glm::dvec3 s = v.spacing();
         return "clrender.Volume(shape=(" + std::to_string(d.z) + ", " + std::to_string(d.y) + ", " +
-               std::to_string(d.x) + "), dtype=" + numpy_name(v.type()) + ", spacing=(" +
+               std::to_string(d.x) + "), dtype=" + to_string(v.type()) + ", spacing=(" +
                py::str(py::float_(s.x)).cast<std::string>() + ", " +
                py::str(py::float_(s.y)).cast<std::string>() + ", " +
                py::str(py::float_(s.z)).cast<std::string>() + "))";

@@ -363,6 +363,11 @@ class Renderer:
         """Changes the renderer's scene: a new volume (array, path, builtin or
         clrender.Volume), transfer function or any keys (None resets a key to
         its default)."""
+        for name, value in keys.items():
+            key = _BY_PYTHON.get(name)
+            if value is None and key and _reset(key) is None and self._scene.value_text(key.name):
+                # No key turns an explicit camera back into an orbit.
+                raise InputError(f"{name}: cannot be unset once set (make a new Renderer)")
         values = _values(keys, "set")
         given = None
         if volume is not None:

@@ -63,6 +63,9 @@ def test_keys_of_render_are_for_one_frame_and_set_keeps_them():
     assert_same_image(r.render(), base, "after a one-frame transfer function")
     with pytest.raises(TypeError):
         r.render(volume=blob())
+    r.set(eye=(3, 0, 0), look_at=(0, 0, 0))
+    with pytest.raises(clrender.InputError):
+        r.set(eye=None)
 
 
 def test_an_array_changed_in_place_is_taken_when_set_again():
