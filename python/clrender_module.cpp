@@ -136,38 +136,46 @@ glm::dvec3 vec3_of(const std::vector<double>& v, const char* what) {
 
 // --- Images to numpy ----------------------------------------------------------
 
-/// rgba (height, width, 4) and value (height, width) or None, sharing the
-/// image's memory.
-std::pair<py::array, py::object> image_arrays(Image&& image) {
+/// The per-pixel channels of an Image besides rgba, by their Python names.
+std::vector<std::pair<const char*, std::vector<float> Image::*>> plane_channels() {
+  return {{"value", &Image::value}, {"depth", &Image::depth}};
+}
+
+/// rgba (height, width, 4), and a dict of the other channels present
+/// (height, width), all sharing the image's memory.
+std::pair<py::array, py::dict> image_arrays(Image&& image) {
   auto* held = new Image(std::move(image));
   const py::capsule owner(held, [](void* p) { delete static_cast<Image*>(p); });
   const py::ssize_t h = held->height, w = held->width;
   py::array rgba(py::dtype::of<float>(), {h, w, py::ssize_t(4)}, held->rgba.data(), owner);
-  py::object value = py::none();
-  if (!held->value.empty()) {
-    value = py::array(py::dtype::of<float>(), {h, w}, held->value.data(), owner);
+  py::dict planes;
+  for (const auto& [name, member] : plane_channels()) {
+    std::vector<float>& channel = held->*member;
+    if (!channel.empty())
+      planes[name] = py::array(py::dtype::of<float>(), {h, w}, channel.data(), owner);
   }
-  return {rgba, value};
+  return {rgba, planes};
 }
 
-/// An Image from a float array (height, width, 4) and an optional value
-/// channel (height, width).
-Image image_of(const py::array& rgba_in, const py::object& value_in) {
-  const auto rgba = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(rgba_in);
+/// An Image from a float array (height, width, 4) and the other channels
+/// (a dict of (height, width) arrays; None values are left out).
+Image image_of(const py::array& rgba_in, const py::dict& planes) {
+  using Floats = py::array_t<float, py::array::c_style | py::array::forcecast>;
+  const auto rgba = Floats::ensure(rgba_in);
   if (!rgba || rgba.ndim() != 3 || rgba.shape(2) != 4 || rgba.shape(0) < 1 || rgba.shape(1) < 1) {
     throw InputError("image: needs a float array of shape (height, width, 4), got " +
                      shape_text(rgba_in));
   }
   Image image(int(rgba.shape(1)), int(rgba.shape(0)));
   std::copy(rgba.data(), rgba.data() + rgba.size(), image.rgba.begin());
-  if (!value_in.is_none()) {
-    const auto value =
-        py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(value_in);
-    if (!value || value.ndim() != 2 || value.shape(0) != rgba.shape(0) ||
-        value.shape(1) != rgba.shape(1)) {
-      throw InputError("image: the value channel needs shape (height, width)");
+  for (const auto& [name, member] : plane_channels()) {
+    if (!planes.contains(name) || planes[name].is_none()) continue;
+    const auto plane = Floats::ensure(planes[name]);
+    if (!plane || plane.ndim() != 2 || plane.shape(0) != rgba.shape(0) ||
+        plane.shape(1) != rgba.shape(1)) {
+      throw InputError(std::string("image: the ") + name + " channel needs shape (height, width)");
     }
-    image.value.assign(value.data(), value.data() + value.size());
+    (image.*member).assign(plane.data(), plane.data() + plane.size());
   }
   return image;
 }
@@ -607,13 +615,13 @@ change while the volume is in use); other layouts and types are copied
             for (Frame& f : frames) {
               py::dict stats = stats_dict(f);
               std::string json = std::move(f.scene_json);
-              auto [rgba, value] = image_arrays(std::move(f.image));
-              out.append(py::make_tuple(rgba, value, stats, json));
+              auto [rgba, planes] = image_arrays(std::move(f.image));
+              out.append(py::make_tuple(rgba, planes, stats, json));
             }
             return out;
           },
           py::arg("scene"),
-          "[(rgba, value or None, stats, scene JSON)], one per frame; without the GIL.");
+          "[(rgba, {value, depth}, stats, scene JSON)], one per frame; without the GIL.");
 
   m.def(
       "list_devices",
@@ -633,9 +641,9 @@ change while the volume is in use); other layouts and types are copied
   // --- Files ---
   m.def(
       "write_image",
-      [](const std::string& path, const py::array& rgba, const py::object& value,
+      [](const std::string& path, const py::array& rgba, const py::dict& planes,
          const py::object& background, const std::string& scene_json) {
-        Image image = image_of(rgba, value);
+        Image image = image_of(rgba, planes);
         std::optional<glm::dvec4> bg;
         if (!background.is_none()) {
           const auto c = background.cast<std::vector<double>>();
@@ -647,7 +655,7 @@ change while the volume is in use); other layouts and types are copied
         py::gil_scoped_release unlocked;
         write_image(path, image, bg, ImageMetadata{scene_json, scene_json});
       },
-      py::arg("path"), py::arg("rgba"), py::arg("value") = py::none(),
+      py::arg("path"), py::arg("rgba"), py::arg("planes") = py::dict(),
       py::arg("background") = py::none(), py::arg("scene_json") = "");
   m.def(
       "check_transfer_function",

@@ -269,8 +269,10 @@ def read_volume(path, **raw_options):
 class Image(np.ndarray):
     """A rendered image: float32 (height, width, 4), linear premultiplied RGBA,
     row 0 at the top. A numpy array (use it as one) that also carries
-    .scene (the scene that made it, a dict), .stats (the render's costs) and
-    .value (blend max/min/average: the data value per pixel, else None), and
+    .scene (the scene that made it, a dict), .stats (the render's costs),
+    .value (blend max/min/average: the data value per pixel, else None) and
+    .depth (camera-space depth where the opacity reaches depth_threshold,
+    +inf where it never does; None for the slice view), and
     shows itself in Jupyter (_repr_png_: 8-bit sRGB as save_image writes it,
     over the scene's background if it has one)."""
 
@@ -278,6 +280,7 @@ class Image(np.ndarray):
         self.scene = getattr(obj, "scene", None)
         self.stats = getattr(obj, "stats", None)
         self.value = getattr(obj, "value", None)
+        self.depth = getattr(obj, "depth", None)
 
     def __array_wrap__(self, out, context=None, *args):
         # Arithmetic and reductions make other pixels: a plain array (or
@@ -295,11 +298,12 @@ class Image(np.ndarray):
                 return f.read()
 
 
-def _image(rgba, value, stats, scene_json):
+def _image(rgba, planes, stats, scene_json):
     image = rgba.view(Image)
     image.scene = json.loads(scene_json)
     image.stats = stats
-    image.value = value
+    image.value = planes.get("value")
+    image.depth = planes.get("depth")
     return image
 
 
@@ -307,7 +311,8 @@ def save_image(path, image, background=None):
     """Writes `image` ((height, width, 4) linear premultiplied float RGBA, row 0
     at the top) by extension: .png (8-bit sRGB, straight alpha, or composited
     over `background` (r, g, b[, a]), by default the image's scene's), .exr,
-    .tif (32-bit float; EXR also the value channel of the blend modes).
+    .tif (32-bit float; EXR also the image's depth as channel Z and the
+    blend modes' value channel).
     A clrender.Image records its scene in the file, as the CLI does, so
     `clrender --scene FILE` renders it again."""
     scene = getattr(image, "scene", None)
@@ -316,8 +321,8 @@ def save_image(path, image, background=None):
     rgba = np.asarray(image)
     if rgba.dtype.kind not in "fiub":
         raise TypeError(f"image: expects real numbers, got {rgba.dtype}")
-    value = getattr(image, "value", None)
-    _clrender.write_image(os.fspath(path), rgba, value, background,
+    planes = {name: getattr(image, name, None) for name in ("value", "depth")}
+    _clrender.write_image(os.fspath(path), rgba, planes, background,
                           json.dumps(scene, separators=(",", ":")) if scene else "")
 
 

@@ -31,9 +31,9 @@ def run_cli(cli, *args):
     return r
 
 
-def read_exr(path):
-    """(rgba, value or None) of an EXR the CLI wrote, read by OpenImageIO's own
-    Python binding (an independent reader), channels by name."""
+def read_exr(path, with_depth=False):
+    """(rgba, value or None[, depth or None]) of an EXR the CLI wrote, read by
+    OpenImageIO's own Python binding (an independent reader), channels by name."""
     import OpenImageIO as oiio
     image = oiio.ImageInput.open(str(path))
     assert image, oiio.geterror()
@@ -43,6 +43,9 @@ def read_exr(path):
     names = list(spec.channelnames)
     rgba = np.stack([pixels[:, :, names.index(c)] for c in "RGBA"], axis=-1)
     value = pixels[:, :, names.index("value")] if "value" in names else None
+    if with_depth:
+        depth = pixels[:, :, names.index("Z")] if "Z" in names else None
+        return rgba.astype(np.float32), value, depth
     return rgba.astype(np.float32), value
 
 

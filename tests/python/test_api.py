@@ -50,8 +50,10 @@ def test_images_are_arrays_that_show_themselves_and_save(tmp_path):
     assert image[:, :, 3]._repr_png_() is None  # not an image any more
     # EXR keeps the floats; the scene goes into the metadata.
     clrender.save_image(tmp_path / "a.exr", image)
-    back, _ = read_exr(tmp_path / "a.exr")
+    back, _, depth = read_exr(tmp_path / "a.exr", with_depth=True)
     assert_same_image(back, image, "EXR round trip")
+    assert image.depth.shape == (10, 20) and np.isfinite(image.depth).any()
+    np.testing.assert_array_equal(depth, image.depth)
     import OpenImageIO as oiio
     spec = oiio.ImageInput.open(str(tmp_path / "a.exr")).spec()
     assert json.loads(spec.getattribute("clrender:scene"))["size"] == "20x10"

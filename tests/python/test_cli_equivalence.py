@@ -23,13 +23,15 @@ def test_the_gallery_has_its_scenes():
 def test_every_gallery_scene_renders_as_the_cli_renders_it(cli, tmp_path, scene):
     exr = tmp_path / "cli.exr"
     run_cli(cli, "--scene", scene, "--size", SIZE, "-o", exr)
-    expected, expected_value = read_exr(exr)
+    expected, expected_value, expected_depth = read_exr(exr, with_depth=True)
     image = clrender.render_scene(scene, size=(20, 16))
     assert isinstance(image, np.ndarray) and image.dtype == np.float32
     assert image.shape == (16, 20, 4)
     assert_same_image(image, expected, os.path.basename(scene))
     if expected_value is not None:
         np.testing.assert_array_equal(image.value, expected_value)
+    if expected_depth is not None:
+        np.testing.assert_array_equal(image.depth, expected_depth)
 
 
 def test_keywords_mean_what_the_flags_mean(cli, tmp_path):
@@ -55,6 +57,27 @@ def test_keywords_mean_what_the_flags_mean(cli, tmp_path):
         step="0.7", eye="2,1.5,3", look_at="0,0.1,0", fov="40", no_empty_space_skipping=True,
         termination=1, size="24x18")
     assert_same_image(again, expected, "text forms")
+
+
+def test_clipping_cropping_and_depth_keywords_mean_what_the_flags_mean(cli, tmp_path):
+    # Keys added to the library after the module (issue 15) are keywords
+    # without a change to the module.
+    exr = tmp_path / "cli.exr"
+    run_cli(cli, "--volume", "builtin:sphere:40", "--iso", "0.4:0.6:#ffaa33", "--iso",
+            "0.8:0.5:#3366ff", "--clip", "1,0.2,0,0.1", "--clip", "0,0,-1,0.5",
+            "--crop", "-0.8,0.9,-1,0.7,-1,1", "--depth-threshold", "0.3", "--azimuth", "40",
+            "--size", "22x18", "-o", exr)
+    expected, _, expected_depth = read_exr(exr, with_depth=True)
+    image = clrender.render("builtin:sphere:40", iso=[(0.4, 0.6, "#ffaa33"), (0.8, 0.5, "#3366ff")],
+                            clip=[(1, 0.2, 0, 0.1), (0, 0, -1, 0.5)],
+                            crop=(-0.8, 0.9, -1, 0.7, -1, 1), depth_threshold=0.3, azimuth=40,
+                            size=(22, 18))
+    assert_same_image(image, expected, "clip and crop")
+    assert expected_depth is not None and np.isfinite(expected_depth).any()
+    np.testing.assert_array_equal(image.depth, expected_depth)
+    unclipped = clrender.render("builtin:sphere:40", iso=[(0.4, 0.6, "#ffaa33")], azimuth=40,
+                                size=(22, 18))
+    assert not np.array_equal(unclipped, image)
 
 
 def test_an_array_renders_as_the_same_voxels_read_from_a_raw_file(cli, tmp_path):
