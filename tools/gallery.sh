@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Renders the paper's figures from the scene files in tools/gallery/scenes
 # (fig*.json), and a row of blend modes and clipping on a real scan
-# (row_*.json, when tools/fetch_sample_data.sh has fetched it), into a
+# (row*.json, when tools/fetch_sample_data.sh has fetched it), into a
 # folder, with a labelled contact sheet of all of them.
 #   bash tools/gallery.sh [OUT_DIR] [--update-readme]
 # --update-readme also writes the small contact sheet shown in README.md.
@@ -19,15 +19,21 @@ for tool in "$CLI" "$CLAIMS"; do
   [ -x "$tool" ] || { echo "gallery: $tool not found; build first (see README)" >&2; exit 1; }
 done
 mkdir -p "$OUT"
-tiles=()
-for scene in tools/gallery/scenes/fig*.json; do
+# tile SCENE TEXT_COLOUR: renders a scene to OUT/NAME.png and prints the
+# path of its labelled 256x256 tile.
+tile() {
+  local scene=$1 color=$2 name title
   name=$(basename "$scene" .json)
   title=$(sed -n 's/.*"title": "\(.*\)".*/\1/p' "$scene")
-  echo "gallery: $name"
-  "$CLI" --scene "$scene" -o "$OUT/$name.png"
+  echo "gallery: $name" >&2
+  "$CLI" --scene "$scene" -o "$OUT/$name.png" >&2
   oiiotool "$OUT/$name.png" --resize 256x256 --ch R,G,B \
-    --text:x=8:y=248:size=15:color=0,0,0:font="$FONT" "$title" -o "$OUT/.tile_$name.png"
-  tiles+=("$OUT/.tile_$name.png")
+    --text:x=8:y=248:size=15:color="$color":font="$FONT" "$title" -o "$OUT/.tile_$name.png" >&2
+  echo "$OUT/.tile_$name.png"
+}
+tiles=()
+for scene in tools/gallery/scenes/fig*.json; do
+  tiles+=("$(tile "$scene" 0,0,0)")
 done
 while (( ${#tiles[@]} % 4 )); do  # white tiles complete the last row
   blank="$OUT/.tile_blank_${#tiles[@]}.png"
@@ -38,14 +44,8 @@ done
 # scan (tools/fetch_sample_data.sh; the row is left out when it is absent).
 row=()
 if [ -s data/ch2.nii.gz ]; then
-  for scene in tools/gallery/scenes/row_*.json; do
-    name=$(basename "$scene" .json)
-    title=$(sed -n 's/.*"title": "\(.*\)".*/\1/p' "$scene")
-    echo "gallery: $name"
-    "$CLI" --scene "$scene" -o "$OUT/$name.png"
-    oiiotool "$OUT/$name.png" --resize 256x256 --ch R,G,B \
-      --text:x=8:y=248:size=15:color=1,1,1:font="$FONT" "$title" -o "$OUT/.tile_$name.png"
-    row+=("$OUT/.tile_$name.png")
+  for scene in tools/gallery/scenes/row*.json; do
+    row+=("$(tile "$scene" 1,1,1)")
   done
   tiles+=("${row[@]}")
 else
