@@ -1,5 +1,6 @@
 """The module renders the pixels the CLI renders for the same scene, bit for bit."""
 import glob
+import json
 import os
 
 import numpy as np
@@ -32,6 +33,27 @@ def test_every_gallery_scene_renders_as_the_cli_renders_it(cli, tmp_path, scene)
         np.testing.assert_array_equal(image.value, expected_value)
     if expected_depth is not None:
         np.testing.assert_array_equal(image.depth, expected_depth)
+
+
+def row_scenes():
+    return sorted(glob.glob(os.path.join(GALLERY, "row*.json")))
+
+
+@pytest.mark.parametrize("scene", row_scenes(), ids=os.path.basename)
+def test_the_gallery_rows_on_a_real_scan_render_as_the_cli_renders_them(cli, tmp_path, scene):
+    # MIP, MinIP of a cropped slab, a clipped and a cropped view of Colin27
+    # (tools/fetch_sample_data.sh; CI fetches it).
+    volume = json.load(open(scene))["volume"]
+    if not os.path.exists(os.path.join(os.path.dirname(scene), volume)):
+        pytest.skip(f"{volume} absent (bash tools/fetch_sample_data.sh)")
+    exr = tmp_path / "cli.exr"
+    run_cli(cli, "--scene", scene, "--size", SIZE, "-o", exr)
+    expected, expected_value, expected_depth = read_exr(exr, with_depth=True)
+    image = clrender.render_scene(scene, size=(20, 16))
+    assert_same_image(image, expected, os.path.basename(scene))
+    if expected_value is not None:
+        np.testing.assert_array_equal(image.value, expected_value)
+    np.testing.assert_array_equal(image.depth, expected_depth)
 
 
 def test_keywords_mean_what_the_flags_mean(cli, tmp_path):
