@@ -107,7 +107,8 @@ def test_a_c_order_array_costs_no_host_copy():
     # A Renderer holding a C-order array adds the device's copy (PoCL keeps
     # device buffers in host memory) and small tables; a Fortran-order one
     # also the C-order copy made on the host. Before the library's volumes
-    # shared their voxels, the Renderer's own copy added 64 MiB to both.
+    # shared their voxels, Renderer::set_volume kept a deep copy of the
+    # Volume: 64 MiB more for both, over the bound below.
     c_order = resident_growth_mib("c")
     fortran = resident_growth_mib("fortran")
     print(f"resident growth: C order {c_order:.1f} MiB, Fortran order {fortran:.1f} MiB")
