@@ -2,6 +2,7 @@
 // definitions in double (render/preintegration.cpp's reference_* functions).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <clrender/renderer.hpp>
 #include <cmath>
 #include <random>
@@ -100,6 +101,41 @@ TEST(Preintegration, ScaleInvariantTableHasTransparentDiagonalSymmetricOpacityAs
   }
   // Colour is composited in traversal order: the two directions differ.
   EXPECT_GT(colour_asymmetry, 0.05);
+}
+
+// math.md §8.5, directly on the device's table: for f < m < b (s rising)
+// and f > m > b (falling), entry (f, b) equals entry (f, m) with entry
+// (m, b) composited behind it, for every transfer function of the set, so a
+// ray may be cut anywhere. Colour is composited in traversal order, so
+// reading the cells the wrong way round breaks it (table_rows_order_reversed).
+TEST(Preintegration, ScaleInvariantTableIsAdditive) {
+  const int n = 128;
+  auto& dev = test::shared_device().impl();
+  std::mt19937 rng(85);
+  std::uniform_int_distribution<int> index(0, n - 1);
+  for (const NamedTf& c : test_tfs()) {
+    const std::vector<Float4> t =
+        read_table(dev, build_scale_invariant_table(dev, c.tf, n).buffer, si_table_entries(n));
+    const auto entry = [&](int f, int b) { return as_dvec4(t[si_table_index(n, f, b)]); };
+    double worst = 0.0;
+    int checked = 0;
+    for (int i = 0; i < 2000; ++i) {
+      int v[3] = {index(rng), index(rng), index(rng)};
+      std::sort(v, v + 3);
+      if (v[0] == v[1] || v[1] == v[2]) continue;
+      if (i % 2) std::swap(v[0], v[2]);  // falling
+      const glm::dvec4 front = entry(v[0], v[1]), back = entry(v[1], v[2]);
+      const glm::dvec4 whole = entry(v[0], v[2]);
+      const glm::dvec4 composed(glm::dvec3(front) + (1.0 - front.a) * glm::dvec3(back),
+                                front.a + (1.0 - front.a) * back.a);
+      worst = std::max(worst, max_channel_error(composed, whole));
+      ++checked;
+    }
+    EXPECT_GT(checked, 1500);
+    // float accumulation along a row: measured below 2e-6.
+    EXPECT_LT(worst, 1e-5) << c.name;
+    RecordProperty(std::string("worst_") + c.name, std::to_string(worst));
+  }
 }
 
 TEST(Preintegration, ScaleInvariantTableOfDepthThousandsStaysFinite) {

@@ -182,8 +182,20 @@ TEST_P(Robustness, OpticalDepthsInTheThousandsAndBeyondStayFinite) {
     // One cell of the n = 256 table spans an optical depth of up to 12 here,
     // and interpolating within it misses the reference by up to 0.6 in
     // alpha at a few pixels (0.11 at n = 2048; measured): the table's
-    // resolution, not a fault. On average the images agree.
+    // resolution, not a fault. On average the images agree, and each pixel
+    // is bounded: by 0.65 at n = 256, by 0.15 at n = 2048 (0.11 measured),
+    // with all but a few pixels much closer.
     EXPECT_LE(d.mean_abs, 0.01) << d.describe();
+    EXPECT_LE(d.max_abs, 0.65) << d.describe();
+    EXPECT_LE(d.fail_fraction, 0.04) << d.describe();  // 2.7 % measured
+    RenderSettings fine = s;
+    fine.table_size = 2048;
+    const test::Difference df = test::compare(test::render_image(v, haze(3000.0), c, fine),
+                                              render_reference(v, haze(3000.0), c, fine), 0.02);
+    EXPECT_LE(df.max_abs, 0.15) << df.describe();
+    EXPECT_LE(df.fail_fraction, 0.01) << df.describe();  // 0.36 % measured
+    RecordProperty("n256", d.describe());
+    RecordProperty("n2048", df.describe());
   } else {
     EXPECT_LE(d.max_abs, tolerance(classification)) << d.describe();
   }
