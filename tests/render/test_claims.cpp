@@ -79,6 +79,13 @@ TEST(Claims, Figure8MarschnerLobbStandardOpacityVariesWithTheGradient) {
   // The variation is the gradient's: the peak's law 1 - exp(ln(1 - a0) / |ds/dxi|)
   // predicts it (not exactly: the field is not linear across the peak at ridges).
   EXPECT_GT(g.standard_gradient_correlation, 0.8);
+  // ...and as a law, pixel by pixel: half the pixels within 0.01 of it
+  // (measured 0.003), nine in ten within 0.12 (0.072; the rest sit on
+  // ridges). A peak of the wrong area moves the median by about 0.1.
+  EXPECT_LT(g.law_median_error, 0.01);
+  EXPECT_LT(g.law_p90_error, 0.12);
+  std::printf("gradient law per pixel: median error %.4f, 90th percentile %.4f\n",
+              g.law_median_error, g.law_p90_error);
   std::printf(
       "Marschner-Lobb per-crossing opacity: standard %.4f..%.4f sd %.4f "
       "(correlation with the gradient's law %.3f), scale-invariant %.6f..%.6f\n",

@@ -236,7 +236,14 @@ GradientClaim measure_marschner_lobb(Device& device, int size) {
     predicted.push_back(
         per_crossing(standard_peak_alpha(scene.iso.opacity, p.inverse_slope_sum), p.crossings));
   }
-  return {scene.iso.opacity, pair_of(pixels), correlation(rendered, predicted)};
+  std::vector<double> error;
+  for (std::size_t i = 0; i < rendered.size(); ++i) error.push_back(std::abs(rendered[i] - predicted[i]));
+  std::sort(error.begin(), error.end());
+  const auto quantile = [&](double q) {
+    return error.empty() ? 0.0 : error[std::size_t(q * double(error.size() - 1))];
+  };
+  return {scene.iso.opacity, pair_of(pixels), correlation(rendered, predicted), quantile(0.5),
+          quantile(0.9)};
 }
 
 RingClaim measure_hydrogen_ring(Device& device, int size) {

@@ -108,6 +108,9 @@ struct GradientClaim {
   /// one standard_peak_alpha predicts from the gradient: the variation is
   /// the gradient's doing.
   double standard_gradient_correlation = 0.0;
+  /// The law as a law: |rendered - predicted| per pixel, its median and 90th
+  /// percentile.
+  double law_median_error = 0.0, law_p90_error = 0.0;
 };
 GradientClaim measure_marschner_lobb(Device& device, int size);
 
