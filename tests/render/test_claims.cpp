@@ -93,6 +93,30 @@ TEST(Claims, Figure8MarschnerLobbStandardOpacityVariesWithTheGradient) {
       g.per_crossing.scale_invariant.max);
 }
 
+// The claims of Figures 1 and 8(b) post-classified too, colour as well as
+// alpha: every crossing exactly alpha0, corresponding pixels of the copies
+// equal, and each pixel's premultiplied colour alpha times the
+// isosurface's (pre-integrated as well).
+TEST(Claims, Figures1And8HoldPostClassifiedInColourToo) {
+  for (Classification c : {Classification::Post, Classification::Preintegrated}) {
+    SCOPED_TRACE(to_string(c));
+    const CopiesClaim copies = measure_coulomb_copies(test::shared_device(), kSize, c);
+    ASSERT_EQ(copies.per_crossing.size(), 3u);
+    for (std::size_t k = 0; k < 3; ++k) {
+      ASSERT_GT(copies.per_crossing[k].scale_invariant.count, 1000u) << "copy " << k;
+      expect_exactly(copies.per_crossing[k].scale_invariant, copies.iso_opacity, "copies");
+    }
+    EXPECT_LT(copies.corresponding_max_diff_scale_invariant, 1e-3);
+    EXPECT_GT(copies.corresponding_max_diff_standard, 0.1);
+    EXPECT_LT(copies.colour_error_scale_invariant, 1e-5);
+    const GradientClaim ml = measure_marschner_lobb(test::shared_device(), kSize, c);
+    ASSERT_GT(ml.per_crossing.scale_invariant.count, 2000u);
+    expect_exactly(ml.per_crossing.scale_invariant, ml.iso_opacity, "Marschner-Lobb");
+    EXPECT_GT(ml.per_crossing.standard.std, 0.08);
+    EXPECT_LT(ml.colour_error_scale_invariant, 1e-5);
+  }
+}
+
 TEST(Claims, Figure8HydrogenRingIsMoreOpaqueOnlyUnderTheStandardIntegral) {
   const RingClaim h = measure_hydrogen_ring(test::shared_device(), kSize);
   ASSERT_GT(h.ring.scale_invariant.count, 200u);

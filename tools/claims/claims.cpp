@@ -153,14 +153,20 @@ std::vector<PixelCrossings> crossing_pixels(Device& device, const CrossingScene&
       bool separated = true;
       for (std::size_t i = 1; i < at.size(); ++i) separated &= at[i] - at[i - 1] > 2.0 * step;
       if (!separated) continue;
-      out.push_back({x, y, int(at.size()), label, standard.at(x, y).a, scale_invariant.at(x, y).a,
-                     inverse_slopes});
+      const glm::vec4 c = scale_invariant.at(x, y);
+      double colour_error = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        colour_error = std::max(colour_error, std::abs(double(c[k]) - c.a * scene.iso.rgb[k]));
+      }
+      out.push_back({x, y, int(at.size()), label, standard.at(x, y).a, c.a, inverse_slopes,
+                     colour_error});
     }
   }
   return out;
 }
 
-CopiesClaim measure_coulomb_copies(Device& device, int size) {
+CopiesClaim measure_coulomb_copies(Device& device, int size,
+                                   std::optional<Classification> classification) {
   // Gallery 1(b, c): the red isosurface.
   const Scene gallery = gallery_scene("fig1c_scale_invariant");
   const std::vector<CoulombCharge> charges = coulomb_charges();
@@ -170,6 +176,7 @@ CopiesClaim measure_coulomb_copies(Device& device, int size) {
                       base_settings(gallery.settings, size),
                       nullptr};
   scene.settings.step_voxels = 0.25;  // the standard integral's narrow peak needs it (as 1(b))
+  if (classification) scene.settings.classification = *classification;
   // A crossing belongs to the charge nearest in units of its scale.
   scene.label = [&](glm::dvec3 p) {
     int best = 0;
@@ -199,6 +206,10 @@ CopiesClaim measure_coulomb_copies(Device& device, int size) {
     pixels.erase(std::remove_if(pixels.begin(), pixels.end(),
                                 [&](const PixelCrossings& p) { return p.label != k; }),
                  pixels.end());
+    for (const PixelCrossings& p : pixels) {
+      claim.colour_error_scale_invariant =
+          std::max(claim.colour_error_scale_invariant, p.colour_error_scale_invariant);
+    }
     claim.scale.push_back(charges[k].scale);
     claim.per_crossing.push_back(pair_of(pixels));
     auto& view = views.emplace_back();
@@ -224,13 +235,17 @@ CopiesClaim measure_coulomb_copies(Device& device, int size) {
   return claim;
 }
 
-GradientClaim measure_marschner_lobb(Device& device, int size) {
+GradientClaim measure_marschner_lobb(Device& device, int size,
+                                     std::optional<Classification> classification) {
   // Gallery 8(a, b): elevation 55, step 0.25 for the standard integral.
   const Scene gallery = gallery_scene("fig8a_ml_standard");
   CrossingScene scene{load_volume(gallery), iso_of(gallery, 0.5), gallery.camera,
                       base_settings(gallery.settings, size), nullptr};
+  if (classification) scene.settings.classification = *classification;
   const std::vector<PixelCrossings> pixels = crossing_pixels(device, scene);
   std::vector<double> rendered, predicted;
+  double colour_error = 0.0;
+  for (const PixelCrossings& p : pixels) colour_error = std::max(colour_error, p.colour_error_scale_invariant);
   for (const PixelCrossings& p : pixels) {
     rendered.push_back(per_crossing(p.alpha_standard, p.crossings));
     predicted.push_back(
@@ -243,7 +258,7 @@ GradientClaim measure_marschner_lobb(Device& device, int size) {
     return error.empty() ? 0.0 : error[std::size_t(q * double(error.size() - 1))];
   };
   return {scene.iso.opacity, pair_of(pixels), correlation(rendered, predicted), quantile(0.5),
-          quantile(0.9)};
+          quantile(0.9), colour_error};
 }
 
 RingClaim measure_hydrogen_ring(Device& device, int size) {

@@ -13,6 +13,7 @@
 #include <clrender/renderer.hpp>
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <vector>
 
 namespace clrender::claims {
@@ -35,6 +36,9 @@ struct PixelCrossings {
   /// Sum over the crossings of 1 / |ds/dxi|, the closed form's derivative
   /// along the ray in transfer-function domains per world unit.
   double inverse_slope_sum = 0.0;
+  /// Largest |C - alpha c_iso| of the scale-invariant pixel's premultiplied
+  /// colour: an isosurface of one colour composites to alpha times it.
+  double colour_error_scale_invariant = 0.0;
 };
 
 /// What the standard integral's attenuation peak of area -ln(1 - opacity)
@@ -96,8 +100,11 @@ struct CopiesClaim {
   double corresponding_max_diff_standard = 0.0;
   double corresponding_max_diff_scale_invariant = 0.0;
   std::size_t corresponding_pixels = 0;
+  double colour_error_scale_invariant = 0.0;  ///< largest over the pixels
 };
-CopiesClaim measure_coulomb_copies(Device& device, int size);
+/// `classification`: the gallery scene's (pre-integrated) unless given.
+CopiesClaim measure_coulomb_copies(Device& device, int size,
+                                   std::optional<Classification> classification = std::nullopt);
 
 /// Figure 8(a) vs 8(b): per-crossing opacity of the Marschner–Lobb
 /// isosurface 0.5 (opacity 0.35), the gallery's view.
@@ -111,8 +118,10 @@ struct GradientClaim {
   /// The law as a law: |rendered - predicted| per pixel, its median and 90th
   /// percentile.
   double law_median_error = 0.0, law_p90_error = 0.0;
+  double colour_error_scale_invariant = 0.0;  ///< largest over the pixels
 };
-GradientClaim measure_marschner_lobb(Device& device, int size);
+GradientClaim measure_marschner_lobb(Device& device, int size,
+                                     std::optional<Classification> classification = std::nullopt);
 
 /// Figure 8(c) vs 8(d): per-crossing opacity of the hydrogen 3d_z²
 /// isosurface 0.05 (opacity 0.35) on rays through the ring only and through
