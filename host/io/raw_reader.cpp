@@ -26,13 +26,6 @@ constexpr SampleName kSampleNames[] = {
     {"float", SampleType::Float32},   {"double", SampleType::Float64},
 };
 
-bool native_is_big_endian() {
-  const std::uint16_t one = 1;
-  unsigned char first;
-  std::memcpy(&first, &one, 1);
-  return first == 0;
-}
-
 }  // namespace
 
 SampleType parse_sample_type(const std::string& text, const std::string& what) {
@@ -77,17 +70,8 @@ Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOpti
       << to_string(layout.type) << " needs exactly " << need;
     io::fail(path, m.str());
   }
-  std::vector<std::byte> raw(need);
-  std::ifstream in(path, std::ios::binary);
-  if (!in.read(reinterpret_cast<char*>(raw.data()), std::streamsize(need))) {
-    io::fail(path, "cannot read: read error");
-  }
-  if ((layout.byte_order == ByteOrder::Big) != native_is_big_endian() && es > 1) {
-    io::swap_bytes(raw.data(), count, es);
-  }
-  std::vector<std::byte> data = io::convert_samples(raw.data(), count, layout.type);
-  raw.clear();
-  raw.shrink_to_fit();
+  std::vector<std::byte> data = io::decode_samples(
+      io::read_bytes(path, path, 0, need), std::size_t(count), layout.type, layout.byte_order);
   io::GridPlacement placement;
   placement.axes =
       glm::dmat3(layout.spacing.x, 0, 0, 0, layout.spacing.y, 0, 0, 0, layout.spacing.z);

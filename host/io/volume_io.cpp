@@ -1,13 +1,17 @@
 // Helpers shared by the volume readers; see volume_io.hpp.
 #include "io/volume_io.hpp"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <cctype>
 #include <clrender/error.hpp>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <glm/geometric.hpp>
+#include <limits>
 #include <sstream>
 
 #include "core/warn.hpp"
@@ -167,6 +171,74 @@ std::vector<std::byte> convert_samples(const void* src, std::size_t count, Sampl
 
 void swap_bytes(std::byte* data, std::size_t count, std::size_t size) {
   for (std::size_t i = 0; i < count; ++i) std::reverse(data + i * size, data + (i + 1) * size);
+}
+
+bool native_is_big_endian() {
+  const std::uint16_t one = 1;
+  unsigned char first;
+  std::memcpy(&first, &one, 1);
+  return first == 0;
+}
+
+std::vector<std::byte> read_bytes(const std::string& path, const std::string& file,
+                                  std::uint64_t offset, std::uint64_t bytes) {
+  const std::string which = file == path ? "" : " '" + file + "'";
+  std::ifstream in(file, std::ios::binary);
+  if (!in) fail(path, "cannot read data" + which + ": cannot open");
+  std::vector<std::byte> out(bytes);
+  in.seekg(std::streamoff(offset));
+  if (!in || !in.read(reinterpret_cast<char*>(out.data()), std::streamsize(bytes))) {
+    fail(path, "cannot read data" + which + ": read error");
+  }
+  return out;
+}
+
+std::vector<std::byte> inflate_bytes(const std::string& path, const std::vector<std::byte>& in,
+                                     std::uint64_t bytes) {
+  std::vector<std::byte> out(bytes);
+  z_stream z{};
+  // 15 + 32: zlib or gzip, told apart by the header.
+  if (inflateInit2(&z, 15 + 32) != Z_OK) fail(path, "cannot read compressed data: zlib fails");
+  // zlib counts in 32-bit units: feed and drain at most 1 GiB at a time.
+  constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
+  std::uint64_t in_done = 0, out_done = 0;
+  std::string why;
+  while (out_done < bytes) {
+    if (z.avail_in == 0 && in_done < in.size()) {
+      const std::uint64_t n = std::min<std::uint64_t>(kChunk, in.size() - in_done);
+      z.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data() + in_done));
+      z.avail_in = uInt(n);
+      in_done += n;
+    }
+    const std::uint64_t room = std::min<std::uint64_t>(kChunk, bytes - out_done);
+    z.next_out = reinterpret_cast<Bytef*>(out.data() + out_done);
+    z.avail_out = uInt(room);
+    const int code = inflate(&z, Z_NO_FLUSH);
+    out_done += room - z.avail_out;
+    if (code == Z_OK) continue;
+    if (code == Z_STREAM_END || (code == Z_BUF_ERROR && in_done == in.size())) {
+      why = "the stream ends early";
+    } else {
+      why = z.msg ? z.msg : "zlib error " + std::to_string(code);
+    }
+    break;
+  }
+  inflateEnd(&z);
+  if (out_done < bytes) {
+    std::ostringstream m;
+    m << "cannot read compressed data: " << why << " (" << out_done << " of " << bytes << " bytes)";
+    fail(path, m.str());
+  }
+  return out;
+}
+
+std::vector<std::byte> decode_samples(std::vector<std::byte> raw, std::size_t count,
+                                      SampleType type, ByteOrder order) {
+  const std::size_t es = sample_size(type);
+  if ((order == ByteOrder::Big) != native_is_big_endian() && es > 1) {
+    swap_bytes(raw.data(), count, es);
+  }
+  return convert_samples(raw.data(), count, type);
 }
 
 Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,

@@ -49,6 +49,22 @@ std::vector<std::byte> convert_samples(const void* src, std::size_t count, Sampl
 // Reverses the bytes of every `size`-byte sample in place.
 void swap_bytes(std::byte* data, std::size_t count, std::size_t size);
 
+bool native_is_big_endian();
+
+// The raw-data path that the raw and MetaImage readers share, in three
+// steps. read_bytes: exactly `bytes` bytes of `file` from `offset` (errors
+// name `path`, the file the user gave, and `file` where it differs); the
+// caller has checked the sizes. inflate_bytes: zlib or gzip data (either
+// header) inflated to exactly `bytes` bytes; fewer, or a corrupt stream, is
+// an error. decode_samples: `count` samples in `order` to the stored type
+// (convert_samples).
+std::vector<std::byte> read_bytes(const std::string& path, const std::string& file,
+                                  std::uint64_t offset, std::uint64_t bytes);
+std::vector<std::byte> inflate_bytes(const std::string& path, const std::vector<std::byte>& in,
+                                     std::uint64_t bytes);
+std::vector<std::byte> decode_samples(std::vector<std::byte> raw, std::size_t count,
+                                      SampleType type, ByteOrder order);
+
 // A grid in world space: voxel (i, j, k) sits at origin + axes * (i, j, k);
 // column a of `axes` is voxel axis a's step.
 struct GridPlacement {

@@ -1,10 +1,11 @@
 // NIfTI-1, MetaImage and raw readers (host/io/): files are written by the
-// test itself, through niftilib and MetaIO where a real writer is needed
+// test itself, through niftilib and zlib where a real writer is needed
 // (gzip, zlib, quaternions) and by hand where the bytes matter (byte order,
-// truncation, broken headers, absurd sizes).
+// truncation, broken headers, absurd sizes). MetaImage files that ITK's
+// MetaIO wrote are among the fuzz seeds (test_metaimage_verdicts.cpp).
 #include <gtest/gtest.h>
-#include <metaImage.h>
 #include <nifti1_io.h>
+#include <zlib.h>
 
 #include <array>
 #include <clrender/error.hpp>
@@ -361,22 +362,98 @@ TEST(MetaImage, RefusesSliceLists) {
                      {path, "ElementDataFile LIST", "not supported"});
 }
 
-TEST(MetaImage, ReadsCompressedDataWrittenByMetaIO) {
+// zlib's deflate with the zlib header (what MetaIO writes) or the gzip one
+// (window bits 15 + 16), which MetaIO also read.
+std::string deflated(const std::string& bytes, bool gzip) {
+  z_stream z{};
+  EXPECT_EQ(
+      deflateInit2(&z, Z_BEST_COMPRESSION, Z_DEFLATED, gzip ? 15 + 16 : 15, 8, Z_DEFAULT_STRATEGY),
+      Z_OK);
+  std::string out(deflateBound(&z, uLong(bytes.size())) + 32, '\0');
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
+  z.avail_in = uInt(bytes.size());
+  z.next_out = reinterpret_cast<Bytef*>(&out[0]);
+  z.avail_out = uInt(out.size());
+  EXPECT_EQ(deflate(&z, Z_FINISH), Z_STREAM_END);
+  out.resize(z.total_out);
+  deflateEnd(&z);
+  return out;
+}
+
+TEST(MetaImage, ReadsZlibAndGzipCompressedDataWithAndWithoutItsSize) {
   TempDir dir;
-  std::vector<double> values = pattern_values<double>();
-  for (const char* name : {"c.mha", "c.mhd"}) {
-    const std::string path = dir.file(name);
-    const int dims[3] = {kNx, kNy, kNz};
-    const double spacing[3] = {0.25, 0.5, 4.0};
-    MetaImage m(3, dims, spacing, MET_DOUBLE, 1, values.data());
-    m.CompressedData(true);
-    ASSERT_TRUE(m.Write(path.c_str()));
-    ASSERT_NE(read_file(path).find("CompressedData = True"), std::string::npos);
-    const Volume v = clrender::read_volume(path);
-    EXPECT_EQ(v.type(), VoxelType::Float32);
-    EXPECT_EQ(v.spacing(), glm::dvec3(0.25, 0.5, 4.0));
-    expect_pattern(v);
+  const std::string data = bytes_of(pattern_values<double>(), false);
+  for (const bool gzip : {false, true}) {
+    const std::string z = deflated(data, gzip);
+    const std::string sized =
+        "CompressedData = True\nCompressedDataSize = " + std::to_string(z.size()) +
+        "\nElementSpacing = 0.25 0.5 4\n";
+    // LOCAL, with the size (as MetaIO writes it) and without (to the end).
+    for (const std::string& extra : {sized, std::string("CompressedData = True\n")}) {
+      const std::string path = dir.file("c.mha");
+      write_file(path, mha_header("MET_DOUBLE", extra + "ElementDataFile = LOCAL\n") + z);
+      const Volume v = clrender::read_volume(path);
+      EXPECT_EQ(v.type(), VoxelType::Float32);
+      expect_pattern(v);
+    }
+    // Detached (.zraw, as MetaIO names it), without the size.
+    write_file(dir.file("c.zraw"), z);
+    const std::string mhd = dir.file("c.mhd");
+    write_file(mhd, mha_header("MET_DOUBLE", "CompressedData = True\nElementDataFile = c.zraw\n"));
+    expect_pattern(clrender::read_volume(mhd));
   }
+}
+
+// What MetaImage headers say besides the common keys, as MetaIO read them:
+// ASCII data, HeaderSize (bytes to skip, or -1: the data ends the file),
+// ElementSize standing in for a missing ElementSpacing, Origin and Position
+// for Offset, ElementByteOrderMSB for BinaryDataByteOrderMSB.
+TEST(MetaImage, ReadsAsciiDataHeaderSizeAndTheOtherSpellings) {
+  TempDir dir;
+  const std::string path = dir.file("a.mha");
+  std::string ascii;
+  for (int v : pattern_values<int>()) ascii += std::to_string(v) + (v % 3 ? " " : "\n");
+  write_file(path,
+             mha_header("MET_SHORT", "BinaryData = False\nElementDataFile = LOCAL\n") + ascii);
+  expect_pattern(clrender::read_volume(path));
+  write_file(path, mha_header("MET_SHORT", "BinaryData = False\nElementDataFile = LOCAL\n") +
+                       ascii.substr(0, ascii.size() / 2));
+  expect_input_error([&] { clrender::read_volume(path); }, {path, "cannot read ASCII data: value"});
+
+  const std::string raw = bytes_of(pattern_values<std::uint16_t>(), true);
+  write_file(dir.file("h.raw"), std::string(100, 'h') + raw);
+  const std::string mhd = dir.file("h.mhd");
+  write_file(mhd, mha_header("MET_USHORT",
+                             "HeaderSize = 100\nElementByteOrderMSB = True\n"
+                             "ElementSize = 2 3 4\nOrigin = 1 2 3\nElementDataFile = h.raw\n"));
+  Volume v = clrender::read_volume(mhd);
+  expect_pattern(v);
+  EXPECT_EQ(v.spacing(), glm::dvec3(2.0, 3.0, 4.0));
+  EXPECT_EQ(v.origin(), glm::dvec3(1.0, 2.0, 3.0));
+  write_file(mhd,
+             mha_header("MET_USHORT",
+                        "HeaderSize = -1\nBinaryDataByteOrderMSB = True\nElementSize = 2 3 4\n"
+                        "ElementSpacing = 1 1 1\nPosition = 1 2 3\nElementDataFile = h.raw\n"));
+  v = clrender::read_volume(mhd);
+  expect_pattern(v);
+  EXPECT_EQ(v.spacing(), glm::dvec3(1.0, 1.0, 1.0));
+  write_file(mhd, mha_header("MET_USHORT",
+                             "ElementByteOrderMSB = True\nBinaryDataByteOrderMSB = False\n"
+                             "ElementDataFile = h.raw\n"));
+  expect_input_error([&] { clrender::read_volume(mhd); },
+                     {mhd, "BinaryDataByteOrderMSB contradicts ElementByteOrderMSB"});
+  // An unknown key, however long, is skipped; an odd AnatomicalOrientation
+  // is a warning (the TransformMatrix places the grid).
+  write_file(path,
+             mha_header("MET_USHORT", std::string(300, 'K') + " = 1\nAnatomicalOrientation = XYZ\n"
+                                                              "ElementDataFile = LOCAL\n") +
+                 bytes_of(pattern_values<std::uint16_t>(), false));
+  const auto [w, warnings] = read_with_log([&](clrender::Log& log) {
+    return clrender::read_metaimage(path, clrender::ReadOptions{&log});
+  });
+  expect_pattern(w);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("AnatomicalOrientation 'XYZ'"), std::string::npos) << warnings[0];
 }
 
 TEST(MetaImage, PermutesAndFlipsAnAxisAlignedTransformMatrix) {
@@ -452,22 +529,46 @@ TEST(MetaImage, RefusesBadHeaders) {
                "\nDimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n",
            {path, std::string("NDims is ") + std::string(n).substr(0, 40), "need a 3-D volume"});
   }
-  // MetaIO strcpy's keys and string values into 255 bytes.
-  expect(mha_header("MET_USHORT", std::string(300, 'K') + " = 1\nElementDataFile = LOCAL\n"),
-         {path, "a header key of 300 characters"});
-  expect(mha_header("MET_USHORT", "ElementDataFile = " + std::string(300, 'v') + "\n"),
-         {path, "a header value of 300 characters"});
-  // MetaIO's separators are '=' and ':' (any run of them), and it reads the
-  // number past line ends (a fuzzer timeout: "NDims:= 6666...").
+  // Each line is KEY = VALUE with a name for a key; MetaIO also split at ':'
+  // and read numbers past line ends ("NDims:= 6666...", a fuzzer timeout
+  // when MetaIO read the header).
   for (const char* line : {"NDims:= 666666666666666666666666666666666663\n", "NDims : 2147483647\n",
-                           "NDims =\n 2147483647\n", "NDims=:=-5\n"}) {
+                           "NDims =\n 2147483647\n", "NDims=:=-5\n", "N Dims = 3\n"}) {
     expect(std::string("ObjectType = Image\n") + line +
                "DimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n",
-           {path, "NDims is", "need a 3-D volume"});
+           {path, "not a readable MetaImage header: line 2"});
   }
-  // MetaIO reads every NDims line, so the second counts too.
-  expect(mha_header("MET_USHORT", "NDims = 2147483647\nElementDataFile = LOCAL\n"),
-         {path, "NDims is 2147483647"});
+  expect(mha_header("MET_USHORT", "NDims = 3\nElementDataFile = LOCAL\n"),
+         {path, "line 5: NDims appears twice (also line 2)"});
+  expect(
+      "ObjectType = Image\nDimSize = 4 3 2\nNDims = 3\nElementType = MET_USHORT\n"
+      "ElementDataFile = LOCAL\n",
+      {path, "line 2: DimSize before NDims"});
+  expect(
+      "ObjectType = Image\nNDims = 3\nDimSize = 4 3\nElementType = MET_USHORT\n"
+      "ElementDataFile = LOCAL\n",
+      {path, "line 3: DimSize has 2 values (need 3)"});
+  expect(mha_header("MET_USHORT", "TransformMatrix = 1 0 0 0 1 0 0 0\nElementDataFile = LOCAL\n"),
+         {path, "TransformMatrix has 8 values (need 9)"});
+  expect(mha_header("MET_USHORT", "Offset = 1 2 3\nOrigin = 1 2 3\nElementDataFile = LOCAL\n"),
+         {path, "Origin and Offset both give the origin"});
+  expect(mha_header("MET_USHORT", "BinaryDataByteOrderMSB = maybe\nElementDataFile = LOCAL\n"),
+         {path, "BinaryDataByteOrderMSB is 'maybe' (True or False)"});
+  expect(mha_header("MET_USHORT", "ObjectType = Tube\nElementDataFile = LOCAL\n"),
+         {path, "line 5: ObjectType appears twice"});
+  expect(
+      "ObjectType = Tube\nNDims = 3\nDimSize = 4 3 2\nElementType = MET_USHORT\n"
+      "ElementDataFile = LOCAL\n",
+      {path, "ObjectType is 'Tube' (need Image)"});
+  expect(mha_header("MET_USHORT", "HeaderSize = -2\nElementDataFile = LOCAL\n"),
+         {path, "HeaderSize is -2"});
+  // Binary bytes before any ElementDataFile line; a header that just ends.
+  expect(mha_header("MET_USHORT"), {path, "line 5: holds a control character"});
+  write_file(path, mha_header("MET_USHORT"));
+  expect_input_error([&] { clrender::read_metaimage(path); },
+                     {path, "no ElementDataFile line (it ends the header)"});
+  expect("ObjectType = Image\nNDims = 3\nElementType = MET_USHORT\nElementDataFile = LOCAL\n",
+         {path, "no DimSize"});
   expect(mha_header("MET_USHORT", "ElementNumberOfChannels = 3\nElementDataFile = LOCAL\n"),
          {path, "ElementNumberOfChannels is 3"});
   for (const char* s : {"0", "-1"}) {
@@ -475,9 +576,13 @@ TEST(MetaImage, RefusesBadHeaders) {
                       std::string("ElementSpacing = 1 ") + s + " 1\nElementDataFile = LOCAL\n"),
            {path, "ElementSpacing 1 is", "> 0"});
   }
-  // MetaIO itself cannot parse a NaN spacing.
   expect(mha_header("MET_USHORT", "ElementSpacing = 1 nan 1\nElementDataFile = LOCAL\n"),
-         {path, "not a readable MetaImage header"});
+         {path,
+          "not a readable MetaImage header: line 5: ElementSpacing: 'nan' is not a finite number"});
+  expect(mha_header("MET_USHORT", "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n"),
+         {path, "ElementType appears twice"});
+  expect(mha_header("MET_UCHAR_ARRAY", "ElementDataFile = LOCAL\n"),
+         {path, "ElementType MET_UCHAR_ARRAY is not supported"});
   expect(
       "ObjectType = Image\nNDims = 3\nDimSize = 100000 100000 100000\nElementType = "
       "MET_FLOAT\nElementDataFile = LOCAL\n",
