@@ -25,13 +25,20 @@ find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem REQUIRED)
-# NIfTI-1 through niftilib (libnifti2-dev), MetaImage through ITK's MetaIO
-# (libinsighttoolkit5-dev; the MetaIO library alone, which needs only zlib).
+# NIfTI-1 through niftilib (libnifti2-dev). MetaImage is clrender's own
+# parser (zlib for compressed data).
 find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI_IO_LIBRARY niftiio REQUIRED)
 find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
-find_path(METAIO_INCLUDE_DIR metaImage.h PATH_SUFFIXES ITK-5.2 ITK-5.3 ITK-5.1 REQUIRED)
-find_library(METAIO_LIBRARY NAMES ITKMetaIO-5.2 ITKMetaIO-5.3 ITKMetaIO-5.1 ITKMetaIO REQUIRED)
+# DICOM through GDCM (libgdcm-dev). Its CMake package on Debian 12 names the
+# command-line tools of libgdcm-tools and warns at length without them, so
+# the headers and libraries are found directly: MSFF (images, readers),
+# DSED (data sets), Common, whose symbols the reader uses.
+find_path(GDCM_INCLUDE_DIR gdcmImageReader.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
+find_library(GDCM_MSFF_LIBRARY gdcmMSFF REQUIRED)
+find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
+find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
+set(GDCM_LIBRARIES ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 
 add_compile_options(-Wall -Wextra)
 if(CLRENDER_SANITIZE)

@@ -7,12 +7,12 @@ add_dependencies(clrender clrender_kernels)
 target_include_directories(clrender
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/kernels ${TEEM_INCLUDE_DIR}
-          ${NIFTI_INCLUDE_DIR} ${METAIO_INCLUDE_DIR})
+          ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIR})
 target_compile_definitions(clrender PRIVATE
   CLRENDER_SOURCE_KERNEL_DIR="${PROJECT_SOURCE_DIR}/kernels"
   CLRENDER_VERSION="${PROJECT_VERSION}")
 target_link_libraries(clrender
   PUBLIC glm::glm
   PRIVATE OpenCL::OpenCL PkgConfig::OIIO $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
-          ${TEEM_LIBRARY} ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ${METAIO_LIBRARY}
+          ${TEEM_LIBRARY} ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ${GDCM_LIBRARIES}
           ZLIB::ZLIB)

@@ -26,10 +26,13 @@ endforeach()
 target_link_libraries(clrender_unit_tests PRIVATE PkgConfig::OIIO ${TEEM_LIBRARY})
 target_compile_definitions(clrender_unit_tests PRIVATE CLRENDER_VERSION="${PROJECT_VERSION}")
 target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
-# The NIfTI and MetaImage tests write their files with niftilib and MetaIO.
-target_include_directories(clrender_unit_tests PRIVATE ${NIFTI_INCLUDE_DIR} ${METAIO_INCLUDE_DIR})
+# The NIfTI tests write their files with niftilib, the MetaImage tests
+# compress with zlib, the DICOM tests write with GDCM (support/dicom_writer).
+target_include_directories(clrender_unit_tests PRIVATE ${NIFTI_INCLUDE_DIR})
 target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
-                      ${METAIO_LIBRARY})
+                      ZLIB::ZLIB)
+target_include_directories(clrender_test_support PRIVATE ${GDCM_INCLUDE_DIR})
+target_link_libraries(clrender_test_support PRIVATE ${GDCM_LIBRARIES})
 # Real volumes from tools/fetch_sample_data.sh (tests skip when absent).
 target_compile_definitions(clrender_unit_tests PRIVATE
   CLRENDER_SAMPLE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

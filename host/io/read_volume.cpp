@@ -7,6 +7,8 @@
 namespace clrender {
 
 Volume read_volume(const std::string& path, const ReadOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return read_dicom(path, options);
   const std::string name = io::lower(std::filesystem::path(path).filename().string());
   auto ends_with = [&](const char* suffix) {
     const std::size_t n = std::char_traits<char>::length(suffix);
@@ -15,8 +17,12 @@ Volume read_volume(const std::string& path, const ReadOptions& options) {
   if (ends_with(".nrrd") || ends_with(".nhdr")) return read_nrrd(path, options);
   if (ends_with(".nii") || ends_with(".nii.gz")) return read_nifti(path, options);
   if (ends_with(".mhd") || ends_with(".mha")) return read_metaimage(path, options);
+  if (ends_with(".dcm") || ends_with(".dicom") || ends_with(".ima") || io::looks_like_dicom(path)) {
+    return read_dicom(path, options);
+  }
   const char* supported =
-      "supported: .nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw files need --raw-dims";
+      "supported: .nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha, DICOM (a folder, .dcm or a file "
+      "starting as DICOM does); raw files need --raw-dims";
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext.empty())
     io::fail(path, std::string("unsupported volume format: no extension (") + supported + ")");

@@ -51,6 +51,10 @@ void swap_bytes(std::byte* data, std::size_t count, std::size_t size);
 
 bool native_is_big_endian();
 
+// Whether the file starts as a DICOM Part 10 file does ("DICM" after the
+// 128-byte preamble).
+bool looks_like_dicom(const std::string& path);
+
 // The raw-data path that the raw and MetaImage readers share, in three
 // steps. read_bytes: exactly `bytes` bytes of `file` from `offset` (errors
 // name `path`, the file the user gave, and `file` where it differs); the

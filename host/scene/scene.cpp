@@ -386,8 +386,9 @@ std::optional<std::string> unless_empty(const std::string& s) {
 std::vector<KeyDef> key_table() {
   std::vector<KeyDef> t;
   t.push_back({{"volume", K::Value,
-                "volume file (.nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw with --raw-dims) or "
-                "builtin:NAME[:N] (coulomb, marschner-lobb, hydrogen, sphere, ramp)",
+                "volume file (.nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw with --raw-dims), "
+                "a DICOM folder or file, or builtin:NAME[:N] (coulomb, marschner-lobb, hydrogen, "
+                "sphere, ramp)",
                 "TEXT"},
                [](Scene& s, const Texts& v, const std::string& label, const std::string& dir) {
                  if (is_builtin(v[0])) parse_builtin(v[0], label);  // a bad name fails here
@@ -455,6 +456,10 @@ std::vector<KeyDef> key_table() {
                  if (!s.volume.raw_spacing) return std::nullopt;
                  return vec3_json(*s.volume.raw_spacing);
                }});
+  t.push_back(text_key(
+      "series", "DICOM: the SeriesInstanceUID to read from a folder holding several",
+      [](Scene& s, const std::string& v, const std::string&) { s.volume.series = v; },
+      [](const Scene& s) { return unless_empty(s.volume.series); }));
   t.push_back(text_key(
       "tf-preset", "built-in transfer function (see --list-presets)",
       [](Scene& s, const std::string& v, const std::string&) { s.tf.preset = v; },
@@ -837,7 +842,11 @@ Volume load_volume(const Scene& scene) {
   Volume volume = [&] {
     if (!v.raw_dims) {
       if (v.raw_spacing) throw InputError("raw-spacing needs raw-dims");
-      if (!is_builtin(v.spec)) return read_volume(v.spec);
+      if (!is_builtin(v.spec)) {
+        ReadOptions options;
+        options.series = v.series;
+        return read_volume(v.spec, options);
+      }
       const auto [field, n] = parse_builtin(v.spec, "volume");
       return Volume::from_field(field, n);
     }

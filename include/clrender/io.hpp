@@ -20,12 +20,30 @@ struct ReadOptions {
   /// Where warnings go (a file read with a doubt, e.g. a rotated grid);
   /// nullptr: to the callback of set_log_callback. Must outlive the call.
   Log* log = nullptr;
+  /// DICOM: the SeriesInstanceUID to read when a folder holds several
+  /// series (empty: the folder must hold one); ignored by other formats.
+  std::string series = {};
 };
 
-/// Reads a volume file, choosing the reader by extension: .nrrd, .nhdr
-/// (NRRD), .nii, .nii.gz (NIfTI-1), .mhd, .mha (MetaImage). Raw files need
-/// their layout: read_raw. The readers may run on several threads at once.
+/// Reads a volume, choosing the reader by extension: .nrrd, .nhdr (NRRD),
+/// .nii, .nii.gz (NIfTI-1), .mhd, .mha (MetaImage), .dcm, .dicom, .ima
+/// (DICOM); a folder, or a file that starts as DICOM files do, is DICOM.
+/// Raw files need their layout: read_raw. The readers may run on several
+/// threads at once.
 Volume read_volume(const std::string& path, const ReadOptions& options = {});
+
+/// DICOM through GDCM: a folder of files (one series, or
+/// ReadOptions::series picks one), or one file (a multi-frame image, or one
+/// slice of a series gathered from its folder). Slices are ordered by
+/// ImagePositionPatient along the slice normal and must be evenly spaced;
+/// the grid is placed in patient coordinates (LPS) as world coordinates,
+/// axis-aligned grids permuted and flipped into world axes as for NIfTI.
+/// RescaleSlope/Intercept are applied: int16 when every rescaled value is
+/// an integer that fits (CT in Hounsfield units), else float32; unscaled
+/// uint8, int16 and uint16 are kept, other types become float32. Greyscale
+/// only. Files that are not DICOM, and DICOM objects without an image, are
+/// skipped with a warning.
+Volume read_dicom(const std::string& path, const ReadOptions& options = {});
 
 /// Sample types of raw files.
 enum class SampleType {

@@ -31,10 +31,12 @@ constexpr int kDefaultBuiltinGrid = 128;
 
 /// Where the volume comes from.
 struct VolumeSource {
-  /// A file path (.nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw with
-  /// `raw_dims`), or builtin:NAME[:N]. Relative paths are relative to the
-  /// working directory (read_scene makes a scene file's relative to it).
+  /// A file path (.nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha, a DICOM folder
+  /// or file; raw with `raw_dims`), or builtin:NAME[:N]. Relative paths are
+  /// relative to the working directory (read_scene makes a scene file's
+  /// relative to it).
   std::string spec = "builtin:coulomb";
+  std::string series;  ///< DICOM: the SeriesInstanceUID to read (ReadOptions::series)
   std::optional<glm::ivec3> raw_dims;  ///< set: `spec` is a headerless raw file of this layout
   SampleType raw_type = SampleType::UInt8;
   ByteOrder raw_byte_order = ByteOrder::Little;

@@ -28,7 +28,7 @@ namespace {
 // so it gets a scene of its own below).
 const char* kEveryKey = R"({
   "volume": "data/v.raw", "tf": "tfs/skin.json", "raw-dims": [4, 3, 2],
-  "raw-type": "uint16", "raw-endian": "big", "raw-spacing": [1, 0.5, 2],
+  "raw-type": "uint16", "raw-endian": "big", "raw-spacing": [1, 0.5, 2], "series": "1.2.3",
   "integral": "standard", "blend": "composite", "classification": "post", "table-size": 128,
   "iso": ["5:0.55:#ff2600", "2.4:0.35:0.1,0.2,0.3"], "iso-width": 0.05, "field": "analytic",
   "silhouette": "off", "shading": "transmissive",
