@@ -33,6 +33,10 @@ target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI_IO_LIBRARY} ${NIFTI_ZN
                       ZLIB::ZLIB)
 target_include_directories(clrender_test_support PRIVATE ${GDCM_INCLUDE_DIR})
 target_link_libraries(clrender_test_support PRIVATE ${GDCM_LIBRARIES})
+# The seeds of tests/fuzz/fuzz_dicom.cpp, written with the test support's
+# GDCM writer (not a test; run by hand).
+add_executable(make_dicom_seeds ${PROJECT_SOURCE_DIR}/tests/fuzz/make_dicom_seeds.cpp)
+target_link_libraries(make_dicom_seeds PRIVATE clrender_test_support)
 # Real volumes from tools/fetch_sample_data.sh (tests skip when absent).
 target_compile_definitions(clrender_unit_tests PRIVATE
   CLRENDER_SAMPLE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

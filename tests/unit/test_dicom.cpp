@@ -323,6 +323,31 @@ TEST(Dicom, RefusesOneSliceAnEmptyFolderAndNonDicom) {
                      {empty.file("x.dcm"), "not a DICOM file"});
 }
 
+// The fuzz seeds (tests/fuzz/corpus/dicom, made by make_dicom_seeds) are
+// series that read, cut into files as fuzz_dicom.cpp cuts them, so the
+// fuzzer starts from inputs that reach the pixels.
+TEST(DicomFuzzSeeds, EverySeedReadsAsAVolume) {
+  int seeds = 0;
+  for (const auto& e :
+       fs::directory_iterator(std::string(CLRENDER_SOURCE_DIR) + "/tests/fuzz/corpus/dicom")) {
+    SCOPED_TRACE(e.path().string());
+    const std::string input = clrender::test::read_file(e.path().string());
+    TempDir dir;
+    std::size_t start = 0;
+    for (int part = 0; start <= input.size(); ++part) {
+      std::size_t end = input.find("CLRDCM1\n", start);
+      if (end == std::string::npos) end = input.size();
+      write_file(dir.file("slice" + std::to_string(part) + ".dcm"),
+                 input.substr(start, end - start));
+      start = end + 8;
+    }
+    const Volume v = clrender::read_volume(dir.path().string());
+    EXPECT_GE(v.dims().z, 3);
+    ++seeds;
+  }
+  EXPECT_GE(seeds, 6);
+}
+
 // --- Real files: Debian's python3-pydicom ships a few (written by GDCM,
 // DCMTK and vendors). Skipped without it.
 
