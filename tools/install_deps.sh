@@ -1,6 +1,10 @@
 #!/usr/bin/env bash
 # Installs clrender's build and test dependencies from Debian 12's packages.
-# Idempotent: only packages not yet installed are fetched.
+# Idempotent: only packages not yet installed are fetched. GDCM
+# (libgdcm-dev) reads DICOM; python3-pydicom only ships real DICOM files for
+# tests/unit/test_dicom.cpp (its tests skip without it). MetaImage needs no
+# package (clrender's own parser; ITK's libinsighttoolkit5-dev, which
+# brought GDCM, DCMTK, HDF5 and MINC, is no longer needed).
 set -euo pipefail
 
 PACKAGES=(
@@ -10,7 +14,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
   libteem-dev zlib1g-dev
-  libniftiio-dev libinsighttoolkit5-dev
+  libniftiio-dev libgdcm-dev
+  python3-pydicom
   clang-14 libclang-rt-14-dev
 )
 

@@ -169,7 +169,7 @@ std::string transfer_syntax_name(const gdcm::File& file) {
 
 // Pass 1 for one file: its header, up to the pixel data. Returns nothing
 // when GDCM cannot parse it as DICOM.
-std::optional<FileInfo> read_header(const std::string& file) {
+std::optional<FileInfo> read_header_unguarded(const std::string& file) {
   gdcm::Reader reader;
   reader.SetFileName(file.c_str());
   if (!reader.ReadUpToTag(gdcm::Tag(0x7fe0, 0x0010))) return std::nullopt;
@@ -291,6 +291,17 @@ std::optional<FileInfo> read_header(const std::string& file) {
     info.slices.push_back(s);
   }
   return info;
+}
+
+// GDCM reports most faults by return value, some by throwing (its own
+// exceptions, std::bad_alloc for a length field it believes): either way
+// the file is not one clrender can read.
+std::optional<FileInfo> read_header(const std::string& file) {
+  try {
+    return read_header_unguarded(file);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
 }
 
 std::string describe_series(const std::vector<const FileInfo*>& files, std::size_t slices) {
@@ -627,22 +638,28 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
     for (std::size_t k = 0; k < slices.size(); ++k) {
       const Slice& s = slices[k];
       if (loaded != s.file) {
-        gdcm::ImageReader reader;
-        reader.SetFileName(s.file.c_str());
-        if (!reader.Read()) {
-          io::fail(s.file,
-                   "cannot read the image (" + transfer_syntax_name(reader.GetFile()) + ")");
-        }
-        const gdcm::Image& image = reader.GetImage();
-        const std::size_t need = per_slice * ref.frames * (bits / 8);
-        if (image.GetBufferLength() != need) {
-          io::fail(s.file, "pixel data of " + std::to_string(image.GetBufferLength()) +
-                               " bytes where the header needs " + std::to_string(need));
-        }
-        buffer.assign(need, 0);
-        if (!image.GetBuffer(buffer.data())) {
-          io::fail(s.file,
-                   "cannot decode the pixel data (" + transfer_syntax_name(reader.GetFile()) + ")");
+        try {
+          gdcm::ImageReader reader;
+          reader.SetFileName(s.file.c_str());
+          if (!reader.Read()) {
+            io::fail(s.file,
+                     "cannot read the image (" + transfer_syntax_name(reader.GetFile()) + ")");
+          }
+          const gdcm::Image& image = reader.GetImage();
+          const std::size_t need = per_slice * ref.frames * (bits / 8);
+          if (image.GetBufferLength() != need) {
+            io::fail(s.file, "pixel data of " + std::to_string(image.GetBufferLength()) +
+                                 " bytes where the header needs " + std::to_string(need));
+          }
+          buffer.assign(need, 0);
+          if (!image.GetBuffer(buffer.data())) {
+            io::fail(s.file, "cannot decode the pixel data (" +
+                                 transfer_syntax_name(reader.GetFile()) + ")");
+          }
+        } catch (const Error&) {
+          throw;
+        } catch (const std::exception& e) {
+          io::fail(s.file, std::string("cannot read the image: GDCM fails (") + e.what() + ")");
         }
         loaded = s.file;
       }

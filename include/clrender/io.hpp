@@ -87,12 +87,10 @@ Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOpti
 /// keep their voxel sizes with a warning.
 Volume read_nifti(const std::string& path, const ReadOptions& options = {});
 
-/// MetaImage (.mhd with its data file, or .mha), raw or zlib-compressed,
-/// through ITK's MetaIO; types as for NRRD; ElementSpacing, Offset and an
-/// axis-aligned TransformMatrix as for NIfTI. MetaIO reports faults only on
-/// std::cerr, so while it reads (one MetaImage read at a time) std::cerr is
-/// redirected to catch them: a program must not write to std::cerr from
-/// another thread meanwhile (the library itself never does).
+/// MetaImage (.mhd with its data file or slice files, or .mha) through
+/// clrender's own strict header parser: raw (binary or ASCII) or zlib/gzip
+/// CompressedData; types as for NRRD; ElementSpacing, Offset and an
+/// axis-aligned TransformMatrix as for NIfTI.
 Volume read_metaimage(const std::string& path, const ReadOptions& options = {});
 
 /// NRRD through teem: attached (.nrrd) and detached (.nhdr) headers, raw and

@@ -1,7 +1,7 @@
 // The log sink (include/clrender/log.hpp): readers' warnings reach the Log
 // they are given, or the process-wide callback, and never stderr; and
-// warnings on some threads never disturb MetaImage reads on others (MetaIO's
-// reader captures std::cerr while it reads).
+// warnings on some threads never disturb MetaImage reads on others (the
+// MetaIO reader of before captured std::cerr while it read).
 #include <gtest/gtest.h>
 
 #include <atomic>
