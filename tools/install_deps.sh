@@ -4,7 +4,9 @@
 # (libgdcm-dev) reads DICOM; python3-pydicom only ships real DICOM files for
 # tests/unit/test_dicom.cpp (its tests skip without it). MetaImage needs no
 # package (clrender's own parser; ITK's libinsighttoolkit5-dev, which
-# brought GDCM, DCMTK, HDF5 and MINC, is no longer needed).
+# brought GDCM, DCMTK, HDF5 and MINC, is no longer needed; it also brought
+# libnifti2-dev, whose nifti1.h, znzlib.h and libznz.so the NIfTI reader
+# needs besides libniftiio-dev's nifti1_io.h, so that is named here).
 set -euo pipefail
 
 PACKAGES=(
@@ -14,7 +16,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
   libteem-dev zlib1g-dev
-  libniftiio-dev libgdcm-dev
+  libnifti2-dev libgdcm-dev
   python3-pydicom
   clang-14 libclang-rt-14-dev
 )
