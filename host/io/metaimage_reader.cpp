@@ -20,6 +20,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -434,16 +435,14 @@ void parse_ascii_as(const std::string& path, const std::string& text, std::size_
                          std::to_string(count) + " is missing or not a finite number");
     }
     p = end;
-    T t;
-    if constexpr (std::is_integral_v<T>) {
-      const double lo = double(std::numeric_limits<T>::lowest());
-      const double hi = double(std::numeric_limits<T>::max());
-      t = v <= lo   ? std::numeric_limits<T>::lowest()
-          : v >= hi ? std::numeric_limits<T>::max()
-                    : T(v);
-    } else {
-      t = T(v);
+    if (std::is_integral_v<T> && !(v > double(std::numeric_limits<T>::lowest()) - 1.0 &&
+                                   v < double(std::numeric_limits<T>::max()) + 1.0)) {
+      std::ostringstream m;
+      m << "cannot read ASCII data: value " << i << " is " << v
+        << ", outside the element type's range";
+      io::fail(path, m.str());
     }
+    const T t = T(v);  // integers truncate toward zero, as MetaIO's cast does
     std::memcpy(out.data() + i * sizeof(T), &t, sizeof(T));
   }
 }

@@ -203,28 +203,40 @@ std::vector<std::byte> inflate_bytes(const std::string& path, const std::vector<
   constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
   std::uint64_t in_done = 0, out_done = 0;
   std::string why;
-  while (out_done < bytes) {
+  bool ended = false;
+  // Until the stream ends: it must end (its checksum checked) exactly
+  // after `bytes` bytes. The last round, with the output full, offers one
+  // byte of room to see that nothing more follows.
+  std::byte spare;
+  while (!ended && why.empty()) {
     if (z.avail_in == 0 && in_done < in.size()) {
       const std::uint64_t n = std::min<std::uint64_t>(kChunk, in.size() - in_done);
       z.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data() + in_done));
       z.avail_in = uInt(n);
       in_done += n;
     }
-    const std::uint64_t room = std::min<std::uint64_t>(kChunk, bytes - out_done);
-    z.next_out = reinterpret_cast<Bytef*>(out.data() + out_done);
+    const bool full = out_done == bytes;
+    const std::uint64_t room = full ? 1 : std::min<std::uint64_t>(kChunk, bytes - out_done);
+    z.next_out = reinterpret_cast<Bytef*>(full ? &spare : out.data() + out_done);
     z.avail_out = uInt(room);
     const int code = inflate(&z, Z_NO_FLUSH);
-    out_done += room - z.avail_out;
-    if (code == Z_OK) continue;
-    if (code == Z_STREAM_END || (code == Z_BUF_ERROR && in_done == in.size())) {
+    const std::uint64_t made = room - z.avail_out;
+    if (full && made > 0) {
+      why = "it holds more than the " + std::to_string(bytes) + " bytes the header needs";
+      break;
+    }
+    out_done += made;
+    if (code == Z_STREAM_END) {
+      ended = true;
+    } else if (code == Z_BUF_ERROR && in_done == in.size() && z.avail_in == 0) {
       why = "the stream ends early";
-    } else {
+    } else if (code != Z_OK && code != Z_BUF_ERROR) {
       why = z.msg ? z.msg : "zlib error " + std::to_string(code);
     }
-    break;
   }
   inflateEnd(&z);
-  if (out_done < bytes) {
+  if (ended && out_done < bytes) why = "the stream ends early";
+  if (!why.empty()) {
     std::ostringstream m;
     m << "cannot read compressed data: " << why << " (" << out_done << " of " << bytes << " bytes)";
     fail(path, m.str());

@@ -4,7 +4,15 @@
 // that reader gave (dims, voxel type, spacing, origin, FNV-1a of the voxel
 // bytes), recorded by tools/metaimage_parity (the MetaIO reader against
 // clrender's own, in the commit before MetaIO was removed). A seed added
-// since records the verdict of the reader that found it.
+// since records the verdict of the reader that found it. Five were added
+// with the switch, from a 3-minute hunt whose 338 inputs both readers
+// judged (329 alike): where the new reader differs from MetaIO on purpose.
+// MetaIO accepted a truncated zlib stream (regression_compressed_truncated),
+// one holding more than DimSize (..._longer_than_dims), ASCII values that
+// are not numbers or do not fit the element type (regression_ascii_*: it
+// cast them, undefined behaviour), all refused now; and it refused a LOCAL
+// compressed stream without CompressedDataSize, reading the header as
+// compressed data (compressed_local_without_size), which reads now.
 #include <gtest/gtest.h>
 
 #include <clrender/error.hpp>

@@ -396,6 +396,21 @@ TEST(MetaImage, ReadsZlibAndGzipCompressedDataWithAndWithoutItsSize) {
       EXPECT_EQ(v.type(), VoxelType::Float32);
       expect_pattern(v);
     }
+    // The stream must end, its checksum right, exactly where DimSize does.
+    const std::string path = dir.file("bad.mha");
+    const std::string header =
+        mha_header("MET_DOUBLE", "CompressedData = True\nElementDataFile = LOCAL\n");
+    write_file(path, header + deflated(data + "x", gzip));
+    expect_input_error([&] { clrender::read_volume(path); },
+                       {path, "it holds more than the 192 bytes the header needs"});
+    write_file(path, header + z.substr(0, z.size() - 3));
+    expect_input_error([&] { clrender::read_volume(path); },
+                       {path, "cannot read compressed data: the stream ends early"});
+    std::string corrupt = z;
+    corrupt[corrupt.size() - 2] = char(corrupt[corrupt.size() - 2] ^ 0x55);  // the checksum
+    write_file(path, header + corrupt);
+    expect_input_error([&] { clrender::read_volume(path); },
+                       {path, "cannot read compressed data: incorrect"});
     // Detached (.zraw, as MetaIO names it), without the size.
     write_file(dir.file("c.zraw"), z);
     const std::string mhd = dir.file("c.mhd");
@@ -419,6 +434,10 @@ TEST(MetaImage, ReadsAsciiDataHeaderSizeAndTheOtherSpellings) {
   write_file(path, mha_header("MET_SHORT", "BinaryData = False\nElementDataFile = LOCAL\n") +
                        ascii.substr(0, ascii.size() / 2));
   expect_input_error([&] { clrender::read_volume(path); }, {path, "cannot read ASCII data: value"});
+  write_file(path, mha_header("MET_UCHAR", "BinaryData = False\nElementDataFile = LOCAL\n") +
+                       "1 2 300" + std::string(21 * 2, ' ') + ascii);
+  expect_input_error([&] { clrender::read_volume(path); },
+                     {path, "value 2 is 300, outside the element type's range"});
 
   const std::string raw = bytes_of(pattern_values<std::uint16_t>(), true);
   write_file(dir.file("h.raw"), std::string(100, 'h') + raw);
