@@ -296,9 +296,19 @@ std::optional<FileInfo> read_header_unguarded(const std::string& file) {
 // GDCM reports most faults by return value, some by throwing (its own
 // exceptions, std::bad_alloc for a length field it believes): either way
 // the file is not one clrender can read.
+//
+// GDCM sees only files whose structure clrender has walked first
+// (io::check_dicom_structure): a file without the Part 10 "DICM" prefix is
+// not DICOM (nothing); a malformed one is an error naming it.
 std::optional<FileInfo> read_header(const std::string& file) {
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(file, ec);
+  if (ec || !io::looks_like_dicom(file)) return std::nullopt;
+  io::check_dicom_structure(file, size);
   try {
     return read_header_unguarded(file);
+  } catch (const Error&) {
+    throw;
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -365,7 +375,7 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
   std::optional<FileInfo> given;
   if (!is_dir) {
     given = read_header(path);
-    if (!given) io::fail(path, "not a DICOM file (GDCM cannot parse it)");
+    if (!given) io::fail(path, "not a DICOM file (no \"DICM\" after a 128-byte preamble)");
     if (!given->image) io::fail(path, "DICOM object with " + given->not_image);
   }
   if (is_dir || (given->frames == 1)) {

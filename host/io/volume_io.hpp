@@ -55,6 +55,12 @@ bool native_is_big_endian();
 // 128-byte preamble).
 bool looks_like_dicom(const std::string& path);
 
+// Throws InputError naming `path` (of `size` bytes) unless it is a DICOM
+// Part 10 file whose every element is well formed, in a transfer syntax
+// clrender reads (host/io/dicom_structure.cpp: Debian's GDCM asserts,
+// aborting the process, on malformed files).
+void check_dicom_structure(const std::string& path, std::uint64_t size);
+
 // The raw-data path that the raw and MetaImage readers share, in three
 // steps. read_bytes: exactly `bytes` bytes of `file` from `offset` (errors
 // name `path`, the file the user gave, and `file` where it differs); the

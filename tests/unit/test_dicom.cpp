@@ -320,7 +320,33 @@ TEST(Dicom, RefusesOneSliceAnEmptyFolderAndNonDicom) {
                      {empty.path().string(), "no DICOM files in the folder"});
   write_file(empty.file("x.dcm"), std::string(300, 'x'));
   expect_input_error([&] { clrender::read_volume(empty.file("x.dcm")); },
-                     {empty.file("x.dcm"), "not a DICOM file"});
+                     {empty.file("x.dcm"), "not a DICOM file (no \"DICM\""});
+}
+
+// Debian's GDCM aborts the process on malformed files (its assertions are
+// compiled in), so the reader walks each file's structure first.
+TEST(Dicom, RefusesMalformedFilesBeforeGdcmSeesThem) {
+  TempDir dir;
+  DicomSeries s;
+  const std::vector<std::string> names = write_dicom_series(dir.path().string(), s);
+  const std::string victim = dir.file(names[2]);
+  const std::string good = clrender::test::read_file(victim);
+  const auto expect_malformed = [&](const std::string& bytes, const std::string& why) {
+    write_file(victim, bytes);
+    expect_input_error([&] { clrender::read_volume(dir.path().string()); },
+                       {victim, "malformed DICOM at byte", why});
+  };
+  expect_malformed(good.substr(0, good.size() - 7), "runs past");
+  std::string longer = good;
+  const std::size_t pixel = longer.rfind(std::string("\xe0\x7f\x10\x00", 4));
+  ASSERT_NE(pixel, std::string::npos);
+  longer[pixel + 8] = char(longer[pixel + 8] + 2);  // the pixel data's length (OW: after 4 bytes)
+  expect_malformed(longer, "runs past");
+  std::string meta = good;
+  meta[132 + 8] = char(meta[132 + 8] + 1);  // the meta group's length
+  expect_malformed(meta, "(0002,0000) does not match");
+  write_file(victim, good);
+  EXPECT_NO_THROW(clrender::read_volume(dir.path().string()));
 }
 
 // The fuzz seeds (tests/fuzz/corpus/dicom, made by make_dicom_seeds) are

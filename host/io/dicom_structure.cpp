@@ -1,0 +1,302 @@
+// The structure of a DICOM file, checked before GDCM sees it.
+//
+// Debian's GDCM is built with its assertions on (some 1900 in the parser
+// and codecs), so a malformed file aborts the whole process instead of
+// failing a read: fuzz_dicom found one after eight inputs. This walk, of
+// clrender's own, lets through only Part 10 files whose every element is
+// well formed: the preamble and "DICM"; a file meta group of explicit VR
+// little endian elements naming a transfer syntax clrender reads; then
+// every data element (in that syntax), nested sequences and items, and
+// encapsulated pixel data fragments, each length inside its parent and the
+// file, tags ascending, undefined lengths only where DICOM allows them and
+// closed by their delimiters, at most 16 levels deep. Values are skipped,
+// not read, so the walk costs a few small reads per element.
+#include <clrender/error.hpp>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include "io/volume_io.hpp"
+
+namespace clrender::io {
+namespace {
+
+constexpr std::uint32_t kUndefined = 0xffffffffu;
+constexpr int kMaxDepth = 16;
+
+enum class Syntax { ImplicitLittle, ExplicitLittle, ExplicitBig, Encapsulated };
+
+struct TransferSyntaxName {
+  const char* uid;
+  Syntax syntax;
+};
+// What GDCM decodes and clrender reads (deflate is not among them).
+constexpr TransferSyntaxName kSyntaxes[] = {
+    {"1.2.840.10008.1.2", Syntax::ImplicitLittle},
+    {"1.2.840.10008.1.2.1", Syntax::ExplicitLittle},
+    {"1.2.840.10008.1.2.2", Syntax::ExplicitBig},
+    {"1.2.840.10008.1.2.5", Syntax::Encapsulated},     // RLE
+    {"1.2.840.10008.1.2.4.50", Syntax::Encapsulated},  // JPEG baseline
+    {"1.2.840.10008.1.2.4.51", Syntax::Encapsulated},  // JPEG extended
+    {"1.2.840.10008.1.2.4.57", Syntax::Encapsulated},  // JPEG lossless
+    {"1.2.840.10008.1.2.4.70", Syntax::Encapsulated},  // JPEG lossless SV1
+    {"1.2.840.10008.1.2.4.80", Syntax::Encapsulated},  // JPEG-LS lossless
+    {"1.2.840.10008.1.2.4.81", Syntax::Encapsulated},  // JPEG-LS near-lossless
+    {"1.2.840.10008.1.2.4.90", Syntax::Encapsulated},  // JPEG 2000 lossless
+    {"1.2.840.10008.1.2.4.91", Syntax::Encapsulated},  // JPEG 2000
+};
+
+// VRs whose explicit length field is 4 bytes (after two reserved bytes).
+bool long_vr(const char vr[2]) {
+  static const char* const kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
+                                      "SV", "UC", "UN", "UR", "UT", "UV"};
+  for (const char* v : kLong) {
+    if (vr[0] == v[0] && vr[1] == v[1]) return true;
+  }
+  return false;
+}
+
+bool known_vr(const char vr[2]) {
+  static const char* const kAll[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT",
+                                     "FD", "FL", "IS", "LO", "LT", "PN", "SH",
+                                     "SL", "SS", "ST", "TM", "UI", "UL", "US"};
+  if (long_vr(vr)) return true;
+  for (const char* v : kAll) {
+    if (vr[0] == v[0] && vr[1] == v[1]) return true;
+  }
+  return false;
+}
+
+class Walker {
+ public:
+  Walker(const std::string& path, std::uint64_t size)
+      : path_(path), size_(size), in_(path, std::ios::binary) {
+    if (!in_) fail(path, "cannot read: cannot open");
+  }
+
+  void check() {
+    char head[132];
+    if (size_ < 132 || !read(0, head, 132) || std::memcmp(head + 128, "DICM", 4) != 0) {
+      fail_structure(0, "not a DICOM Part 10 file (no \"DICM\" after the 128-byte preamble)");
+    }
+    const std::uint64_t data_start = meta(132);
+    walk(data_start, size_, 0, syntax_ == Syntax::ImplicitLittle, syntax_ == Syntax::ExplicitBig);
+  }
+
+ private:
+  [[noreturn]] void fail_structure(std::uint64_t at, const std::string& why) const {
+    fail(path_, "malformed DICOM at byte " + std::to_string(at) + ": " + why);
+  }
+
+  bool read(std::uint64_t at, char* out, std::size_t n) {
+    if (at + n > size_) return false;
+    in_.clear();
+    in_.seekg(std::streamoff(at));
+    return bool(in_.read(out, std::streamsize(n)));
+  }
+
+  static std::uint16_t u16(const char* p, bool big) {
+    const auto* b = reinterpret_cast<const unsigned char*>(p);
+    return big ? std::uint16_t(b[0] << 8 | b[1]) : std::uint16_t(b[1] << 8 | b[0]);
+  }
+  static std::uint32_t u32(const char* p, bool big) {
+    const auto* b = reinterpret_cast<const unsigned char*>(p);
+    return big ? std::uint32_t(b[0]) << 24 | std::uint32_t(b[1]) << 16 | std::uint32_t(b[2]) << 8 |
+                     b[3]
+               : std::uint32_t(b[3]) << 24 | std::uint32_t(b[2]) << 16 | std::uint32_t(b[1]) << 8 |
+                     b[0];
+  }
+
+  // The file meta group (0002,xxxx), explicit VR little endian; returns
+  // where the data set starts and sets the transfer syntax.
+  std::uint64_t meta(std::uint64_t at) {
+    std::string uid;
+    std::uint32_t last = 0;
+    std::uint64_t group_end = 0;
+    while (true) {
+      char e[12];
+      if (!read(at, e, 8)) fail_structure(at, "the file meta group ends early");
+      const std::uint16_t group = u16(e, false), element = u16(e + 2, false);
+      if (group != 0x0002) break;
+      const std::uint32_t tag = std::uint32_t(group) << 16 | element;
+      if (last && tag <= last) fail_structure(at, "file meta elements out of order");
+      last = tag;
+      if (!known_vr(e + 4)) fail_structure(at, "file meta element without a VR");
+      std::uint64_t length, value_at;
+      if (long_vr(e + 4)) {
+        if (!read(at, e, 12)) fail_structure(at, "the file meta group ends early");
+        length = u32(e + 8, false);
+        value_at = at + 12;
+      } else {
+        length = u16(e + 6, false);
+        value_at = at + 8;
+      }
+      if (length == kUndefined || value_at + length > size_) {
+        fail_structure(at, "a file meta element's length runs past the file");
+      }
+      if (element == 0x0000 && length == 4) {
+        char v[4];
+        if (!read(value_at, v, 4)) fail_structure(at, "the file meta group ends early");
+        group_end = value_at + 4 + u32(v, false);
+      }
+      if (element == 0x0010) {
+        if (length > 64) fail_structure(at, "TransferSyntaxUID longer than a UID");
+        uid.assign(std::size_t(length), '\0');
+        if (length && !read(value_at, &uid[0], std::size_t(length)))
+          fail_structure(at, "short read");
+        while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
+      }
+      at = value_at + length;
+    }
+    if (group_end && group_end != at) {
+      fail_structure(at, "the file meta group's length (0002,0000) does not match its elements");
+    }
+    if (uid.empty()) fail_structure(at, "no TransferSyntaxUID (0002,0010)");
+    bool found = false;
+    for (const TransferSyntaxName& t : kSyntaxes) {
+      if (uid == t.uid) {
+        syntax_ = t.syntax;
+        found = true;
+      }
+    }
+    if (!found) fail(path_, "transfer syntax " + uid + " is not supported");
+    return at;
+  }
+
+  // The elements of one data set in [at, end) (end: the parent's end, or
+  // size_ for an undefined length, then closed by an item delimiter).
+  // Returns where the data set ended.
+  std::uint64_t walk(std::uint64_t at, std::uint64_t end, int depth, bool implicit, bool big,
+                     bool delimited = false) {
+    if (depth > kMaxDepth) fail_structure(at, "sequences nested deeper than 16");
+    std::uint32_t last = 0;
+    bool first = true;
+    while (at < end) {
+      char e[12];
+      if (!read(at, e, 8)) fail_structure(at, "an element's header runs past the file");
+      const std::uint16_t group = u16(e, big), element = u16(e + 2, big);
+      const std::uint32_t tag = std::uint32_t(group) << 16 | element;
+      if (group == 0xfffe) {
+        if (element == 0xe00d && delimited) {
+          if (u32(e + 4, big) != 0) fail_structure(at, "an item delimiter with a length");
+          return at + 8;
+        }
+        fail_structure(at, "an item tag where a data element belongs");
+      }
+      if (group == 0x0002 && depth == 0) fail_structure(at, "a file meta element in the data set");
+      if (!first && tag <= last) fail_structure(at, "data elements out of order");
+      first = false;
+      last = tag;
+      std::uint64_t length, value_at;
+      char vr[2] = {0, 0};
+      if (implicit) {
+        length = u32(e + 4, big);
+        value_at = at + 8;
+      } else {
+        vr[0] = e[4];
+        vr[1] = e[5];
+        if (!known_vr(vr)) fail_structure(at, "an element without a valid VR");
+        if (long_vr(vr)) {
+          if (!read(at, e, 12)) fail_structure(at, "an element's header runs past the file");
+          length = u32(e + 8, big);
+          value_at = at + 12;
+        } else {
+          length = u16(e + 6, big);
+          value_at = at + 8;
+        }
+      }
+      const bool pixel_data = tag == 0x7fe00010u;  // also an icon's, in an item
+      if (length == kUndefined) {
+        const bool sq =
+            implicit || (vr[0] == 'S' && vr[1] == 'Q') || (vr[0] == 'U' && vr[1] == 'N');
+        if (pixel_data && syntax_ == Syntax::Encapsulated) {
+          at = fragments(value_at, big);
+        } else if (sq && !pixel_data) {
+          // UN of undefined length holds implicit VR little endian items.
+          const bool un = !implicit && vr[0] == 'U';
+          at = sequence(value_at, size_, depth + 1, implicit || un, big && !un, true);
+        } else {
+          fail_structure(at, "an undefined length where DICOM allows none");
+        }
+      } else {
+        if (value_at + length > end) fail_structure(at, "an element's length runs past its parent");
+        if (pixel_data && syntax_ == Syntax::Encapsulated) {
+          fail_structure(at, "compressed pixel data of defined length (it must be encapsulated)");
+        }
+        if (!implicit && vr[0] == 'S' && vr[1] == 'Q') {
+          sequence(value_at, value_at + length, depth + 1, implicit, big, false);
+        }
+        at = value_at + length;
+      }
+    }
+    if (delimited) fail_structure(at, "an item of undefined length without its delimiter");
+    if (at != end) fail_structure(at, "an element runs past its parent");
+    return at;
+  }
+
+  // The items of a sequence in [at, end); `delimited`: undefined length,
+  // closed by a sequence delimiter. Returns where it ended.
+  std::uint64_t sequence(std::uint64_t at, std::uint64_t end, int depth, bool implicit, bool big,
+                         bool delimited) {
+    if (depth > kMaxDepth) fail_structure(at, "sequences nested deeper than 16");
+    while (at < end) {
+      char e[8];
+      if (!read(at, e, 8)) fail_structure(at, "an item runs past the file");
+      const std::uint16_t group = u16(e, big), element = u16(e + 2, big);
+      const std::uint32_t length = u32(e + 4, big);
+      if (group != 0xfffe) fail_structure(at, "a sequence holds something other than items");
+      if (element == 0xe0dd) {
+        if (!delimited || length != 0) fail_structure(at, "a misplaced sequence delimiter");
+        return at + 8;
+      }
+      if (element != 0xe000) fail_structure(at, "a sequence holds something other than items");
+      if (length == kUndefined) {
+        at = walk(at + 8, size_, depth, implicit, big, true);
+      } else {
+        if (at + 8 + length > end) fail_structure(at, "an item's length runs past its sequence");
+        walk(at + 8, at + 8 + length, depth, implicit, big, false);
+        at += 8 + length;
+      }
+    }
+    if (delimited) fail_structure(at, "a sequence of undefined length without its delimiter");
+    if (at != end) fail_structure(at, "an item runs past its sequence");
+    return at;
+  }
+
+  // Encapsulated pixel data: items of defined length (the first the offset
+  // table), then the sequence delimiter.
+  std::uint64_t fragments(std::uint64_t at, bool big) {
+    int count = 0;
+    while (true) {
+      char e[8];
+      if (!read(at, e, 8)) fail_structure(at, "encapsulated pixel data without its delimiter");
+      const std::uint16_t group = u16(e, big), element = u16(e + 2, big);
+      const std::uint32_t length = u32(e + 4, big);
+      if (group == 0xfffe && element == 0xe0dd) {
+        if (length != 0) fail_structure(at, "a sequence delimiter with a length");
+        if (count < 2) fail_structure(at, "encapsulated pixel data without a fragment");
+        return at + 8;
+      }
+      if (group != 0xfffe || element != 0xe000 || length == kUndefined || at + 8 + length > size_) {
+        fail_structure(at, "a malformed fragment of encapsulated pixel data");
+      }
+      at += 8 + length;
+      ++count;
+    }
+  }
+
+  const std::string& path_;
+  std::uint64_t size_;
+  std::ifstream in_;
+  Syntax syntax_ = Syntax::ExplicitLittle;
+};
+
+}  // namespace
+
+void check_dicom_structure(const std::string& path, std::uint64_t size) {
+  Walker(path, size).check();
+}
+
+}  // namespace clrender::io
