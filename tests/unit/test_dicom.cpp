@@ -350,7 +350,7 @@ TEST(Dicom, RefusesMalformedFilesBeforeGdcmSeesThem) {
 }
 
 // The fuzz seeds (tests/fuzz/corpus/dicom, made by make_dicom_seeds) are
-// series that read, cut into files as fuzz_dicom.cpp cuts them, so the
+// series that read (and regression_* inputs that are refused), cut into files as fuzz_dicom.cpp cuts them, so the
 // fuzzer starts from inputs that reach the pixels.
 TEST(DicomFuzzSeeds, EverySeedReadsAsAVolume) {
   int seeds = 0;
@@ -366,6 +366,11 @@ TEST(DicomFuzzSeeds, EverySeedReadsAsAVolume) {
       write_file(dir.file("slice" + std::to_string(part) + ".dcm"),
                  input.substr(start, end - start));
       start = end + 8;
+    }
+    // regression_* inputs are what a hunt found: refused, cleanly.
+    if (e.path().filename().string().rfind("regression_", 0) == 0) {
+      EXPECT_THROW(clrender::read_volume(dir.path().string()), clrender::InputError);
+      continue;
     }
     const Volume v = clrender::read_volume(dir.path().string());
     EXPECT_GE(v.dims().z, 3);
