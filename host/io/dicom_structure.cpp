@@ -109,6 +109,38 @@ class Walker {
                      b[0];
   }
 
+  // One element's header at `at`: tag, VR (explicit syntaxes), value
+  // length and where the value starts. `what` names the part in errors.
+  struct Header {
+    std::uint16_t group = 0, element = 0;
+    char vr[2] = {0, 0};
+    std::uint64_t length = 0, value_at = 0;
+  };
+  Header header(std::uint64_t at, bool implicit, bool big, const char* what) {
+    char e[12];
+    if (!read(at, e, 8)) fail_structure(at, std::string(what) + " runs past the file");
+    Header h;
+    h.group = u16(e, big);
+    h.element = u16(e + 2, big);
+    if (implicit || h.group == 0xfffe) {
+      h.length = u32(e + 4, big);
+      h.value_at = at + 8;
+      return h;
+    }
+    h.vr[0] = e[4];
+    h.vr[1] = e[5];
+    if (!known_vr(h.vr)) fail_structure(at, std::string(what) + " without a valid VR");
+    if (long_vr(h.vr)) {
+      if (!read(at, e, 12)) fail_structure(at, std::string(what) + " runs past the file");
+      h.length = u32(e + 8, big);
+      h.value_at = at + 12;
+    } else {
+      h.length = u16(e + 6, big);
+      h.value_at = at + 8;
+    }
+    return h;
+  }
+
   // The file meta group (0002,xxxx), explicit VR little endian; returns
   // where the data set starts and sets the transfer syntax.
   std::uint64_t meta(std::uint64_t at) {
@@ -116,23 +148,15 @@ class Walker {
     std::uint32_t last = 0;
     std::uint64_t group_end = 0;
     while (true) {
-      char e[12];
+      char e[8];
       if (!read(at, e, 8)) fail_structure(at, "the file meta group ends early");
-      const std::uint16_t group = u16(e, false), element = u16(e + 2, false);
-      if (group != 0x0002) break;
-      const std::uint32_t tag = std::uint32_t(group) << 16 | element;
+      if (u16(e, false) != 0x0002) break;
+      const Header h = header(at, false, false, "a file meta element");
+      const std::uint16_t element = h.element;
+      const std::uint32_t tag = std::uint32_t(h.group) << 16 | element;
       if (last && tag <= last) fail_structure(at, "file meta elements out of order");
       last = tag;
-      if (!known_vr(e + 4)) fail_structure(at, "file meta element without a VR");
-      std::uint64_t length, value_at;
-      if (long_vr(e + 4)) {
-        if (!read(at, e, 12)) fail_structure(at, "the file meta group ends early");
-        length = u32(e + 8, false);
-        value_at = at + 12;
-      } else {
-        length = u16(e + 6, false);
-        value_at = at + 8;
-      }
+      const std::uint64_t length = h.length, value_at = h.value_at;
       if (length == kUndefined || value_at + length > size_) {
         fail_structure(at, "a file meta element's length runs past the file");
       }
@@ -174,13 +198,12 @@ class Walker {
     std::uint32_t last = 0;
     bool first = true;
     while (at < end) {
-      char e[12];
-      if (!read(at, e, 8)) fail_structure(at, "an element's header runs past the file");
-      const std::uint16_t group = u16(e, big), element = u16(e + 2, big);
+      const Header h = header(at, implicit, big, "an element");
+      const std::uint16_t group = h.group, element = h.element;
       const std::uint32_t tag = std::uint32_t(group) << 16 | element;
       if (group == 0xfffe) {
         if (element == 0xe00d && delimited) {
-          if (u32(e + 4, big) != 0) fail_structure(at, "an item delimiter with a length");
+          if (h.length != 0) fail_structure(at, "an item delimiter with a length");
           return at + 8;
         }
         fail_structure(at, "an item tag where a data element belongs");
@@ -189,24 +212,8 @@ class Walker {
       if (!first && tag <= last) fail_structure(at, "data elements out of order");
       first = false;
       last = tag;
-      std::uint64_t length, value_at;
-      char vr[2] = {0, 0};
-      if (implicit) {
-        length = u32(e + 4, big);
-        value_at = at + 8;
-      } else {
-        vr[0] = e[4];
-        vr[1] = e[5];
-        if (!known_vr(vr)) fail_structure(at, "an element without a valid VR");
-        if (long_vr(vr)) {
-          if (!read(at, e, 12)) fail_structure(at, "an element's header runs past the file");
-          length = u32(e + 8, big);
-          value_at = at + 12;
-        } else {
-          length = u16(e + 6, big);
-          value_at = at + 8;
-        }
-      }
+      const std::uint64_t length = h.length, value_at = h.value_at;
+      const char* vr = h.vr;
       const bool pixel_data = tag == 0x7fe00010u;  // also an icon's, in an item
       if (length == kUndefined) {
         const bool sq =
