@@ -7,7 +7,9 @@ add_dependencies(clrender clrender_kernels)
 target_include_directories(clrender
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/kernels ${TEEM_INCLUDE_DIR}
-          ${NIFTI_INCLUDE_DIR} ${GDCM_INCLUDE_DIR})
+          ${NIFTI_INCLUDE_DIR})
+# GDCM's headers warn under clang (-Wdeprecated-copy); they are not ours.
+target_include_directories(clrender SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 target_compile_definitions(clrender PRIVATE
   CLRENDER_SOURCE_KERNEL_DIR="${PROJECT_SOURCE_DIR}/kernels"
   CLRENDER_VERSION="${PROJECT_VERSION}")

@@ -31,7 +31,7 @@ target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
 target_include_directories(clrender_unit_tests PRIVATE ${NIFTI_INCLUDE_DIR})
 target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
                       ZLIB::ZLIB)
-target_include_directories(clrender_test_support PRIVATE ${GDCM_INCLUDE_DIR})
+target_include_directories(clrender_test_support SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 target_link_libraries(clrender_test_support PRIVATE ${GDCM_LIBRARIES})
 # The seeds of tests/fuzz/fuzz_dicom.cpp, written with the test support's
 # GDCM writer (not a test; run by hand).

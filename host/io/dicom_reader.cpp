@@ -15,7 +15,6 @@
 // series and check the geometry, then the chosen series' pixels.
 #include <gdcmDataSet.h>
 #include <gdcmImage.h>
-#include <gdcmImageHelper.h>
 #include <gdcmImageReader.h>
 #include <gdcmMediaStorage.h>
 #include <gdcmReader.h>
@@ -136,6 +135,28 @@ std::optional<std::vector<double>> group_numbers(const gdcm::DataSet* frame,
   return std::nullopt;
 }
 
+// The pixel attributes, read by this reader (GDCM's PixelFormat asserts on
+// values it does not expect, such as 2 samples per pixel).
+struct Format {
+  unsigned samples = 1, bits = 0, stored = 0, high_bit = 0, representation = 0;
+  unsigned GetSamplesPerPixel() const { return samples; }
+  unsigned GetBitsAllocated() const { return bits; }
+  unsigned GetBitsStored() const { return stored; }
+  unsigned GetPixelRepresentation() const { return representation; }
+  std::string name() const { return (representation ? "int" : "uint") + std::to_string(bits); }
+};
+
+// A US value (Rows, BitsAllocated, ...): two bytes, little endian (GDCM's
+// reader swaps them from a big-endian file).
+std::optional<unsigned> us_of(const gdcm::DataSet& ds, std::uint16_t group, std::uint16_t element) {
+  const gdcm::Tag tag(group, element);
+  if (!ds.FindDataElement(tag)) return std::nullopt;
+  const gdcm::ByteValue* bv = ds.GetDataElement(tag).GetByteValue();
+  if (!bv || bv->GetLength() != 2 || !bv->GetPointer()) return std::nullopt;
+  const auto* b = reinterpret_cast<const unsigned char*>(bv->GetPointer());
+  return unsigned(b[1] << 8 | b[0]);
+}
+
 // One slice of the volume: a single-frame file, or one frame of a
 // multi-frame file.
 struct Slice {
@@ -152,7 +173,8 @@ struct FileInfo {
   bool image = false;     // has rows, columns and an image SOP class
   std::string not_image;  // why not, for the warning
   unsigned rows = 0, columns = 0, frames = 1;
-  gdcm::PixelFormat format;
+  Format format;
+  io::DicomLayout layout;
   std::string photometric;
   bool big_endian = false;  // the retired explicit VR big endian syntax
   std::optional<std::array<double, 6>> orientation;
@@ -169,7 +191,8 @@ std::string transfer_syntax_name(const gdcm::File& file) {
 
 // Pass 1 for one file: its header, up to the pixel data. Returns nothing
 // when GDCM cannot parse it as DICOM.
-std::optional<FileInfo> read_header_unguarded(const std::string& file) {
+std::optional<FileInfo> read_header_unguarded(const std::string& file,
+                                              const io::DicomLayout& layout) {
   gdcm::Reader reader;
   reader.SetFileName(file.c_str());
   if (!reader.ReadUpToTag(gdcm::Tag(0x7fe0, 0x0010))) return std::nullopt;
@@ -182,14 +205,12 @@ std::optional<FileInfo> read_header_unguarded(const std::string& file) {
   info.description = text_of(ds, 0x0008, 0x103e);
   gdcm::MediaStorage ms;
   ms.SetFromFile(f);
-  const std::vector<unsigned> dims = gdcm::ImageHelper::GetDimensionsValue(f);
-  info.columns = dims.size() > 0 ? dims[0] : 0;
-  info.rows = dims.size() > 1 ? dims[1] : 0;
+  info.layout = layout;
+  info.columns = us_of(ds, 0x0028, 0x0011).value_or(0);
+  info.rows = us_of(ds, 0x0028, 0x0010).value_or(0);
   const std::string sop_class = text_of(ds, 0x0008, 0x0016);
-  const bool has_pixels_tags = ds.FindDataElement(gdcm::Tag(0x0028, 0x0010)) &&
-                               ds.FindDataElement(gdcm::Tag(0x0028, 0x0011));
-  if (!has_pixels_tags || info.rows == 0 || info.columns == 0) {
-    info.not_image = "no image (no Rows and Columns" +
+  if (!layout.has_pixels || info.rows == 0 || info.columns == 0) {
+    info.not_image = "no image (no Rows, Columns and Pixel Data" +
                      std::string(sop_class.empty() ? ")" : "; SOP class " + sop_class + ")");
     return info;
   }
@@ -198,12 +219,19 @@ std::optional<FileInfo> read_header_unguarded(const std::string& file) {
     return info;
   }
   info.image = true;
-  info.format = gdcm::ImageHelper::GetPixelFormatValue(f);
+  info.format.samples = us_of(ds, 0x0028, 0x0002).value_or(1);
+  info.format.bits = us_of(ds, 0x0028, 0x0100).value_or(0);
+  info.format.stored = us_of(ds, 0x0028, 0x0101).value_or(info.format.bits);
+  info.format.high_bit = us_of(ds, 0x0028, 0x0102).value_or(info.format.stored - 1);
+  info.format.representation = us_of(ds, 0x0028, 0x0103).value_or(0);
   info.photometric = text_of(ds, 0x0028, 0x0004);
-  info.big_endian =
-      f.GetHeader().GetDataSetTransferSyntax() == gdcm::TransferSyntax::ExplicitVRBigEndian;
-  if (auto n = numbers_of(ds, 0x0028, 0x0008, 1)) {
-    if ((*n)[0] >= 1.0 && (*n)[0] <= 1e6) info.frames = unsigned((*n)[0]);
+  info.big_endian = layout.big_endian;
+  if (!text_of(ds, 0x0028, 0x0008).empty()) {
+    const auto n = numbers_of(ds, 0x0028, 0x0008, 1);
+    if (!n || !((*n)[0] >= 1.0 && (*n)[0] <= 65535.0) || (*n)[0] != std::floor((*n)[0])) {
+      io::fail(file, "NumberOfFrames '" + text_of(ds, 0x0028, 0x0008) + "' is not 1 to 65535");
+    }
+    info.frames = unsigned((*n)[0]);
   }
   const gdcm::DataSet* shared = first_item(ds, 0x5200, 0x9229);
   const gdcm::Tag per_frame_tag(0x5200, 0x9230);
@@ -304,9 +332,9 @@ std::optional<FileInfo> read_header(const std::string& file) {
   std::error_code ec;
   const std::uint64_t size = fs::file_size(file, ec);
   if (ec || !io::looks_like_dicom(file)) return std::nullopt;
-  io::check_dicom_structure(file, size);
+  const io::DicomLayout layout = io::check_dicom_structure(file, size);
   try {
-    return read_header_unguarded(file);
+    return read_header_unguarded(file, layout);
   } catch (const Error&) {
     throw;
   } catch (const std::exception&) {
@@ -325,7 +353,7 @@ std::string describe_series(const std::vector<const FileInfo*>& files, std::size
 // The samples of one frame, as GDCM decodes them, turned to doubles with the
 // bits above BitsStored dropped (they may hold overlays) and sign extended.
 void frame_values(const std::string& file, const std::vector<char>& buffer, std::size_t frame,
-                  std::size_t count, const gdcm::PixelFormat& pf, std::vector<double>& out) {
+                  std::size_t count, const Format& pf, std::vector<double>& out) {
   const unsigned bits = pf.GetBitsAllocated();
   const unsigned stored = pf.GetBitsStored();
   const bool is_signed = pf.GetPixelRepresentation() == 1;
@@ -475,7 +503,7 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
                        " multi-frame file" + (multi > 1 ? "s" : "") +
                        " with other files; give one file");
   }
-  const gdcm::PixelFormat& pf = ref.format;
+  const Format& pf = ref.format;
   if (pf.GetSamplesPerPixel() != 1) {
     io::fail(ref.file, "has " + std::to_string(pf.GetSamplesPerPixel()) + " samples per pixel (" +
                            ref.photometric + "); only greyscale images are supported");
@@ -500,9 +528,16 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
              "32-bit samples in the explicit VR big endian transfer syntax are not "
              "supported (GDCM decodes them wrongly); convert the file to little endian");
   }
-  if (pf.GetScalarType() == gdcm::PixelFormat::FLOAT32 ||
-      pf.GetScalarType() == gdcm::PixelFormat::FLOAT64) {
-    io::fail(ref.file, "float pixel data is not supported");
+  if (pf.high_bit != pf.stored - 1 || pf.representation > 1) {
+    io::fail(ref.file, "HighBit " + std::to_string(pf.high_bit) + " with BitsStored " +
+                           std::to_string(pf.stored) + ", PixelRepresentation " +
+                           std::to_string(pf.representation) +
+                           " (need HighBit = BitsStored - 1, PixelRepresentation 0 or 1)");
+  }
+  if (!ref.photometric.empty() && ref.photometric != "MONOCHROME1" &&
+      ref.photometric != "MONOCHROME2") {
+    io::fail(ref.file, "PhotometricInterpretation " + ref.photometric +
+                           " (only greyscale, MONOCHROME1 or MONOCHROME2, is supported)");
   }
   if (!ref.orientation) io::fail(ref.file, "no ImageOrientationPatient: cannot place the slices");
   if (!ref.pixel_spacing) {
@@ -633,7 +668,17 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
                                             : (is_signed ? SampleType::Int32 : SampleType::UInt32);
   const VoxelType type = rescaled ? VoxelType::Float32 : io::stored_type(stored_as);
   const std::uint64_t dims[3] = {ref.columns, ref.rows, slices.size()};
-  io::check_volume_size(where, dims, bits / 8, voxel_size(type), pf.GetScalarTypeAsString());
+  io::check_volume_size(where, dims, bits / 8, voxel_size(type), pf.name());
+  // The pixel data must hold the frames (raw), or some bytes (compressed),
+  // before GDCM decodes it.
+  for (const FileInfo* f : files) {
+    const std::uint64_t need = std::uint64_t(ref.columns) * ref.rows * f->frames * (bits / 8);
+    if (f->layout.encapsulated ? f->layout.pixel_bytes == 0 : f->layout.pixel_bytes < need) {
+      io::fail(f->file, "pixel data of " + std::to_string(f->layout.pixel_bytes) +
+                            " bytes where the header needs " +
+                            (f->layout.encapsulated ? std::string("some") : std::to_string(need)));
+    }
+  }
 
   // Pass 2: the pixels, file by file in position order, straight into the
   // volume's type.

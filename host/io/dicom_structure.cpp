@@ -82,8 +82,12 @@ class Walker {
       fail_structure(0, "not a DICOM Part 10 file (no \"DICM\" after the 128-byte preamble)");
     }
     const std::uint64_t data_start = meta(132);
+    layout_.big_endian = syntax_ == Syntax::ExplicitBig;
+    layout_.encapsulated = syntax_ == Syntax::Encapsulated;
     walk(data_start, size_, 0, syntax_ == Syntax::ImplicitLittle, syntax_ == Syntax::ExplicitBig);
   }
+
+  const DicomLayout& layout() const { return layout_; }
 
  private:
   [[noreturn]] void fail_structure(std::uint64_t at, const std::string& why) const {
@@ -215,11 +219,15 @@ class Walker {
       const std::uint64_t length = h.length, value_at = h.value_at;
       const char* vr = h.vr;
       const bool pixel_data = tag == 0x7fe00010u;  // also an icon's, in an item
+      if (pixel_data && depth == 0) {
+        layout_.has_pixels = true;
+        layout_.pixel_bytes = length == kUndefined ? 0 : length;
+      }
       if (length == kUndefined) {
         const bool sq =
             implicit || (vr[0] == 'S' && vr[1] == 'Q') || (vr[0] == 'U' && vr[1] == 'N');
         if (pixel_data && syntax_ == Syntax::Encapsulated) {
-          at = fragments(value_at, big);
+          at = fragments(value_at, big, depth == 0);
         } else if (sq && !pixel_data) {
           // UN of undefined length holds implicit VR little endian items.
           const bool un = !implicit && vr[0] == 'U';
@@ -274,7 +282,7 @@ class Walker {
 
   // Encapsulated pixel data: items of defined length (the first the offset
   // table), then the sequence delimiter.
-  std::uint64_t fragments(std::uint64_t at, bool big) {
+  std::uint64_t fragments(std::uint64_t at, bool big, bool top) {
     int count = 0;
     while (true) {
       char e[8];
@@ -289,6 +297,7 @@ class Walker {
       if (group != 0xfffe || element != 0xe000 || length == kUndefined || at + 8 + length > size_) {
         fail_structure(at, "a malformed fragment of encapsulated pixel data");
       }
+      if (top && count > 0) layout_.pixel_bytes += length;  // the first: the offset table
       at += 8 + length;
       ++count;
     }
@@ -298,12 +307,15 @@ class Walker {
   std::uint64_t size_;
   std::ifstream in_;
   Syntax syntax_ = Syntax::ExplicitLittle;
+  DicomLayout layout_;
 };
 
 }  // namespace
 
-void check_dicom_structure(const std::string& path, std::uint64_t size) {
-  Walker(path, size).check();
+DicomLayout check_dicom_structure(const std::string& path, std::uint64_t size) {
+  Walker walker(path, size);
+  walker.check();
+  return walker.layout();
 }
 
 }  // namespace clrender::io

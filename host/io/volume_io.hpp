@@ -59,7 +59,13 @@ bool looks_like_dicom(const std::string& path);
 // Part 10 file whose every element is well formed, in a transfer syntax
 // clrender reads (host/io/dicom_structure.cpp: Debian's GDCM asserts,
 // aborting the process, on malformed files).
-void check_dicom_structure(const std::string& path, std::uint64_t size);
+struct DicomLayout {
+  bool big_endian = false;        // explicit VR big endian
+  bool encapsulated = false;      // compressed pixel data, in fragments
+  bool has_pixels = false;        // a top-level (7FE0,0010)
+  std::uint64_t pixel_bytes = 0;  // its length (raw), or the fragments' total
+};
+DicomLayout check_dicom_structure(const std::string& path, std::uint64_t size);
 
 // The raw-data path that the raw and MetaImage readers share, in three
 // steps. read_bytes: exactly `bytes` bytes of `file` from `offset` (errors
