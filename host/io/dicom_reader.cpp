@@ -18,6 +18,7 @@
 #include <gdcmImageReader.h>
 #include <gdcmMediaStorage.h>
 #include <gdcmReader.h>
+#include <gdcmSequenceOfFragments.h>
 #include <gdcmSequenceOfItems.h>
 #include <gdcmTrace.h>
 
@@ -381,6 +382,101 @@ void frame_values(const std::string& file, const std::vector<char>& buffer, std:
   }
 }
 
+// RLE Lossless (DICOM PS3.5 annex G), decoded here: GDCM 3.0's RLE codec
+// reads past its buffers on corrupt segments (a SEGV found by fuzz_dicom).
+// One fragment per frame; each holds a 64-byte header (the number of
+// segments, one per byte of a sample, and their offsets) and PackBits
+// segments, the most significant byte's first.
+void decode_rle_frame(const std::string& file, const char* in, std::size_t size, std::size_t pixels,
+                      unsigned bytes, char* out) {
+  const auto u32 = [&](std::size_t at) {
+    const auto* b = reinterpret_cast<const unsigned char*>(in + at);
+    return std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 |
+           std::uint32_t(b[3]) << 24;
+  };
+  if (size < 64 || u32(0) != bytes) {
+    io::fail(file, "RLE fragment without a header of " + std::to_string(bytes) + " segments");
+  }
+  for (unsigned s = 0; s < bytes; ++s) {
+    const std::size_t begin = u32(4 + 4 * s);
+    const std::size_t end = s + 1 < bytes ? u32(8 + 4 * s) : size;
+    if (begin < 64 || begin > end || end > size) io::fail(file, "RLE segment offsets out of order");
+    std::size_t at = begin, done = 0;
+    const std::size_t shift = bytes - 1 - s;  // little-endian samples
+    while (done < pixels) {
+      if (at >= end) io::fail(file, "RLE segment ends early");
+      const int n = static_cast<signed char>(in[at++]);
+      if (n >= 0) {
+        if (at + std::size_t(n) + 1 > end || done + std::size_t(n) + 1 > pixels) {
+          io::fail(file, "RLE literal run past its segment or frame");
+        }
+        for (int r = 0; r <= n; ++r) out[(done++) * bytes + shift] = in[at++];
+      } else if (n != -128) {
+        if (at >= end || done + std::size_t(1 - n) > pixels) {
+          io::fail(file, "RLE replicate run past its segment or frame");
+        }
+        const char v = in[at++];
+        for (int r = 0; r < 1 - n; ++r) out[(done++) * bytes + shift] = v;
+      }
+    }
+  }
+}
+
+void decode_rle(const std::string& file, std::size_t pixels, unsigned frames, unsigned bytes,
+                std::vector<char>& buffer) {
+  gdcm::Reader reader;
+  reader.SetFileName(file.c_str());
+  if (!reader.Read()) io::fail(file, "cannot read the image (RLE Lossless)");
+  const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  const gdcm::SequenceOfFragments* fragments =
+      ds.GetDataElement(gdcm::Tag(0x7fe0, 0x0010)).GetSequenceOfFragments();
+  if (!fragments || fragments->GetNumberOfFragments() != frames) {
+    io::fail(file, "RLE pixel data in " +
+                       std::to_string(fragments ? fragments->GetNumberOfFragments() : 0) +
+                       " fragments for " + std::to_string(frames) + " frames (need one each)");
+  }
+  buffer.assign(pixels * frames * bytes, 0);
+  for (unsigned f = 0; f < frames; ++f) {
+    const gdcm::ByteValue* bv = fragments->GetFragment(f).GetByteValue();
+    if (!bv || !bv->GetPointer()) io::fail(file, "an empty RLE fragment");
+    decode_rle_frame(file, bv->GetPointer(), bv->GetLength(), pixels, bytes,
+                     buffer.data() + std::size_t(f) * pixels * bytes);
+  }
+}
+
+// Pass 2 for one file: its frames' samples, decoded, into `buffer`
+// (little endian, `bits` per sample).
+void load_pixels(const FileInfo& info, std::size_t pixels, unsigned frames, unsigned bits,
+                 std::vector<char>& buffer) {
+  const std::string& file = info.file;
+  if (info.layout.rle) {
+    decode_rle(file, pixels, frames, bits / 8, buffer);
+    return;
+  }
+  try {
+    gdcm::ImageReader reader;
+    reader.SetFileName(file.c_str());
+    if (!reader.Read()) {
+      io::fail(file, "cannot read the image (" + transfer_syntax_name(reader.GetFile()) + ")");
+    }
+    const gdcm::Image& image = reader.GetImage();
+    const std::size_t need = pixels * frames * (bits / 8);
+    if (image.GetBufferLength() != need) {
+      io::fail(file, "pixel data of " + std::to_string(image.GetBufferLength()) +
+                         " bytes where the header needs " + std::to_string(need));
+    }
+    buffer.assign(need, 0);
+    if (!image.GetBuffer(buffer.data())) {
+      io::fail(file,
+               "cannot decode the pixel data (" + transfer_syntax_name(reader.GetFile()) + ")");
+    }
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    io::fail(file, std::string("cannot read the image: GDCM fails (") + e.what() + ")");
+  }
+}
+
 }  // namespace
 
 bool io::looks_like_dicom(const std::string& path) {
@@ -693,29 +789,9 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
     for (std::size_t k = 0; k < slices.size(); ++k) {
       const Slice& s = slices[k];
       if (loaded != s.file) {
-        try {
-          gdcm::ImageReader reader;
-          reader.SetFileName(s.file.c_str());
-          if (!reader.Read()) {
-            io::fail(s.file,
-                     "cannot read the image (" + transfer_syntax_name(reader.GetFile()) + ")");
-          }
-          const gdcm::Image& image = reader.GetImage();
-          const std::size_t need = per_slice * ref.frames * (bits / 8);
-          if (image.GetBufferLength() != need) {
-            io::fail(s.file, "pixel data of " + std::to_string(image.GetBufferLength()) +
-                                 " bytes where the header needs " + std::to_string(need));
-          }
-          buffer.assign(need, 0);
-          if (!image.GetBuffer(buffer.data())) {
-            io::fail(s.file, "cannot decode the pixel data (" +
-                                 transfer_syntax_name(reader.GetFile()) + ")");
-          }
-        } catch (const Error&) {
-          throw;
-        } catch (const std::exception& e) {
-          io::fail(s.file, std::string("cannot read the image: GDCM fails (") + e.what() + ")");
-        }
+        const FileInfo& info = **std::find_if(files.begin(), files.end(),
+                                              [&](const FileInfo* f) { return f->file == s.file; });
+        load_pixels(info, per_slice, ref.frames, bits, buffer);
         loaded = s.file;
       }
       frame_values(s.file, buffer, std::size_t(s.frame), per_slice, pf, frame);

@@ -190,6 +190,7 @@ class Walker {
       }
     }
     if (!found) fail(path_, "transfer syntax " + uid + " is not supported");
+    layout_.rle = uid == "1.2.840.10008.1.2.5";
     return at;
   }
 

@@ -62,6 +62,7 @@ bool looks_like_dicom(const std::string& path);
 struct DicomLayout {
   bool big_endian = false;        // explicit VR big endian
   bool encapsulated = false;      // compressed pixel data, in fragments
+  bool rle = false;               // RLE Lossless (decoded by clrender, not GDCM)
   bool has_pixels = false;        // a top-level (7FE0,0010)
   std::uint64_t pixel_bytes = 0;  // its length (raw), or the fragments' total
 };

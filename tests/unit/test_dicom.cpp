@@ -350,8 +350,8 @@ TEST(Dicom, RefusesMalformedFilesBeforeGdcmSeesThem) {
 }
 
 // The fuzz seeds (tests/fuzz/corpus/dicom, made by make_dicom_seeds) are
-// series that read (and regression_* inputs that are refused), cut into files as fuzz_dicom.cpp cuts them, so the
-// fuzzer starts from inputs that reach the pixels.
+// series that read (and regression_* inputs that are refused), cut into files as fuzz_dicom.cpp
+// cuts them, so the fuzzer starts from inputs that reach the pixels.
 TEST(DicomFuzzSeeds, EverySeedReadsAsAVolume) {
   int seeds = 0;
   for (const auto& e :
