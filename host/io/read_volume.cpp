@@ -7,8 +7,6 @@
 namespace clrender {
 
 Volume read_volume(const std::string& path, const ReadOptions& options) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return read_dicom(path, options);
   const std::string name = io::lower(std::filesystem::path(path).filename().string());
   auto ends_with = [&](const char* suffix) {
     const std::size_t n = std::char_traits<char>::length(suffix);
@@ -17,6 +15,10 @@ Volume read_volume(const std::string& path, const ReadOptions& options) {
   if (ends_with(".nrrd") || ends_with(".nhdr")) return read_nrrd(path, options);
   if (ends_with(".nii") || ends_with(".nii.gz")) return read_nifti(path, options);
   if (ends_with(".mhd") || ends_with(".mha")) return read_metaimage(path, options);
+  // A folder is a DICOM series (one named like a file of another format is
+  // refused by that format's reader as a folder).
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return read_dicom(path, options);
   if (ends_with(".dcm") || ends_with(".dicom") || ends_with(".ima") || io::looks_like_dicom(path)) {
     return read_dicom(path, options);
   }
