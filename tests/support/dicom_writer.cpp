@@ -67,15 +67,20 @@ std::vector<char> pixels(const DicomSeries& s, const std::vector<int>& slices) {
     for (int j = 0; j < s.dims.y; ++j) {
       for (int i = 0; i < s.dims.x; ++i) {
         const double v = s.value(i, j, k);
+        // Only the cast of the stored type: the other may not hold v.
         char bytes[2];
-        if (s.bits == 8) {
-          const std::int8_t sv = std::int8_t(v);
-          const std::uint8_t uv = std::uint8_t(v);
-          std::memcpy(bytes, s.is_signed ? static_cast<const void*>(&sv) : &uv, 1);
+        if (s.bits == 8 && s.is_signed) {
+          const std::int8_t t = std::int8_t(v);
+          std::memcpy(bytes, &t, 1);
+        } else if (s.bits == 8) {
+          const std::uint8_t t = std::uint8_t(v);
+          std::memcpy(bytes, &t, 1);
+        } else if (s.is_signed) {
+          const std::int16_t t = std::int16_t(v);
+          std::memcpy(bytes, &t, 2);
         } else {
-          const std::int16_t sv = std::int16_t(v);
-          const std::uint16_t uv = std::uint16_t(v);
-          std::memcpy(bytes, s.is_signed ? static_cast<const void*>(&sv) : &uv, 2);
+          const std::uint16_t t = std::uint16_t(v);
+          std::memcpy(bytes, &t, 2);
         }
         out.insert(out.end(), bytes, bytes + es);
       }
