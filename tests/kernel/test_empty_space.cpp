@@ -245,3 +245,56 @@ TEST(EmptySpaceSkipping, KeepsACrossingJustBeforeAnEmptyCell) {
                                  << " lanes: " << d.describe();
     }
 }
+
+// After a jump the march re-takes the sample it carries at the boundary
+// where it resumes. Left stale (the value from before the jump), the first
+// segment after an empty stretch would run from a value the ray left cells
+// ago: under the standard integral the segment's length is then spread
+// over the wrong values (less attenuation), and an isosurface in it is
+// placed wrongly (its depth). The ramp climbs along the rays (orthographic,
+// along +x) out of empty macro-cells (8 voxels: the empty cube ends at
+// voxel 24, t = 24/47 = 0.511) into attenuation from t = 0.522 (just past
+// the skip margin) with an isosurface at 0.527, so the segment straddling
+// the cube's face (step 1.7: boundary 23.8 to 25.5) holds both. Skipping
+// changes nothing: not the image, shaded or not, and not the depth
+// (mutant skip_no_resample).
+TEST(EmptySpaceSkipping, TheSampleAfterAJumpIsRetaken) {
+  const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 48);
+  const TransferFunction tf({{0.0, {0.9, 0.2, 0.1}}, {1.0, {0.1, 0.4, 0.9}}},
+                            {{0.0, 0.0}, {0.522, 0.0}, {0.53, 40.0}, {1.0, 40.0}},
+                            {{0.527, 0.5, {1.0, 1.0, 0.2}}});
+  ASSERT_EQ(detail::macro_cell_size(volume.dims()), 8);
+  Camera camera;
+  camera.projection = Projection::Orthographic;
+  camera.azimuth_deg = -90.0;  // from -x: s rises along the rays
+  camera.zoom = 2.0;
+  RenderSettings settings;
+  settings.width = settings.height = 12;
+  settings.termination_opacity = 1.0;
+  settings.depth_threshold = 0.3;
+  settings.step_voxels = 1.7;
+  for (Integral integral : {Integral::Standard, Integral::ScaleInvariant}) {
+    for (Shading shading : {Shading::None, Shading::Phong}) {
+      settings.integral = integral;
+      settings.shading = shading;
+      settings.classification = Classification::Preintegrated;
+      const auto [plain, plain_samples, skipped, skipped_samples] =
+          render_both(volume, tf, camera, settings);
+      const std::string label = std::string(to_string(integral)) + " " + to_string(shading);
+      ASSERT_GT(test::max_alpha(plain), 0.3) << label;
+      EXPECT_LT(skipped_samples, plain_samples) << label << ": nothing was skipped";
+      const test::Difference d = test::compare(plain, skipped, 1e-5);
+      EXPECT_LT(d.max_abs, 1e-5) << label << ": " << d.describe();
+      int finite = 0;
+      for (std::size_t i = 0; i < plain.depth.size(); ++i) {
+        if (std::isinf(plain.depth[i])) {
+          EXPECT_TRUE(std::isinf(skipped.depth[i])) << label << " pixel " << i;
+          continue;
+        }
+        EXPECT_NEAR(skipped.depth[i], plain.depth[i], 1e-4) << label << " pixel " << i;
+        ++finite;
+      }
+      EXPECT_GT(finite, 100) << label;
+    }
+  }
+}
