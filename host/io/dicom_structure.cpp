@@ -228,6 +228,13 @@ class Walker {
         const bool sq =
             implicit || (vr[0] == 'S' && vr[1] == 'Q') || (vr[0] == 'U' && vr[1] == 'N');
         if (pixel_data && syntax_ == Syntax::Encapsulated) {
+          // Fragments are bytes: GDCM asserts on any other VR here.
+          const bool bytes = implicit || (vr[0] == 'O' && (vr[1] == 'B' || vr[1] == 'W')) ||
+                             (vr[0] == 'U' && vr[1] == 'N');
+          if (!bytes) {
+            fail_structure(at, std::string("encapsulated pixel data with VR ") + vr[0] + vr[1] +
+                                   " (must be OB or OW)");
+          }
           at = fragments(value_at, big, depth == 0);
         } else if (sq && !pixel_data) {
           // UN of undefined length holds implicit VR little endian items.
