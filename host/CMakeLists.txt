@@ -17,4 +17,4 @@ target_link_libraries(clrender
   PUBLIC glm::glm
   PRIVATE OpenCL::OpenCL PkgConfig::OIIO $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
           ${TEEM_LIBRARY} ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ${GDCM_LIBRARIES}
-          ZLIB::ZLIB)
+          ZLIB::ZLIB Threads::Threads)

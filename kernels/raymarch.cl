@@ -402,9 +402,10 @@ CLR_INLINE vf cubic_at(vf a, vf da, vf c2, vf c3, vf t) {
  * of the mean is that of the ray's entry. */
 CLR_INLINE void blend_begin(March* m, const Inputs* in, const Ray* r, vi active) {
   (void)in;
-  m->value = CLR_BLEND == CLR_BLEND_MAX   ? (vf)(-INFINITY)
-             : CLR_BLEND == CLR_BLEND_MIN ? (vf)(INFINITY)
-                                          : (vf)(0.0f);
+  const vf start = CLR_BLEND == CLR_BLEND_MAX   ? (vf)(-INFINITY)
+                   : CLR_BLEND == CLR_BLEND_MIN ? (vf)(INFINITY)
+                                                : (vf)(0.0f);
+  m->value = select(m->value, start, active); /* bricks carry the other lanes' */
   if (CLR_BLEND == CLR_BLEND_AVERAGE) m->depth = select(m->depth, r->x_near, active);
 }
 
@@ -492,9 +493,10 @@ CLR_INLINE void blend_end(March* m, const Inputs* in, const Ray* r, vi open) {
     m->value = select(m->value, m->value / (r->x_far - r->x_near), open);
   }
   const rgba c = tf_lookup(in->tf, in->P->tf_size, m->value);
-  const vf alpha = select((vf)(0.0f), 1.0f - exp(-c.a), open);
-  m->acc.rgb = v3_scale(c.rgb, alpha);
-  m->acc.a = alpha;
+  const vf alpha = 1.0f - exp(-c.a);
+  /* Only the lanes that end here (with bricks, others carry their state). */
+  m->acc.rgb = v3_select(m->acc.rgb, v3_scale(c.rgb, alpha), open);
+  m->acc.a = select(m->acc.a, alpha, open);
 }
 
 /* ------------------------------------------------------------------------
@@ -549,6 +551,29 @@ CLR_INLINE float carried_sample_back(const Inputs* in, float d) {
   return CLR_BLEND != CLR_BLEND_COMPOSITE || CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count == 0
              ? 0.0f
              : 0.5f * d;
+}
+
+/* Bricks (CLR_BRICKED): the march resumes at segment i > 0 in the lanes
+ * `active`, in a pass after the one that marched segment i - 1: the sample
+ * the integrator carries (carries_sample) is re-taken where that segment
+ * left it, from the same floats (pre-integration: boundary x_i;
+ * post-classification: the previous segment's midpoint, as post_segment
+ * places it). */
+CLR_INLINE void integrate_resume(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
+  if (!carries_sample(in) || !CLR_ANY(active)) return;
+  const float d = in->P->step_world;
+  vf x = r->x_near + to_vf(i) * d;
+  if (!CLR_CLASSIFICATION_PREINTEGRATED) {
+    const vf xa = r->x_near + to_vf(i - 1) * d;
+    const vf xb = fmin(xa + d, r->x_far);
+    x = mad(0.5f, xb - xa, xa);
+  }
+  v3 g;
+  const vf s = sample_at(in, r, x, &g);
+  m->S.s_b = select(m->S.s_b, s, active);
+  m->S.g_b = v3_select(m->S.g_b, g, active);
+  m->S.x_b = select(m->S.x_b, x, active);
+  m->count += mask_to_01(active);
 }
 
 /* ------------------------------------------------------------------------
@@ -685,21 +710,76 @@ CLR_INLINE void skip_and_restart(March* m, const Inputs* in, const Ray* r, v3 in
   }
 }
 
+/* Bricks (CLR_BRICKED): whether this pass's brick owns segment i of the
+ * rays, the one starting at x_near + i d: it does when that point lies in
+ * its box [own_lo, own_hi) (infinite on the volume's outer faces). Every
+ * pass decides from the same floats, so each segment has exactly one
+ * owner, and an isosurface crossing on a brick face is composited once.
+ * Without bricks every segment is owned. */
+CLR_INLINE vi owns_segment(const Inputs* in, const Ray* r, vi i) {
+  if (!CLR_BRICKED) return i >= INT_MIN; /* every lane: a mask of true */
+  const v3 p = v3_mad(r->x_near + to_vf(i) * in->P->step_world, r->u_idx, r->o_idx);
+  const float4 lo = in->P->own_lo, hi = in->P->own_hi;
+  return (p.x >= lo.x) & (p.x < hi.x) & (p.y >= lo.y) & (p.y < hi.y) & (p.z >= lo.z) &
+         (p.z < hi.z);
+}
+
+/* Bricks: the first segment this pass's brick owns, in the lanes `live`
+ * (`segments` where it owns none). The owned box's entry along the ray
+ * gives it to within rounding; a few looks at owns_segment settle it. */
+CLR_INLINE vi first_owned_segment(const Inputs* in, const Ray* r, vi segments, vi live) {
+  const float d = in->P->step_world;
+  const float4 lo = in->P->own_lo, hi = in->P->own_hi;
+  vf x_in = r->x_near, x_out = r->x_far;
+  const v3 o = r->o_idx, u = r->u_idx;
+  const vf ox[3] = {o.x, o.y, o.z}, ux[3] = {u.x, u.y, u.z};
+  const float l[3] = {lo.x, lo.y, lo.z}, h[3] = {hi.x, hi.y, hi.z};
+  vi outside = 0;
+  _Pragma("unroll") for (int a = 0; a < 3; ++a) {
+    const vi parallel = isless(fabs(ux[a]), (vf)(1e-30f));
+    outside |= parallel & (isless(ox[a], (vf)(l[a])) | isgreaterequal(ox[a], (vf)(h[a])));
+    const vf inv = 1.0f / select(ux[a], (vf)(1.0f), parallel);
+    const vf t0 = (l[a] - ox[a]) * inv, t1 = (h[a] - ox[a]) * inv;
+    x_in = select(fmax(x_in, fmin(t0, t1)), x_in, parallel);
+    x_out = select(fmin(x_out, fmax(t0, t1)), x_out, parallel);
+  }
+  const vi crosses = live & (outside == 0) & (x_out >= x_in);
+  /* NaN and infinite estimates (rays along a face) start from 0. */
+  const vf est = floor((x_in - r->x_near) / d) - 1.0f;
+  vi i = select((vi)(0), clamp(to_vi(fmax(est, 0.0f)), 0, max(segments, 1) - 1),
+                crosses & isfinite(est));
+  vi looking = crosses;
+  for (int k = 0; k < 4 && CLR_ANY(looking); ++k) {
+    looking &= (i < segments) & !owns_segment(in, r, i);
+    i += mask_to_01(looking);
+  }
+  return select(segments, i, crosses & owns_segment(in, r, i) & (i < segments));
+}
+
 /* The whole march of the lanes `hit`: segment i of a ray is
- * [x_near + i d, min(x_near + (i + 1) d, x_far)]. */
+ * [x_near + i d, min(x_near + (i + 1) d, x_far)]. With bricks (one pass
+ * per brick, front to back, the march's state carried between passes in
+ * `m`) a pass marches the segments its brick owns. */
 CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
   const float d = in->P->step_world;
   const vf term = in->P->termination_opacity;
   const vi segments = select((vi)(0), to_vi(ceil((r->x_far - r->x_near) / d)), hit);
   vi i = 0;
-  vi active = hit;
+  vi active = hit & (m->acc.a < term);
   vi next_check = 0; /* see skip_empty */
   const v3 inv_u = v3_make(inverse_nonzero(r->u_idx.x), inverse_nonzero(r->u_idx.y),
                            inverse_nonzero(r->u_idx.z));
-  integrate_begin(m, in, r, active);
+  if (CLR_BRICKED) {
+    i = first_owned_segment(in, r, segments, active);
+    active &= i < segments;
+    next_check = i;
+  }
+  integrate_begin(m, in, r, active & (i == 0));
+  if (CLR_BRICKED) integrate_resume(m, in, r, i, active & (i > 0));
   while (CLR_ANY(active)) {
     if (CLR_EMPTY_SPACE_SKIP) {
       skip_and_restart(m, in, r, inv_u, d, segments, &i, &active, &next_check);
+      if (CLR_BRICKED) active &= owns_segment(in, r, i); /* a jump may leave the brick */
       if (!CLR_ANY(active)) break;
     }
     const vf xa = r->x_near + to_vf(i) * d;
@@ -708,8 +788,10 @@ CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
     /* A ray's last segment ends it. */
     i += 1;
     active &= (i < segments) & (m->acc.a < term);
+    if (CLR_BRICKED) active &= owns_segment(in, r, i);
   }
-  integrate_end(m, in, r, hit & (m->acc.a < term));
+  /* The ray's end, in the pass that owns its last segment. */
+  integrate_end(m, in, r, hit & (m->acc.a < term) & owns_segment(in, r, segments - 1));
   if (CLR_BLEND == CLR_BLEND_COMPOSITE) finish_depth(m, in);
 }
 
@@ -722,7 +804,7 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
                        __global const float* restrict cell_range,
                        __global const float4* restrict clip, __global float4* restrict image,
                        __global float* restrict values, __global float* restrict depths,
-                       __global uint* restrict sample_counts) {
+                       __global uint* restrict sample_counts, __global float4* restrict carry) {
   const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
   const vi py = (int)get_global_id(1) * CLR_TILE_H + CLR_LANE_IDS / CLR_TILE_W;
   const vi inside = (px < params.width) & (py < params.height);
@@ -760,6 +842,28 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   m.value = 0.0f;
   m.depth = INFINITY;
   m.crossing.x0 = m.crossing.x1 = m.crossing.a0 = m.crossing.a1 = 0.0f;
+  /* Bricks: the march's state as the previous pass left it, three float4 a
+   * pixel in `carry` (acc; the depth crossing; value, depth, sample count). */
+  if (CLR_BRICKED && params.brick_origin.w == 0) {
+    CLR_FOR_LANES(k) {
+      if (CLR_LANE_I(inside, k)) {
+        const size_t c =
+            3 * ((size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k));
+        const float4 acc = carry[c], cr = carry[c + 1], vd = carry[c + 2];
+        CLR_LANE(m.acc.rgb.x, k) = acc.x;
+        CLR_LANE(m.acc.rgb.y, k) = acc.y;
+        CLR_LANE(m.acc.rgb.z, k) = acc.z;
+        CLR_LANE(m.acc.a, k) = acc.w;
+        CLR_LANE(m.crossing.x0, k) = cr.x;
+        CLR_LANE(m.crossing.x1, k) = cr.y;
+        CLR_LANE(m.crossing.a0, k) = cr.z;
+        CLR_LANE(m.crossing.a1, k) = cr.w;
+        CLR_LANE(m.value, k) = vd.x;
+        CLR_LANE(m.depth, k) = vd.y;
+        CLR_LANE_I(m.count, k) = as_int(vd.z);
+      }
+    }
+  }
   march_ray(&m, &in, &r, hit);
   /* Camera-space depth: along the viewing direction (perspective rays
    * leave the eye, orthographic ones its plane). */
@@ -777,6 +881,13 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
       }
       depths[pixel] = CLR_LANE_I(hit, k) ? CLR_LANE(depth, k) : INFINITY;
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
+      if (CLR_BRICKED) {
+        carry[3 * pixel] = rgba_lane(m.acc, k);
+        carry[3 * pixel + 1] = (float4)(CLR_LANE(m.crossing.x0, k), CLR_LANE(m.crossing.x1, k),
+                                        CLR_LANE(m.crossing.a0, k), CLR_LANE(m.crossing.a1, k));
+        carry[3 * pixel + 2] = (float4)(CLR_LANE(m.value, k), CLR_LANE(m.depth, k),
+                                        as_float(CLR_LANE_I(m.count, k)), 0.0f);
+      }
     }
   }
 }

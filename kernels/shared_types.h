@@ -98,7 +98,15 @@ struct alignas(16) Int4 {
   X(CLR_INT4, macro_dims)    /* empty-space skipping: macro-cells per axis (xyz) \
                                 and voxels per axis of a cell (w) */           \
   X(CLR_INT, clip_count)     /* half-spaces in the clip buffer (planes, crop) */ \
-  X(CLR_FLOAT, depth_threshold) /* the depth output's opacity threshold */
+  X(CLR_FLOAT, depth_threshold) /* the depth output's opacity threshold */      \
+  /* Bricks (CLR_BRICKED): this pass's brick holds voxels brick_origin ..     \
+   * brick_origin + brick_dims - 1 (its own and a ghost layer) and owns the    \
+   * segments that start in [own_lo, own_hi) (voxel index space, infinite on  \
+   * the volume's outer faces); brick_origin.w = 1 on the first pass. */      \
+  X(CLR_INT4, brick_origin)                                                     \
+  X(CLR_INT4, brick_dims)                                                       \
+  X(CLR_FLOAT4, own_lo)                                                         \
+  X(CLR_FLOAT4, own_hi)
 
 #define CLR_DECLARE_FIELD(type, name) type name;
 typedef struct {

@@ -4,6 +4,9 @@
 #include <cstring>
 #include <limits>
 #include <sstream>
+#include <thread>
+#include <type_traits>
+#include <algorithm>
 
 namespace clrender {
 namespace {
@@ -27,6 +30,140 @@ double load_voxel(VoxelType type, const std::byte* data, std::size_t index) {
       return load<float>(data, index);
   }
   return 0.0;
+}
+
+constexpr std::size_t kNoVoxel = std::numeric_limits<std::size_t>::max();
+
+// What one pass over the voxels finds: the value range, the block ranges
+// and the first voxel that is not finite (kNoVoxel: none).
+struct Measured {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  std::size_t first_bad = kNoVoxel;
+  std::shared_ptr<BlockRanges> blocks;
+};
+
+// Whether any of the n floats at `row` is NaN or infinite (exponent all
+// ones), as an integer reduction the compiler vectorises.
+bool any_not_finite(const float* row, int n) {
+  std::uint32_t bad = 0;
+  for (int i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, row + i, sizeof(bits));
+    bad |= std::uint32_t((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return bad != 0;
+}
+
+// Block layers [bz0, bz1) of `b` from the voxels `v` of a grid of `n`.
+// Every voxel row is folded, element by element (vectorised), into the
+// column ranges of the one or two block rows (y) that hold it; each block
+// row's columns are reduced to its blocks once the layer is done. A layer
+// reads its top slice, which the next layer reads again (1/kBlock more).
+template <typename T>
+void measure_layers(const T* v, glm::ivec3 n, BlockRanges* b, int bz0, int bz1, Measured* out) {
+  constexpr int K = BlockRanges::kBlock;
+  const std::size_t nx = std::size_t(n.x), nxy = nx * std::size_t(n.y);
+  const int bnx = b->dims.x, bny = b->dims.y;
+  std::vector<T> col_lo(nx * std::size_t(bny)), col_hi(nx * std::size_t(bny));
+  for (int bz = bz0; bz < bz1; ++bz) {
+    std::fill(col_lo.begin(), col_lo.end(), std::numeric_limits<T>::max());
+    std::fill(col_hi.begin(), col_hi.end(), std::numeric_limits<T>::lowest());
+    const int k0 = bz * K, k1 = std::min(k0 + K, n.z - 1);
+    for (int k = k0; k <= k1; ++k) {
+      for (int j = 0; j < n.y; ++j) {
+        const T* row = v + std::size_t(k) * nxy + std::size_t(j) * nx;
+        if constexpr (std::is_same_v<T, float>) {
+          if (any_not_finite(row, n.x)) {
+            int i = 0;
+            while (std::isfinite(row[i])) ++i;
+            out->first_bad = std::min(out->first_bad, std::size_t(row + i - v));
+          }
+        }
+        // Row j lies in block row j / K, and also in the one below where it
+        // is that row's top face.
+        const int by1 = std::min(j / K, bny - 1);
+        const int by0 = (j % K == 0 && j > 0) ? j / K - 1 : by1;
+        for (int by = by0; by <= by1; ++by) {
+          T* l = col_lo.data() + std::size_t(by) * nx;
+          T* h = col_hi.data() + std::size_t(by) * nx;
+          for (std::size_t i = 0; i < nx; ++i) {
+            l[i] = std::min(l[i], row[i]);
+            h[i] = std::max(h[i], row[i]);
+          }
+        }
+      }
+    }
+    float* lo = b->lo.data() + std::size_t(bz) * bny * bnx;
+    float* hi = b->hi.data() + std::size_t(bz) * bny * bnx;
+    for (int by = 0; by < bny; ++by) {
+      const T* l = col_lo.data() + std::size_t(by) * nx;
+      const T* h = col_hi.data() + std::size_t(by) * nx;
+      for (int bx = 0; bx < bnx; ++bx) {
+        const int x0 = bx * K, x1 = std::min(x0 + K, n.x - 1);
+        T mn = l[x0], mx = h[x0];
+        for (int i = x0 + 1; i <= x1; ++i) {
+          mn = std::min(mn, l[i]);
+          mx = std::max(mx, h[i]);
+        }
+        lo[std::size_t(by) * bnx + bx] = float(mn);
+        hi[std::size_t(by) * bnx + bx] = float(mx);
+        out->lo = std::min(out->lo, double(mn));
+        out->hi = std::max(out->hi, double(mx));
+      }
+    }
+  }
+}
+
+// The pass itself, the block layers split over the cores (one thread for
+// small volumes, where starting threads costs more than it saves).
+template <typename T>
+Measured measure_as(const std::byte* data, glm::ivec3 n) {
+  constexpr int K = BlockRanges::kBlock;
+  Measured m;
+  auto blocks = std::make_shared<BlockRanges>();
+  blocks->dims = (n - 2) / K + 1;  // ceil((n - 1) / K)
+  const std::size_t count = std::size_t(blocks->dims.x) * blocks->dims.y * blocks->dims.z;
+  blocks->lo.resize(count);
+  blocks->hi.resize(count);
+  const T* v = reinterpret_cast<const T*>(data);
+  const std::size_t voxels = std::size_t(n.x) * std::size_t(n.y) * std::size_t(n.z);
+  const int layers = blocks->dims.z;
+  int threads = voxels < (std::size_t(1) << 21)
+                    ? 1
+                    : std::min<int>(layers, int(std::max(1u, std::thread::hardware_concurrency())));
+  std::vector<Measured> parts(static_cast<std::size_t>(threads));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    const int z0 = layers * t / threads, z1 = layers * (t + 1) / threads;
+    if (t + 1 == threads) {
+      measure_layers(v, n, blocks.get(), z0, z1, &parts[std::size_t(t)]);
+    } else {
+      pool.emplace_back(measure_layers<T>, v, n, blocks.get(), z0, z1, &parts[std::size_t(t)]);
+    }
+  }
+  for (std::thread& t : pool) t.join();
+  for (const Measured& p : parts) {
+    m.lo = std::min(m.lo, p.lo);
+    m.hi = std::max(m.hi, p.hi);
+    m.first_bad = std::min(m.first_bad, p.first_bad);
+  }
+  m.blocks = std::move(blocks);
+  return m;
+}
+
+Measured measure_voxels(VoxelType type, const std::byte* data, glm::ivec3 n) {
+  switch (type) {
+    case VoxelType::UInt8:
+      return measure_as<std::uint8_t>(data, n);
+    case VoxelType::Int16:
+      return measure_as<std::int16_t>(data, n);
+    case VoxelType::UInt16:
+      return measure_as<std::uint16_t>(data, n);
+    case VoxelType::Float32:
+      return measure_as<float>(data, n);
+  }
+  return {};
 }
 
 }  // namespace
@@ -101,22 +238,18 @@ void Volume::validate_and_measure() {
       << "x" << dims.z << " " << to_string(type_) << " voxels (expected " << expected << ")";
     throw InputError(m.str());
   }
-  value_min_ = std::numeric_limits<double>::infinity();
-  value_max_ = -value_min_;
-  const std::size_t n = voxel_count();
-  for (std::size_t i = 0; i < n; ++i) {
-    double v = load_voxel(type_, data_.get(), i);
-    if (!std::isfinite(v)) {
-      std::ostringstream m;
-      const std::size_t nx = std::size_t(dims.x), ny = std::size_t(dims.y);
-      m << "volume: voxel " << i << " (x " << i % nx << ", y " << i / nx % ny << ", z "
-        << i / (nx * ny) << ") = " << v
+  const Measured m = measure_voxels(type_, data_.get(), dims);
+  if (m.first_bad != kNoVoxel) {
+    std::ostringstream msg;
+    const std::size_t i = m.first_bad, nx = std::size_t(dims.x), ny = std::size_t(dims.y);
+    msg << "volume: voxel " << i << " (x " << i % nx << ", y " << i / nx % ny << ", z "
+        << i / (nx * ny) << ") = " << load_voxel(type_, data_.get(), i)
         << " is not finite (NaN and infinity are refused; the first is named)";
-      throw InputError(m.str());
-    }
-    value_min_ = std::min(value_min_, v);
-    value_max_ = std::max(value_max_, v);
+    throw InputError(msg.str());
   }
+  value_min_ = m.lo;
+  value_max_ = m.hi;
+  blocks_ = m.blocks;
 }
 
 Volume Volume::from_floats(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin,

@@ -208,6 +208,10 @@ struct Layout {
   unsigned first_axis = 0;  // 1 when a leading axis of size 1 is skipped
 };
 
+// The sample type of a layout whose type is stored as it is (none where
+// teem converts).
+std::optional<SampleType> sample_type_of(const Layout& layout);
+
 // Kept types map one to one; every other scalar type becomes float32 (an
 // approximation for 32/64-bit integers and doubles, exact for int8).
 bool voxel_type_for(int teem_type, VoxelType* out) {
@@ -406,6 +410,21 @@ void check_data_size(const std::string& path, const Nrrd* header, const NrrdIoSt
   }
 }
 
+std::optional<SampleType> sample_type_of(const Layout& layout) {
+  if (layout.convert) return std::nullopt;
+  switch (layout.voxel_type) {
+    case VoxelType::UInt8:
+      return SampleType::UInt8;
+    case VoxelType::Int16:
+      return SampleType::Int16;
+    case VoxelType::UInt16:
+      return SampleType::UInt16;
+    case VoxelType::Float32:
+      return SampleType::Float32;
+  }
+  return std::nullopt;
+}
+
 // teem prints some warnings straight to stderr (e.g. "file not at EOF");
 // this reader reports in its own words, so teem stays quiet while it works.
 class QuietTeem {
@@ -421,7 +440,7 @@ class QuietTeem {
 
 // The voxels of `path` as layout->voxel_type, read under the teem lock;
 // warnings are collected in `warnings`, for read_nrrd to say.
-std::vector<std::byte> load_voxels(const std::string& path, Layout* layout_out,
+io::Voxels load_voxels(const std::string& path, Layout* layout_out,
                                    std::vector<std::string>* warnings) {
   const std::lock_guard<std::mutex> lock(teem_mutex());
   std::optional<QuietTeem> quiet(std::in_place);
@@ -458,6 +477,20 @@ std::vector<std::byte> load_voxels(const std::string& path, Layout* layout_out,
     check_data_file_regular(path, nio.get());
     check_gzip_magic(path, nio.get());
     check_data_size(path, header.get(), nio.get(), warnings);
+    // Raw data in one file, of a type stored as it is: read once, straight
+    // into voxel memory (io::read_voxels), from where teem left the file.
+    if (const std::optional<SampleType> type = sample_type_of(layout);
+        nio->encoding == nrrdEncodingRaw && nio->dataFile && nio->byteSkip >= 0 && type &&
+        (io::sample_size(*type) == 1 || nio->endian == airEndianLittle ||
+         nio->endian == airEndianBig)) {
+      const long pos = std::ftell(nio->dataFile);
+      if (pos >= 0) {
+        const std::size_t count =
+            std::size_t(layout.dims.x) * std::size_t(layout.dims.y) * std::size_t(layout.dims.z);
+        return io::read_voxels(path, path, fileno(nio->dataFile), std::uint64_t(pos), count, *type,
+                               nio->endian == airEndianBig ? ByteOrder::Big : ByteOrder::Little);
+      }
+    }
   }
 
   // Pass 2: the data. teem decodes, checks the byte count against the header
@@ -489,11 +522,11 @@ std::vector<std::byte> load_voxels(const std::string& path, Layout* layout_out,
   if (nrrdElementNumber(src) != count || nrrdElementSize(src) != voxel_size(layout.voxel_type)) {
     fail(path, "cannot read data: unexpected data size");
   }
-  std::vector<std::byte> data(bytes);
-  if (bytes) std::memcpy(data.data(), src->data, bytes);
+  std::shared_ptr<std::byte> data = io::allocate_voxels(path, bytes);
+  if (bytes) std::memcpy(data.get(), src->data, bytes);
   converted.reset();
   full.reset();
-  return data;
+  return {std::move(data), bytes};
 }
 
 }  // namespace
@@ -510,7 +543,7 @@ Volume read_nrrd(const std::string& path, const ReadOptions& options) {
     for (const std::string& text : warnings) detail::warn(options.log, path, text);
   };
   Layout layout;
-  std::vector<std::byte> data;
+  io::Voxels data;
   try {
     data = load_voxels(path, &layout, &warnings);
   } catch (...) {

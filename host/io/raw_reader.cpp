@@ -70,8 +70,8 @@ Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOpti
       << to_string(layout.type) << " needs exactly " << need;
     io::fail(path, m.str());
   }
-  std::vector<std::byte> data = io::decode_samples(
-      io::read_bytes(path, path, 0, need), std::size_t(count), layout.type, layout.byte_order);
+  io::Voxels data =
+      io::read_voxels(path, path, 0, std::size_t(count), layout.type, layout.byte_order);
   io::GridPlacement placement;
   placement.axes =
       glm::dmat3(layout.spacing.x, 0, 0, 0, layout.spacing.y, 0, 0, 0, layout.spacing.z);

@@ -7,7 +7,11 @@
 #include <cctype>
 #include <clrender/error.hpp>
 #include <cmath>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <fcntl.h>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <glm/geometric.hpp>
@@ -253,9 +257,66 @@ std::vector<std::byte> decode_samples(std::vector<std::byte> raw, std::size_t co
   return convert_samples(raw.data(), count, type);
 }
 
+Voxels Voxels::from(std::vector<std::byte> bytes) {
+  auto block = std::make_shared<const std::vector<std::byte>>(std::move(bytes));
+  return {std::shared_ptr<const std::byte>(block, block->data()), block->size()};
+}
+
+std::shared_ptr<std::byte> allocate_voxels(const std::string& path, std::size_t bytes) {
+  constexpr std::size_t kPage = 4096;
+  const std::size_t rounded = (std::max<std::size_t>(bytes, 1) + kPage - 1) / kPage * kPage;
+  void* p = std::aligned_alloc(kPage, rounded);
+  if (!p) fail(path, "cannot read: out of memory for " + std::to_string(bytes) + " bytes of voxels");
+  return std::shared_ptr<std::byte>(static_cast<std::byte*>(p), [](std::byte* q) { std::free(q); });
+}
+
+Voxels read_voxels(const std::string& path, const std::string& file, int fd, std::uint64_t offset,
+                   std::size_t count, SampleType type, ByteOrder order) {
+  const std::string which = file == path ? "" : " '" + file + "'";
+  const std::size_t es = sample_size(type), bytes = count * es;
+  std::shared_ptr<std::byte> raw = allocate_voxels(path, bytes);
+  std::size_t done = 0;
+  while (done < bytes) {
+    // pread moves at most about 2 GiB a call on Linux.
+    const std::size_t want = std::min<std::size_t>(bytes - done, std::size_t(1) << 30);
+    const ssize_t got = ::pread(fd, raw.get() + done, want, off_t(offset + done));
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) fail(path, "cannot read data" + which + ": " + std::strerror(errno));
+    if (got == 0) fail(path, "cannot read data" + which + ": file ended early (changed while reading?)");
+    done += std::size_t(got);
+  }
+  if ((order == ByteOrder::Big) != native_is_big_endian() && es > 1) {
+    swap_bytes(raw.get(), count, es);
+  }
+  // uint8, int16, uint16 and float32 are stored as they are.
+  const bool as_is = type == SampleType::UInt8 || type == SampleType::Int16 ||
+                     type == SampleType::UInt16 || type == SampleType::Float32;
+  if (as_is) {
+    return {std::move(raw), bytes};
+  }
+  return Voxels::from(convert_samples(raw.get(), count, type));
+}
+
+Voxels read_voxels(const std::string& path, const std::string& file, std::uint64_t offset,
+                   std::size_t count, SampleType type, ByteOrder order) {
+  const std::string which = file == path ? "" : " '" + file + "'";
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail(path, "cannot read data" + which + ": " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  return read_voxels(path, file, fd, offset, count, type, order);
+}
+
 Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
                     const GridPlacement& placement, VoxelType type, std::vector<std::byte> data,
                     Log* log) {
+  return place_volume(path, field, dims, placement, type, Voxels::from(std::move(data)), log);
+}
+
+Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
+                    const GridPlacement& placement, VoxelType type, Voxels data, Log* log) {
   glm::dvec3 spacing(1.0), origin = placement.origin;
   int world_of[3] = {0, 1, 2};  // voxel axis a runs along world axis world_of[a]
   bool flip[3] = {false, false, false};
@@ -297,9 +358,10 @@ Volume place_volume(const std::string& path, const std::string& field, glm::ivec
     const bool identity = world_of[0] == 0 && world_of[1] == 1 && world_of[2] == 2 && !flip[0] &&
                           !flip[1] && !flip[2];
     if (!identity && dims.x > 0 && dims.y > 0 && dims.z > 0 &&
-        data.size() == std::size_t(dims.x) * dims.y * dims.z * voxel_size(type)) {
+        data.size == std::size_t(dims.x) * dims.y * dims.z * voxel_size(type)) {
       const std::size_t es = voxel_size(type);
-      std::vector<std::byte> out(data.size());
+      std::shared_ptr<std::byte> out = allocate_voxels(path, data.size);
+      const std::byte* src = data.data.get();
       // Output stride of each input axis, and where input index 0 lands.
       std::size_t out_stride[3];
       const std::size_t world_stride[3] = {1, std::size_t(out_dims.x),
@@ -316,17 +378,17 @@ Volume place_volume(const std::string& path, const std::string& field, glm::ivec
         for (int j = 0; j < dims.y; ++j) {
           std::ptrdiff_t o = std::ptrdiff_t(base) + k * step[2] + j * step[1];
           for (int i = 0; i < dims.x; ++i, ++in, o += step[0]) {
-            std::memcpy(out.data() + std::size_t(o) * es, data.data() + in * es, es);
+            std::memcpy(out.get() + std::size_t(o) * es, src + in * es, es);
           }
         }
       }
-      data = std::move(out);
+      data.data = std::move(out);
     }
     dims = out_dims;
     spacing = out_spacing;
   }
   try {
-    return Volume(dims, spacing, origin, type, std::move(data));
+    return Volume(dims, spacing, origin, type, std::move(data.data), data.size);
   } catch (const InputError& e) {
     // The Volume names itself "volume: ..."; the user needs the file instead.
     std::string what = e.what();

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,33 @@ std::vector<std::byte> inflate_bytes(const std::string& path, const std::vector<
 std::vector<std::byte> decode_samples(std::vector<std::byte> raw, std::size_t count,
                                       SampleType type, ByteOrder order);
 
+// Voxels on their way into a Volume, which uses them in place
+// (Volume's shared-pointer constructor): `data` points at `size` bytes.
+struct Voxels {
+  std::shared_ptr<const std::byte> data;
+  std::size_t size = 0;
+  static Voxels from(std::vector<std::byte> bytes);  // the vector moved into the block
+};
+
+// `bytes` bytes of page-aligned, uninitialised memory (freed with the last
+// shared_ptr): voxels in it reach a CPU device without another copy
+// (CL_MEM_USE_HOST_PTR, Renderer::set_volume). Throws InputError naming
+// `path` when the memory cannot be had.
+std::shared_ptr<std::byte> allocate_voxels(const std::string& path, std::size_t bytes);
+
+// The voxel data of an uncompressed file read once, straight into voxel
+// memory: exactly `count` samples of `type` in `order` at `offset` of the
+// open descriptor `fd` (the file `file`, named in errors beside `path`
+// where it differs), swapped to native order in place and converted to
+// the stored type (stored_type) only where that differs. The caller has
+// checked the sizes. This is the loading path of raw, NRRD raw and
+// uncompressed NIfTI: one read, no zero-filling, no copy.
+Voxels read_voxels(const std::string& path, const std::string& file, int fd, std::uint64_t offset,
+                   std::size_t count, SampleType type, ByteOrder order);
+// The same, opening `file` itself.
+Voxels read_voxels(const std::string& path, const std::string& file, std::uint64_t offset,
+                   std::size_t count, SampleType type, ByteOrder order);
+
 // A grid in world space: voxel (i, j, k) sits at origin + axes * (i, j, k);
 // column a of `axes` is voxel axis a's step.
 struct GridPlacement {
@@ -95,6 +123,8 @@ struct GridPlacement {
 // warning goes to `log` (detail::warn) and the axes' lengths become the spacing. `field`
 // names the orientation in messages (e.g. "sform"). Errors from Volume's own
 // checks are reworded to name `path`.
+Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
+                    const GridPlacement& placement, VoxelType type, Voxels data, Log* log);
 Volume place_volume(const std::string& path, const std::string& field, glm::ivec3 dims,
                     const GridPlacement& placement, VoxelType type, std::vector<std::byte> data,
                     Log* log);

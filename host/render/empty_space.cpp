@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <limits>
 
 namespace clrender::detail {
 namespace {
@@ -34,25 +35,21 @@ MacroGrid build_macro_grid(const Volume& volume) {
   g.dims = macro_dims(volume);
   g.cell = macro_cell_size(volume.dims());
   const std::size_t cells = std::size_t(g.dims.x) * g.dims.y * g.dims.z;
-  g.lo.assign(cells, 0.0f);
-  g.hi.assign(cells, 0.0f);
-  const glm::ivec3 n = volume.dims();
-  for (int cz = 0; cz < g.dims.z; ++cz)
-    for (int cy = 0; cy < g.dims.y; ++cy)
-      for (int cx = 0; cx < g.dims.x; ++cx) {
-        const glm::ivec3 c0 = glm::ivec3(cx, cy, cz) * g.cell;
-        const glm::ivec3 c1 = glm::min(c0 + g.cell, n - 1);
-        double lo = volume.voxel(c0.x, c0.y, c0.z), hi = lo;
-        for (int k = c0.z; k <= c1.z; ++k)
-          for (int j = c0.y; j <= c1.y; ++j)
-            for (int i = c0.x; i <= c1.x; ++i) {
-              const double v = volume.voxel(i, j, k);
-              lo = std::min(lo, v);
-              hi = std::max(hi, v);
-            }
-        const std::size_t idx = (std::size_t(cz) * g.dims.y + cy) * g.dims.x + cx;
-        g.lo[idx] = float(lo);
-        g.hi[idx] = float(hi);
+  g.lo.assign(cells, std::numeric_limits<float>::infinity());
+  g.hi.assign(cells, -std::numeric_limits<float>::infinity());
+  // A macro-cell is the union of whole blocks (its size is a multiple of
+  // the block's, and both include their far faces): the blocks' ranges,
+  // measured with the volume, fold into it.
+  const BlockRanges& b = volume.block_ranges();
+  const int per = g.cell / BlockRanges::kBlock;
+  for (int bz = 0; bz < b.dims.z; ++bz)
+    for (int by = 0; by < b.dims.y; ++by)
+      for (int bx = 0; bx < b.dims.x; ++bx) {
+        const std::size_t from = (std::size_t(bz) * b.dims.y + by) * b.dims.x + bx;
+        const std::size_t to =
+            (std::size_t(bz / per) * g.dims.y + by / per) * g.dims.x + bx / per;
+        g.lo[to] = std::min(g.lo[to], b.lo[from]);
+        g.hi[to] = std::max(g.hi[to], b.hi[from]);
       }
   return g;
 }

@@ -1,6 +1,7 @@
 #include "render/kernel_params.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <clrender/error.hpp>
 #include <glm/geometric.hpp>
 
@@ -101,7 +102,8 @@ Tile lane_tile(int lanes) {
 }
 
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
-                             const RenderTuning& tuning, bool skip_empty, int lanes) {
+                             const RenderTuning& tuning, bool skip_empty, int lanes,
+                             bool bricked) {
   std::string o = "-DCLR_FIELD=" + std::to_string(field_option(volume, settings));
   o += " -DCLR_LANES=" + std::to_string(lanes);
   o += std::string(" -DCLR_VOXEL_T=") + voxel_c_type(volume.type());
@@ -114,6 +116,7 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
     o += " -DCLR_STANDARD_ALWAYS_3D=1";
   }
   if (skip_empty) o += " -DCLR_EMPTY_SPACE_SKIP=1";
+  if (bricked) o += " -DCLR_BRICKED=1";
   if (settings.shading != Shading::None) {
     const int mode = settings.shading == Shading::Phong          ? CLR_SHADING_PHONG
                      : settings.shading == Shading::Transmissive ? CLR_SHADING_TRANSMISSIVE
@@ -150,6 +153,11 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
     p.field_step = f4((hi - lo) / glm::dvec3(volume.dims() - 1));
   }
   p.dims = {volume.dims().x, volume.dims().y, volume.dims().z, 0};
+  // One brick, the whole volume (set per pass when bricked).
+  p.brick_origin = {0, 0, 0, 1};
+  p.brick_dims = p.dims;
+  p.own_lo = {-INFINITY, -INFINITY, -INFINITY, 0.0f};
+  p.own_hi = {INFINITY, INFINITY, INFINITY, 0.0f};
   const auto [lo, hi] = tf.domain_or(volume.value_min(), volume.value_max());
   p.value_lo = float(lo);
   p.value_scale = float(1.0 / (hi - lo));

@@ -69,10 +69,11 @@ struct Tile {
 Tile lane_tile(int lanes);
 
 /// The kernel's build options for a volume and settings; `skip_empty`
-/// compiles empty-space skipping in, `lanes` rays per work-item.
+/// compiles empty-space skipping in, `lanes` rays per work-item, `bricked`
+/// one pass per brick (CLR_BRICKED).
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
                              const RenderTuning& tuning = {}, bool skip_empty = false,
-                             int lanes = 1);
+                             int lanes = 1, bool bricked = false);
 
 /// World-space sampling distance: step_voxels times the smallest spacing.
 double step_world(const Volume& volume, const RenderSettings& settings);

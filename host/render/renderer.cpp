@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
 #include <functional>
@@ -8,11 +10,19 @@
 #include "cl/device_impl.hpp"
 #include "cl/device_limits.hpp"
 #include "cl/kernel_args.hpp"
+#include "render/bricks.hpp"
 #include "render/empty_space.hpp"
 #include "render/kernel_params.hpp"
 #include "render/preintegration.hpp"
 
 namespace clrender {
+namespace {
+// The alignment at which a CPU device uses the volume's own memory
+// (CL_MEM_USE_HOST_PTR): a page, which also meets every device's
+// CL_DEVICE_MEM_BASE_ADDR_ALIGN.
+constexpr std::uintptr_t kVoxelAlignment = 4096;
+}  // namespace
+
 namespace detail {
 
 // One key type per cached device resource: each holds every input its
@@ -91,7 +101,14 @@ struct RendererImpl {
   std::optional<Volume> volume;
   std::optional<TransferFunction> tf;
   std::uint64_t tf_version = 0;
-  cl::Buffer volume_buffer, dummy_buffer;
+  cl::Buffer volume_buffer, dummy_buffer;  // the whole volume (made by ensure_volume)
+  // Bricks (RenderTuning::bricks), made by ensure_bricks; per volume.
+  glm::ivec3 brick_grid{0};
+  int brick_ghost = 0;
+  std::vector<Brick> bricks;
+  std::vector<cl::Buffer> brick_buffers;
+  cl::Buffer carry_buffer;  // the rays' state between brick passes
+  std::size_t carry_capacity = 0;
   Cached<TfTableKey> tf_table;
   Cached<IsosurfaceKey> isosurfaces;
   int iso_count = 0;  // of `isosurfaces`
@@ -179,14 +196,15 @@ struct RendererImpl {
 
   // Everything a render with `s` holds on the device at once, checked
   // against the device's limits before anything is allocated or enqueued.
-  void check_memory(const RenderSettings& s, const RenderTuning& t) const {
+  // `volume`: the volume's buffer, or its bricks'.
+  void check_memory(const RenderSettings& s, const RenderTuning& t,
+                    std::vector<Allocation> buffers) const {
     const std::size_t pixels = std::size_t(s.width) * std::size_t(s.height);
-    std::vector<Allocation> buffers = {
-        {"volume", volume->bytes().size()},
+    buffers.insert(buffers.end(), {
         {"transfer-function table", std::size_t(t.tf_table_size) * sizeof(Float4)},
         {"image", pixels * sizeof(Float4)},
         {"depth", pixels * sizeof(cl_float)},
-        {"sample counts", pixels * sizeof(cl_uint)}};
+        {"sample counts", pixels * sizeof(cl_uint)}});
     if (s.blend != Blend::Composite) buffers.push_back({"values", pixels * sizeof(cl_float)});
     if (s.classification == Classification::Preintegrated) {
       const std::size_t n = std::size_t(s.table_size);
@@ -225,6 +243,64 @@ struct RendererImpl {
     pixel_capacity = pixels;
   }
 
+  // The whole volume on the device. A CPU device reads page-aligned voxels
+  // where they are (the readers of uncompressed files put them there,
+  // io::allocate_voxels): no second copy of the volume in host memory. The
+  // Volume kept in `volume` keeps them alive, and nothing writes them.
+  // Elsewhere the device gets a copy.
+  void ensure_volume() {
+    if (volume_buffer()) return;
+    const std::size_t bytes = volume->bytes().size();
+    check_allocation(dev->info, bytes, "volume");
+    const std::byte* voxels = volume->bytes().data();
+    const bool in_place = dev->info.type == DeviceType::CPU &&
+                          reinterpret_cast<std::uintptr_t>(voxels) % kVoxelAlignment == 0;
+    if (in_place) {
+      volume_buffer = cl_call("clCreateBuffer (volume)", [&] {
+        return cl::Buffer(dev->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes,
+                          const_cast<std::byte*>(voxels));
+      });
+    } else {
+      volume_buffer = make_buffer(dev->context, voxels, bytes, "clCreateBuffer (volume)");
+    }
+  }
+
+  // The bricks of `grid` with `ghost` voxels of ghost layer, each its own
+  // buffer, copied from the volume's voxels by rectangle.
+  void ensure_bricks(glm::ivec3 grid, int ghost) {
+    if (brick_grid == grid && brick_ghost == ghost && !brick_buffers.empty()) return;
+    brick_buffers.clear();
+    bricks = split_bricks(volume->dims(), grid, ghost);
+    const std::size_t es = voxel_size(volume->type());
+    const glm::ivec3 n = volume->dims();
+    for (const Brick& b : bricks) {
+      const std::size_t bytes = std::size_t(b.dims.x) * b.dims.y * b.dims.z * es;
+      check_allocation(dev->info, bytes, "volume brick");
+      cl::Buffer buffer = cl_call("clCreateBuffer (brick)", [&] {
+        return cl::Buffer(dev->context, CL_MEM_READ_ONLY, bytes);
+      });
+      cl_call("clEnqueueWriteBufferRect (brick)", [&] {
+        return dev->queue.enqueueWriteBufferRect(
+            buffer, CL_TRUE, {0, 0, 0},
+            {std::size_t(b.origin.x) * es, std::size_t(b.origin.y), std::size_t(b.origin.z)},
+            {std::size_t(b.dims.x) * es, std::size_t(b.dims.y), std::size_t(b.dims.z)},
+            std::size_t(b.dims.x) * es, std::size_t(b.dims.x) * es * b.dims.y,
+            std::size_t(n.x) * es, std::size_t(n.x) * es * n.y, volume->bytes().data());
+      });
+      brick_buffers.push_back(std::move(buffer));
+    }
+    brick_grid = grid;
+    brick_ghost = ghost;
+  }
+
+  void ensure_carry(std::size_t pixels) {
+    if (pixels <= carry_capacity) return;
+    carry_buffer = cl_call("clCreateBuffer (brick carry)", [&] {
+      return cl::Buffer(dev->context, CL_MEM_READ_WRITE, 3 * pixels * sizeof(Float4));
+    });
+    carry_capacity = pixels;
+  }
+
   // Blend max and min: each macro-cell's value range, for skipping cells
   // that cannot change a ray's extreme.
   void ensure_cell_ranges() {
@@ -261,10 +337,11 @@ void Renderer::set_volume(const Volume& volume) {
     throw InputError("volume of " + std::to_string(volume.voxel_count()) +
                      " voxels is too large (at most 2^31 - 1)");
   }
-  const std::size_t bytes = volume.bytes().size();
-  detail::check_allocation(r.dev->info, bytes, "volume");
-  r.volume_buffer =
-      detail::make_buffer(r.dev->context, volume.bytes().data(), bytes, "clCreateBuffer (volume)");
+  // The device gets the voxels at the first render, whole or in bricks.
+  r.volume_buffer = cl::Buffer();
+  r.brick_buffers.clear();
+  r.bricks.clear();
+  r.brick_grid = glm::ivec3(0);
   r.volume = volume;
   r.macro = detail::build_macro_grid(volume);
   r.skip.clear();
@@ -285,7 +362,26 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   if (!r.tf) set_transfer_function(TransferFunction::default_for_volume());
   const detail::RenderParams params =
       detail::make_render_params(*r.volume, *r.tf, camera, settings, tuning);
-  r.check_memory(settings, tuning);
+  const std::size_t pixels = std::size_t(settings.width) * settings.height;
+  // Bricks: as asked, or as few as let each fit one device allocation
+  // (grids only: closed-form fields read no voxels).
+  glm::ivec3 grid(1);
+  const int ghost = detail::brick_ghost(*r.volume, settings);
+  if (detail::field_option(*r.volume, settings) == CLR_FIELD_GRID) {
+    grid = detail::fitting_bricks(*r.volume, tuning.bricks, ghost, r.dev->info.max_alloc_bytes);
+  }
+  const bool bricked = grid != glm::ivec3(1);
+  std::vector<detail::Allocation> volume_buffers;
+  if (bricked) {
+    for (const detail::Brick& b : detail::split_bricks(r.volume->dims(), grid, ghost)) {
+      volume_buffers.push_back(
+          {"volume brick", std::size_t(b.dims.x) * b.dims.y * b.dims.z * voxel_size(r.volume->type())});
+    }
+    volume_buffers.push_back({"brick carry", 3 * pixels * sizeof(detail::Float4)});
+  } else {
+    volume_buffers.push_back({"volume", r.volume->bytes().size()});
+  }
+  r.check_memory(settings, tuning, std::move(volume_buffers));
   const bool preintegrated = settings.classification == Classification::Preintegrated;
   std::optional<TransferFunction> effective;  // made only if a table is rebuilt
   const auto get_effective = [&]() -> const TransferFunction& {
@@ -304,7 +400,6 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
       r.stats.table_rebuilt = true;
     }
   }
-  const std::size_t pixels = std::size_t(settings.width) * settings.height;
   r.ensure_pixels(pixels);
   const bool blend = settings.blend != Blend::Composite;
   if (blend) r.ensure_values();
@@ -320,8 +415,15 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   if (skipping && extreme_skip) r.ensure_cell_ranges();
   const int lanes = detail::rays_per_item(tuning, r.dev->info.type == DeviceType::CPU);
   const detail::Tile tile = detail::lane_tile(lanes);
+  if (bricked) {
+    r.ensure_bricks(grid, ghost);
+    r.ensure_carry(pixels);
+  } else {
+    r.ensure_volume();
+  }
   const cl::Program& program = r.dev->programs.get(
-      "raymarch.cl", detail::raymarch_options(*r.volume, settings, tuning, skipping, lanes));
+      "raymarch.cl",
+      detail::raymarch_options(*r.volume, settings, tuning, skipping, lanes, bricked));
   cl::Kernel kernel =
       detail::cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
   const std::vector<detail::Float4> lights = detail::world_lights(camera, *r.volume, settings);
@@ -338,7 +440,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   // one-element dummy.
   detail::KernelArgs args(kernel);
   args.set("params", params)
-      .set("volume", r.volume_buffer)
+      .set("volume", bricked ? r.brick_buffers[0] : r.volume_buffer)
       .set("tf", r.tf_table.buffer)
       .set("table", preintegrated ? r.table.buffer : r.dummy_buffer)
       .set("iso", r.isosurfaces.buffer)
@@ -351,15 +453,43 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
       .set("values", blend ? r.value_buffer : r.dummy_buffer)
       .set("depths", r.depth_buffer)
       .set("sample_counts", r.count_buffer)
+      .set("carry", bricked ? r.carry_buffer : r.dummy_buffer)
       .check_complete();
-  cl::Event done;
-  detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
-    return r.dev->queue.enqueueNDRangeKernel(
-        kernel, cl::NullRange,
-        cl::NDRange(std::size_t((settings.width + tile.width - 1) / tile.width),
-                    std::size_t((settings.height + tile.height - 1) / tile.height)),
-        cl::NullRange, nullptr, &done);
-  });
+  // One pass, or one per brick in an order every ray meets them in.
+  std::vector<int> order = {0};
+  if (bricked) {
+    const glm::dvec3 inv(params.inv_spacing.x, params.inv_spacing.y, params.inv_spacing.z);
+    const glm::dvec3 eye(params.eye.x, params.eye.y, params.eye.z);
+    const glm::dvec3 origin(params.origin.x, params.origin.y, params.origin.z);
+    const glm::dvec3 forward(params.forward.x, params.forward.y, params.forward.z);
+    order = detail::visibility_order(r.bricks, grid,
+                                     params.projection == CLR_PROJECTION_PERSPECTIVE,
+                                     (eye - origin) * inv, forward * inv);
+  }
+  std::vector<cl::Event> passes(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    if (bricked) {
+      const detail::Brick& b = r.bricks[std::size_t(order[k])];
+      detail::RenderParams p = params;
+      p.brick_origin = {b.origin.x, b.origin.y, b.origin.z, k == 0 ? 1 : 0};
+      p.brick_dims = {b.dims.x, b.dims.y, b.dims.z, 0};
+      const auto bound = [](bool open, int face, float infinity) {
+        return open ? infinity : float(face);
+      };
+      p.own_lo = {bound(b.open_lo.x, b.own_lo.x, -INFINITY), bound(b.open_lo.y, b.own_lo.y, -INFINITY),
+                  bound(b.open_lo.z, b.own_lo.z, -INFINITY), 0.0f};
+      p.own_hi = {bound(b.open_hi.x, b.own_hi.x, INFINITY), bound(b.open_hi.y, b.own_hi.y, INFINITY),
+                  bound(b.open_hi.z, b.own_hi.z, INFINITY), 0.0f};
+      args.set("params", p).set("volume", r.brick_buffers[std::size_t(order[k])]);
+    }
+    detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
+      return r.dev->queue.enqueueNDRangeKernel(
+          kernel, cl::NullRange,
+          cl::NDRange(std::size_t((settings.width + tile.width - 1) / tile.width),
+                      std::size_t((settings.height + tile.height - 1) / tile.height)),
+          cl::NullRange, nullptr, &passes[k]);
+    });
+  }
   Image image(settings.width, settings.height);
   std::vector<cl_uint> counts(pixels);
   detail::cl_call("clEnqueueReadBuffer (image)", [&] {
@@ -376,7 +506,9 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
     return r.dev->queue.enqueueReadBuffer(r.count_buffer, CL_TRUE, 0, pixels * sizeof(cl_uint),
                                           counts.data());
   });
-  r.stats.kernel_ms = detail::event_ms(done);
+  r.stats.kernel_ms = 0.0;
+  for (const cl::Event& e : passes) r.stats.kernel_ms += detail::event_ms(e);
+  r.stats.bricks = grid;
   r.stats.samples = 0;
   for (cl_uint c : counts) r.stats.samples += c;
   return image;

@@ -99,6 +99,12 @@ void RenderTuning::validate() const {
   if (tf_table_size < 2 || tf_table_size > 65536) {
     throw InputError("tuning: transfer-function table size outside [2, 65536]");
   }
+  for (int a = 0; a < 3; ++a) {
+    if (bricks[a] < 1 || bricks[a] > kMaxBricksPerAxis) {
+      throw InputError("bricks: " + std::to_string(bricks[a]) + " along " + "xyz"[a] +
+                       " is outside [1, " + std::to_string(kMaxBricksPerAxis) + "]");
+    }
+  }
 }
 
 const char* to_string(Integral v) {

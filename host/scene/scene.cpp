@@ -632,6 +632,28 @@ std::vector<KeyDef> key_table() {
       "rays each work-item marches as vector lanes: 1, 4, 8, 16 (0 = 16 on "
       "CPUs, 1 elsewhere)",
       [](auto& s) -> auto& { return s.tuning.rays_per_item; }));
+  t.push_back({{"bricks", K::Vector3,
+                "split the volume into X,Y,Z bricks, marched one pass each (the same image)",
+                "INT"},
+               [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
+                 const Texts parts = v.size() == 1 ? split(v[0], ',') : v;
+                 if (parts.size() != 3) throw InputError(label + ": needs 3 integers X,Y,Z");
+                 const glm::ivec3 b(key_int(parts[0], label), key_int(parts[1], label),
+                                    key_int(parts[2], label));
+                 for (int a = 0; a < 3; ++a) {
+                   if (b[a] < 1 || b[a] > kMaxBricksPerAxis) {
+                     throw InputError(label + ": " + std::to_string(b[a]) + " bricks along " +
+                                      "xyz"[a] + " (must be 1 to " +
+                                      std::to_string(kMaxBricksPerAxis) + ")");
+                   }
+                 }
+                 s.tuning.bricks = b;
+               },
+               [](const Scene& s, const std::string&) -> std::optional<Json> {
+                 const glm::ivec3 b = s.tuning.bricks;
+                 if (b == glm::ivec3(1)) return std::nullopt;
+                 return Json{b.x, b.y, b.z};
+               }});
   t.push_back(text_key(
       "slice",
       "draw the slice AXIS[:POSITION] (x|y|z, fraction of the box, default 0.5) with isolines "

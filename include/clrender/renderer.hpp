@@ -9,6 +9,7 @@
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
 #include <cstdint>
+#include <glm/vec3.hpp>
 #include <memory>
 
 namespace clrender {
@@ -19,6 +20,7 @@ struct RenderStats {
   std::uint64_t samples = 0;   ///< volume samples taken by all rays
   double table_ms = 0.0;       ///< pre-integration kernels' time, when rebuilt
   bool table_rebuilt = false;  ///< whether this render rebuilt its table
+  glm::ivec3 bricks{1, 1, 1};  ///< the brick grid it was marched in (RenderTuning::bricks)
 };
 
 namespace detail {

@@ -110,6 +110,9 @@ struct RenderSettings {
 /// (Renderer::render's third argument). None changes a pixel beyond float
 /// rounding, except tf_table_size, the resolution of the resampled
 /// transfer function of post-classification.
+/// Most bricks along one axis (RenderTuning::bricks).
+constexpr int kMaxBricksPerAxis = 64;
+
 struct RenderTuning {
   /// Skip macro-cells that cannot contribute (voxel grids only); off only
   /// for comparisons.
@@ -125,6 +128,14 @@ struct RenderTuning {
   /// Standard pre-integration: look every segment up in the 3D table, not
   /// only the exit's partial one (to compare 3D against 2D lookups).
   bool standard_always_3d = false;
+  /// Bricks per axis. (1, 1, 1): one brick, unless the volume exceeds one
+  /// device allocation, when the renderer splits it as little as that
+  /// needs. More: the volume is split into this grid of bricks, each with
+  /// a ghost layer, marched one pass per brick in visibility order with
+  /// the rays' state carried from pass to pass; every segment belongs to
+  /// exactly one brick, so the image equals the unbricked one up to float
+  /// rounding (docs/api.md, "Bricks"). At most (voxels - 1) per axis.
+  glm::ivec3 bricks{1, 1, 1};
 
   void validate() const;  ///< throws InputError naming the bad setting
 };

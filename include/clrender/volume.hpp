@@ -36,6 +36,19 @@ class VoxelBytes {
   std::size_t size_;
 };
 
+/// The value range of every block of a volume: block (bx, by, bz) holds the
+/// voxels kBlock * (bx, by, bz) up to kBlock * (bx, by, bz) + kBlock on each
+/// axis, both ends included (neighbouring blocks share their face voxels),
+/// clamped to the volume; so its range bounds the trilinear interpolant
+/// anywhere inside the block's box. Built with the volume's value range, in
+/// the same parallel pass over the voxels; coarser grids (empty-space
+/// skipping's macro-cells, bricks) are unions of whole blocks.
+struct BlockRanges {
+  static constexpr int kBlock = 8;
+  glm::ivec3 dims{0};          ///< blocks per axis: ceil((voxels - 1) / kBlock)
+  std::vector<float> lo, hi;  ///< per block, x fastest, data units
+};
+
 /// A regular grid of scalar samples. Voxel (i, j, k) sits at
 /// origin + (i*dx, j*dy, k*dz) in world space; x varies fastest in memory.
 /// The volume's box runs from the first voxel centre to the last.
@@ -76,6 +89,9 @@ class Volume {
   double value_min() const { return value_min_; }
   double value_max() const { return value_max_; }
 
+  /// The value range of each block of kBlock^3 voxels (BlockRanges).
+  const BlockRanges& block_ranges() const { return *blocks_; }
+
   /// Value of voxel (i, j, k), as a double.
   double voxel(int i, int j, int k) const;
 
@@ -89,7 +105,9 @@ class Volume {
   Volume scaled(double k) const;
 
  private:
-  void validate_and_measure();  // the checks of the constructors; value_min_, value_max_
+  // The checks of the constructors; value_min_, value_max_ and blocks_, in
+  // one pass over the voxels on every core.
+  void validate_and_measure();
 
   glm::ivec3 dims_;
   glm::dvec3 spacing_;
@@ -99,6 +117,7 @@ class Volume {
   std::size_t size_ = 0;
   double value_min_ = 0.0;
   double value_max_ = 0.0;
+  std::shared_ptr<const BlockRanges> blocks_;  // shared by copies
   std::optional<ProceduralField> field_;
 };
 

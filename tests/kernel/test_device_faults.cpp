@@ -25,13 +25,17 @@ void expect_device_error(const std::function<void()>& f, std::initializer_list<c
 
 }  // namespace
 
-TEST(DeviceFaults, VolumeOverTheAllocationLimitIsRefusedBeforeUpload) {
+// A volume over the allocation limit is split into bricks (test_bricks.cpp);
+// one whose smallest bricks still exceed it is refused before anything is
+// enqueued, naming the brick.
+TEST(DeviceFaults, VolumeWhoseBricksExceedTheAllocationLimitIsRefusedBeforeUpload) {
   Device device;
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 16);  // 16 KiB
-  device.impl().info.max_alloc_bytes = 8192;
+  device.impl().info.max_alloc_bytes = 256;
   Renderer renderer(device);
-  expect_device_error([&] { renderer.set_volume(volume); },
-                      {"volume of 16384 bytes", "8192 bytes", "CL_DEVICE_MAX_MEM_ALLOC_SIZE"});
+  renderer.set_volume(volume);
+  expect_device_error([&] { renderer.render(Camera{}, RenderSettings{}); },
+                      {"volume brick of", "256 bytes", "CL_DEVICE_MAX_MEM_ALLOC_SIZE"});
 }
 
 TEST(DeviceFaults, RenderOverTheLimitsIsRefusedBeforeEnqueueing) {

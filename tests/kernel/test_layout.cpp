@@ -49,7 +49,7 @@ TEST(KernelArgs, RaymarchArgumentsBindByName) {
   detail::KernelArgs args(kernel);
   const std::vector<std::string> expected = {
       "params", "volume", "tf",   "table", "iso",    "iso_count", "lights",
-      "skip",   "cell_range", "clip", "image", "values", "depths",   "sample_counts"};
+      "skip",   "cell_range", "clip", "image", "values", "depths",   "sample_counts", "carry"};
   EXPECT_EQ(args.names(), expected);
   EXPECT_THROW(args.set("no_such_argument", cl_int(0)), Error);
   args.set("iso_count", cl_int(0));

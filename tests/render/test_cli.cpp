@@ -664,6 +664,34 @@ TEST_F(Cli, BadClippingCropAndDepthThreshold) {
   EXPECT_FALSE(fs::exists(out("x.exr")));
 }
 
+// Bricks: bad grids are one-line errors with no output; a good one renders
+// the same image as none (the kernel tests check every mode).
+TEST_F(Cli, BadBricksAndAGoodOne) {
+  const std::string o = " -o " + out("x.png");
+  const std::string v = "--volume builtin:coulomb:24 --size 16x16 ";
+  expect_one_line_error(run_cli(v + "--bricks 0,1,1" + o), "--bricks: 0 bricks along x");
+  expect_one_line_error(run_cli(v + "--bricks 1,65,1" + o), "must be 1 to 64");
+  expect_one_line_error(run_cli(v + "--bricks a,1,1" + o), "'a' is not an integer");
+  expect_one_line_error(run_cli(v + "--bricks 1,1,24" + o),
+                        "bricks: 24 along z for a volume of 24 voxels there");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+  const std::string scene = out("bricks.json");
+  std::ofstream(scene) << R"({"bricks": [2, 0, 1]})";
+  expect_one_line_error(run_cli("--scene " + scene + o), "bricks.json");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+  ASSERT_EQ(run_cli(v + "--bricks 3,2,1 -o " + out("b.exr")).exit_code, 0);
+  ASSERT_EQ(run_cli(v + "-o " + out("a.exr")).exit_code, 0);
+  const Stored a = read_stored(out("a.exr")), b = read_stored(out("b.exr"));
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  ASSERT_FALSE(a.pixels.empty());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    if (std::isinf(a.pixels[i]) && a.pixels[i] == b.pixels[i]) continue;  // depth: no hit
+    worst = std::max(worst, double(std::fabs(a.pixels[i] - b.pixels[i])));
+  }
+  EXPECT_LE(worst, 1e-5);
+}
+
 // EXR gets the depth channel Z: the camera-space depth where the opacity
 // first reaches --depth-threshold, +inf where it never does; a crop box
 // and clipping planes make whole regions miss.

@@ -213,6 +213,26 @@ TEST(Nrrd, ReadsDetachedHeaderWithRawDataFile) {
   expect_values(v, kUint16Values);
 }
 
+// Raw data stored as it is goes straight into page-aligned voxel memory
+// (one read, which a CPU device then uses in place), from wherever the
+// data starts: after a header of odd length, after byte and line skips.
+TEST(Nrrd, ReadsRawDataOnceIntoAlignedVoxelsAfterOddHeadersAndSkips) {
+  TempDir dir;
+  const std::string path = dir.file("vol.nrrd");
+  write_file(path, header("ushort", "encoding: raw\nendian: big\n#x\n") + "\n" +
+                       bytes_of(kUint16Values, true));
+  Volume v = clrender::read_nrrd(path);
+  expect_values(v, kUint16Values);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(v.bytes().data()) % 4096, 0u);
+  const std::string detached = dir.file("skip.nhdr");
+  write_file(detached, header("ushort", "encoding: raw\nendian: little\nline skip: 1\n"
+                                        "byte skip: 3\ndata file: skip.raw\n"));
+  write_file(dir.file("skip.raw"), "a line\nxyz" + bytes_of(kUint16Values, false));
+  v = clrender::read_volume(detached);
+  expect_values(v, kUint16Values);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(v.bytes().data()) % 4096, 0u);
+}
+
 TEST(Nrrd, ReadsDetachedGzipWrittenByTeem) {
   TempDir dir;
   const std::string path = dir.file("vol.nhdr");

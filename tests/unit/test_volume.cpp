@@ -3,6 +3,7 @@
 #include <clrender/error.hpp>
 #include <clrender/volume.hpp>
 #include <cmath>
+#include <glm/common.hpp>
 #include <cstring>
 #include <limits>
 
@@ -90,4 +91,98 @@ TEST(Volume, CallerStorageOfTheWrongSizeOrNoneIsRefused) {
   EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt8, borrowed, 7), InputError);
   EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt16, borrowed, 8), InputError);
   EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, VoxelType::UInt8, nullptr, 8), InputError);
+}
+
+namespace {
+
+// Block (bx, by, bz)'s range by brute force over its voxels, far faces
+// included (BlockRanges).
+std::pair<double, double> brute_block(const Volume& v, glm::ivec3 b) {
+  const int K = BlockRanges::kBlock;
+  const glm::ivec3 lo = b * K, hi = glm::min(lo + K, v.dims() - 1);
+  double mn = v.voxel(lo.x, lo.y, lo.z), mx = mn;
+  for (int k = lo.z; k <= hi.z; ++k)
+    for (int j = lo.y; j <= hi.y; ++j)
+      for (int i = lo.x; i <= hi.x; ++i) {
+        mn = std::min(mn, v.voxel(i, j, k));
+        mx = std::max(mx, v.voxel(i, j, k));
+      }
+  return {mn, mx};
+}
+
+template <typename T>
+Volume noisy_volume(glm::ivec3 dims, VoxelType type, unsigned seed, double lo, double hi) {
+  std::vector<std::byte> bytes(std::size_t(dims.x) * dims.y * dims.z * sizeof(T));
+  std::uint32_t state = seed;
+  for (std::size_t i = 0; i < bytes.size() / sizeof(T); ++i) {
+    state = state * 1664525u + 1013904223u;
+    const T value = T(lo + (hi - lo) * double(state >> 8) / double(1u << 24));
+    std::memcpy(bytes.data() + i * sizeof(T), &value, sizeof(T));
+  }
+  return Volume(dims, {1, 1, 1}, {0, 0, 0}, type, std::move(bytes));
+}
+
+void expect_blocks_match_brute_force(const Volume& v, const std::string& what) {
+  const BlockRanges& b = v.block_ranges();
+  const int K = BlockRanges::kBlock;
+  ASSERT_EQ(b.dims, (v.dims() - 2) / K + 1) << what;
+  double all_lo = INFINITY, all_hi = -INFINITY;
+  for (int z = 0; z < b.dims.z; ++z)
+    for (int y = 0; y < b.dims.y; ++y)
+      for (int x = 0; x < b.dims.x; ++x) {
+        const auto [mn, mx] = brute_block(v, {x, y, z});
+        const std::size_t c = (std::size_t(z) * b.dims.y + y) * b.dims.x + x;
+        ASSERT_EQ(double(b.lo[c]), double(float(mn))) << what << " block " << x << "," << y << "," << z;
+        ASSERT_EQ(double(b.hi[c]), double(float(mx))) << what << " block " << x << "," << y << "," << z;
+        all_lo = std::min(all_lo, mn);
+        all_hi = std::max(all_hi, mx);
+      }
+  EXPECT_EQ(v.value_min(), all_lo) << what;
+  EXPECT_EQ(v.value_max(), all_hi) << what;
+}
+
+}  // namespace
+
+// The block ranges (and the value range) of the one parallel pass, against
+// brute force: every type, sizes that are and are not a multiple of the
+// block plus one, thin axes, and one volume large enough to be split over
+// threads (at least 2^21 voxels).
+TEST(Volume, BlockRangesMatchBruteForce) {
+  for (const glm::ivec3 dims : {glm::ivec3(2, 2, 2), glm::ivec3(9, 9, 9), glm::ivec3(10, 3, 17),
+                                glm::ivec3(33, 8, 2), glm::ivec3(17, 25, 41)}) {
+    const std::string d = std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                          std::to_string(dims.z);
+    expect_blocks_match_brute_force(noisy_volume<std::uint8_t>(dims, VoxelType::UInt8, 1, 0, 255),
+                                    "uint8 " + d);
+    expect_blocks_match_brute_force(
+        noisy_volume<std::int16_t>(dims, VoxelType::Int16, 2, -30000, 30000), "int16 " + d);
+    expect_blocks_match_brute_force(
+        noisy_volume<std::uint16_t>(dims, VoxelType::UInt16, 3, 0, 65535), "uint16 " + d);
+    expect_blocks_match_brute_force(noisy_volume<float>(dims, VoxelType::Float32, 4, -1e3, 1e3),
+                                    "float32 " + d);
+  }
+  expect_blocks_match_brute_force(
+      noisy_volume<std::uint16_t>({130, 129, 127}, VoxelType::UInt16, 5, 0, 65535),
+      "uint16 130x129x127 (threaded)");
+  expect_blocks_match_brute_force(
+      noisy_volume<float>({130, 129, 127}, VoxelType::Float32, 6, -5, 5),
+      "float32 130x129x127 (threaded)");
+}
+
+// The first non-finite voxel is named also when the pass is split over
+// threads, which find them out of order.
+TEST(Volume, RefusesNonFiniteVoxelsOfALargeVolumeNamingTheFirst) {
+  const glm::ivec3 dims(130, 129, 127);
+  std::vector<float> v(std::size_t(dims.x) * dims.y * dims.z, 1.0f);
+  const std::size_t first = std::size_t(3) + 5 * 130 + std::size_t(70) * 130 * 129;
+  v[first] = std::numeric_limits<float>::infinity();
+  v[v.size() - 7] = std::numeric_limits<float>::quiet_NaN();
+  try {
+    (void)Volume::from_floats(dims, {1, 1, 1}, {0, 0, 0}, v);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("voxel " + std::to_string(first) + " (x 3, y 5, z 70)"),
+              std::string::npos)
+        << e.what();
+  }
 }

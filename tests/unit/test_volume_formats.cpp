@@ -631,6 +631,8 @@ TEST(Raw, ReadsEitherByteOrderAndConverts) {
   EXPECT_EQ(v.spacing(), glm::dvec3(0.5, 1.0, 2.0));
   EXPECT_EQ(v.origin(), glm::dvec3(1.0, 2.0, 3.0));
   expect_pattern(v);
+  // Read once into page-aligned voxels, used in place by CPU devices.
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(v.bytes().data()) % 4096, 0u);
   write_file(path, bytes_of(pattern_values<float>(), false));
   expect_pattern(clrender::read_raw(path, raw_layout(SampleType::Float32, ByteOrder::Little)));
   write_file(path, bytes_of(pattern_values<std::int32_t>(), true));

@@ -1,0 +1,119 @@
+#include "render/bricks.hpp"
+
+#include "render/kernel_params.hpp"
+
+#include <algorithm>
+#include <clrender/error.hpp>
+#include <cmath>
+#include <functional>
+#include <string>
+
+namespace clrender::detail {
+
+int brick_ghost(const Volume& volume, const RenderSettings& settings) {
+  const glm::dvec3 inv = 1.0 / volume.spacing();
+  const double step_voxels = step_world(volume, settings) * std::max(inv.x, std::max(inv.y, inv.z));
+  return int(std::ceil(step_voxels)) + 2;
+}
+
+std::vector<Brick> split_bricks(glm::ivec3 dims, glm::ivec3 grid, int ghost) {
+  for (int a = 0; a < 3; ++a) {
+    if (grid[a] < 1 || grid[a] > dims[a] - 1) {
+      throw InputError("bricks: " + std::to_string(grid[a]) + " along " + "xyz"[a] +
+                       " for a volume of " + std::to_string(dims[a]) +
+                       " voxels there (at most one brick per cell, " +
+                       std::to_string(dims[a] - 1) + ")");
+    }
+  }
+  const auto face = [&](int a, int b) {
+    return int((long long)b * (dims[a] - 1) / grid[a]);
+  };
+  std::vector<Brick> out;
+  for (int z = 0; z < grid.z; ++z)
+    for (int y = 0; y < grid.y; ++y)
+      for (int x = 0; x < grid.x; ++x) {
+        Brick b;
+        b.index = {x, y, z};
+        for (int a = 0; a < 3; ++a) {
+          const int i = b.index[a];
+          b.own_lo[a] = face(a, i);
+          b.own_hi[a] = face(a, i + 1);
+          b.open_lo[a] = i == 0;
+          b.open_hi[a] = i == grid[a] - 1;
+          const int lo = std::max(0, b.own_lo[a] - ghost);
+          const int hi = std::min(dims[a] - 1, b.own_hi[a] + ghost);
+          b.origin[a] = lo;
+          b.dims[a] = hi - lo + 1;
+        }
+        out.push_back(b);
+      }
+  return out;
+}
+
+std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type) {
+  std::size_t most = 0;
+  for (const Brick& b : bricks) {
+    most = std::max(most, std::size_t(b.dims.x) * b.dims.y * b.dims.z * voxel_size(type));
+  }
+  return most;
+}
+
+glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
+                          unsigned long long max_bytes) {
+  glm::ivec3 grid = requested;
+  for (;;) {
+    const std::vector<Brick> bricks = split_bricks(volume.dims(), grid, ghost);
+    if (largest_brick_bytes(bricks, volume.type()) <= max_bytes) return grid;
+    // Split the axis whose bricks are longest.
+    int axis = 0;
+    double longest = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double len = double(volume.dims()[a] - 1) / grid[a];
+      if (len > longest && grid[a] * 2 <= volume.dims()[a] - 1) {
+        longest = len;
+        axis = a;
+      }
+    }
+    if (longest == 0.0 || grid[axis] * 2 > kMaxBricksPerAxis) return grid;  // cannot split further
+    grid[axis] *= 2;
+  }
+}
+
+std::vector<int> visibility_order(const std::vector<Brick>& bricks, glm::ivec3 grid,
+                                  bool perspective, glm::dvec3 eye_idx, glm::dvec3 forward_idx) {
+  std::vector<int> order;
+  order.reserve(bricks.size());
+  const auto at = [&](int x, int y, int z) { return (z * grid.y + y) * grid.x + x; };
+  // Bricks [lo, hi) of the grid; split at the middle of the axis with most.
+  std::function<void(glm::ivec3, glm::ivec3)> visit = [&](glm::ivec3 lo, glm::ivec3 hi) {
+    const glm::ivec3 n = hi - lo;
+    if (n.x * n.y * n.z == 1) {
+      order.push_back(at(lo.x, lo.y, lo.z));
+      return;
+    }
+    int a = 0;
+    for (int c = 1; c < 3; ++c) {
+      if (n[c] > n[a]) a = c;
+    }
+    const int mid = lo[a] + n[a] / 2;
+    glm::ivec3 lo_hi = hi, hi_lo = lo;
+    lo_hi[a] = mid;
+    hi_lo[a] = mid;
+    // The plane between the halves: the owned face of brick `mid`.
+    glm::ivec3 probe = lo;
+    probe[a] = mid;
+    const double plane = bricks[std::size_t(at(probe.x, probe.y, probe.z))].own_lo[a];
+    const bool low_first = perspective ? eye_idx[a] < plane : forward_idx[a] >= 0.0;
+    if (low_first) {
+      visit(lo, lo_hi);
+      visit(hi_lo, hi);
+    } else {
+      visit(hi_lo, hi);
+      visit(lo, lo_hi);
+    }
+  };
+  visit(glm::ivec3(0), grid);
+  return order;
+}
+
+}  // namespace clrender::detail

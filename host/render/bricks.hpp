@@ -1,0 +1,49 @@
+#pragma once
+// Bricks (RenderTuning::bricks): the volume split into a grid of bricks,
+// each stored with a ghost layer, marched one pass per brick in visibility
+// order (kernels/raymarch.cl, CLR_BRICKED).
+#include <clrender/settings.hpp>
+#include <clrender/volume.hpp>
+#include <glm/vec3.hpp>
+#include <vector>
+
+namespace clrender::detail {
+
+struct Brick {
+  glm::ivec3 index{0};  ///< in the brick grid
+  /// The segments it owns start in [own_lo, own_hi) (voxel index space);
+  /// on the volume's outer faces the bound is infinite (own_open_lo/hi).
+  glm::ivec3 own_lo{0}, own_hi{0};
+  glm::bvec3 open_lo{false}, open_hi{false};
+  /// The voxels it stores: origin .. origin + dims - 1 (owned and ghost).
+  glm::ivec3 origin{0}, dims{0};
+};
+
+/// Voxels of ghost layer each brick needs on every side for a render with
+/// `settings`: a segment starting in the brick ends up to one step
+/// further, its sample's cell reaches one voxel more, and one for rounding.
+int brick_ghost(const Volume& volume, const RenderSettings& settings);
+
+/// The grid of bricks `grid` for a volume of `dims` voxels: along an axis
+/// of n voxels, brick b of B owns the cells floor(b (n-1) / B) up to
+/// floor((b+1) (n-1) / B), so neighbours share a face. Throws InputError
+/// when an axis has more bricks than cells. x fastest.
+std::vector<Brick> split_bricks(glm::ivec3 dims, glm::ivec3 grid, int ghost);
+
+/// The fewest bricks (splitting the longest brick axis in two, again and
+/// again) whose largest stored brick fits `max_bytes`: `requested` where
+/// that already does.
+glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
+                          unsigned long long max_bytes);
+
+/// Bytes of the largest stored brick.
+std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type);
+
+/// The bricks of `grid` in an order in which every ray meets them front
+/// to back: a k-d split of the grid, the half on the eye's side of each
+/// plane first (perspective), or the half the rays enter first
+/// (orthographic, along `forward`). Positions are in voxel index space.
+std::vector<int> visibility_order(const std::vector<Brick>& bricks, glm::ivec3 grid,
+                                  bool perspective, glm::dvec3 eye_idx, glm::dvec3 forward_idx);
+
+}  // namespace clrender::detail

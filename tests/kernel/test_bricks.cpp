@@ -1,0 +1,370 @@
+// Bricks (RenderTuning::bricks, docs/api.md "Bricks"): the volume split
+// into a grid of bricks with ghost layers, one kernel pass per brick in
+// visibility order, the rays' state carried between passes. Every segment
+// belongs to exactly one brick and is computed from the same floats, so a
+// bricked render must equal the unbricked one (already validated against
+// the reference and the closed forms) within 1e-5 in every mode: both
+// integrals and classifications, shading, silhouettes, isosurfaces, the
+// blend modes, clipping, early termination, steps longer than a voxel,
+// anisotropic spacing, both projections, 1 and 16 lanes, with and without
+// empty-space skipping, and uneven brick grids.
+#include <gtest/gtest.h>
+
+#include <clrender/error.hpp>
+#include <clrender/renderer.hpp>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cl/device_impl.hpp"
+#include "device_fixture.hpp"
+#include "image_compare.hpp"
+#include "render/bricks.hpp"
+
+using namespace clrender;
+
+namespace {
+
+constexpr double kTolerance = 1e-5;
+
+// Coulomb on a 41 x 37 x 33 grid (no axis a multiple of a brick grid), as
+// uint16 (the paired 16-bit loads of the sampler) over [0, 60000], with
+// spacing `spacing`.
+Volume coulomb_uint16(glm::dvec3 spacing) {
+  const Volume f = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 41);
+  const glm::ivec3 dims(41, 37, 33);
+  std::vector<std::byte> bytes(std::size_t(dims.x) * dims.y * dims.z * 2);
+  std::size_t i = 0;
+  for (int k = 0; k < dims.z; ++k)
+    for (int j = 0; j < dims.y; ++j)
+      for (int x = 0; x < dims.x; ++x, ++i) {
+        const double v = (f.voxel(x, j, k) - f.value_min()) / (f.value_max() - f.value_min());
+        const std::uint16_t q = std::uint16_t(std::lround(60000.0 * v));
+        std::memcpy(bytes.data() + 2 * i, &q, 2);
+      }
+  return Volume(dims, spacing, {-1.0, -0.5, 0.25}, VoxelType::UInt16, std::move(bytes));
+}
+
+struct Mode {
+  std::string name;
+  std::function<void(RenderSettings&)> settings;
+  // Isosurfaces and a transfer function in normalised units [0, 1] of the
+  // volume's range (mapped to data units below).
+  bool isosurfaces = false;
+  // Attenuation over the whole range (the blend modes' low values show).
+  bool dense = false;
+};
+
+std::vector<Mode> modes() {
+  using S = RenderSettings;
+  return {
+      {"si_pre", [](S&) {}},
+      {"si_post", [](S& s) { s.classification = Classification::Post; }},
+      {"std_pre", [](S& s) { s.integral = Integral::Standard; }},
+      {"std_post",
+       [](S& s) {
+         s.integral = Integral::Standard;
+         s.classification = Classification::Post;
+       }},
+      {"si_pre_iso_phong", [](S& s) { s.shading = Shading::Phong; }, true},
+      {"si_post_iso_transmissive_exact",
+       [](S& s) {
+         s.classification = Classification::Post;
+         s.shading = Shading::Transmissive;
+         s.silhouette = Silhouette::Exact;
+       },
+       true},
+      {"si_pre_iso_approx", [](S& s) { s.silhouette = Silhouette::Approx; }, true},
+      {"std_pre_iso_phong",
+       [](S& s) {
+         s.integral = Integral::Standard;
+         s.shading = Shading::Phong;
+       },
+       true},
+      {"blend_max", [](S& s) { s.blend = Blend::Max; }},
+      {"blend_min", [](S& s) { s.blend = Blend::Min; }, false, true},
+      {"blend_average", [](S& s) { s.blend = Blend::Average; }, false, true},
+      {"clipped_cropped",
+       [](S& s) {
+         s.clip_planes = {{{1.0, 0.4, 0.2}, -0.3}, {{-0.3, 0.0, 1.0}, 0.8}};
+         s.crop = CropBox{{-0.9, -0.4, 0.3}, {-0.05, 0.35, 1.0}};
+       },
+       true, true},
+      {"clipped_blend_max",
+       [](S& s) {
+         s.blend = Blend::Max;
+         s.clip_planes = {{{1.0, 0.4, 0.2}, -0.3}};
+       }},
+      {"early_termination", [](S& s) { s.termination_opacity = 0.4; }, true},
+      {"long_steps", [](S& s) { s.step_voxels = 2.7; }, true},
+      {"post_long_steps_blend_max",
+       [](S& s) {
+         s.step_voxels = 3.1;
+         s.blend = Blend::Max;
+       }},
+  };
+}
+
+TransferFunction transfer_function(const Volume& v, bool isosurfaces, bool dense = false) {
+  const double lo = v.value_min(), hi = v.value_max();
+  const auto at = [&](double t) { return lo + t * (hi - lo); };
+  std::vector<Isosurface> isos;
+  if (isosurfaces) {
+    isos = {{at(0.55), 0.45, {1.0, 0.4, 0.1}}, {at(0.7), 0.6, {0.2, 0.6, 1.0}}};
+  }
+  return TransferFunction({{0.0, {0.1, 0.2, 0.9}}, {0.5, {0.9, 0.9, 0.3}}, {1.0, {1.0, 0.2, 0.1}}},
+                          {{0.0, dense ? 2.0 : 0.0}, {0.3, dense ? 2.0 : 0.0}, {0.6, 4.0}, {1.0, 12.0}},
+                          isos);
+}
+
+Image render(Renderer& renderer, const Camera& camera, const RenderSettings& settings,
+             glm::ivec3 bricks, int lanes, bool skipping) {
+  RenderTuning tuning;
+  tuning.bricks = bricks;
+  tuning.rays_per_item = lanes;
+  tuning.empty_space_skipping = skipping;
+  Image image = renderer.render(camera, settings, tuning);
+  EXPECT_EQ(renderer.last_stats().bricks, bricks);
+  return image;
+}
+
+// Largest difference of two float channels, infinities and NaNs matching.
+double channel_difference(const std::vector<float>& a, const std::vector<float>& b) {
+  if (a.size() != b.size()) return INFINITY;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::isnan(a[i]) || std::isnan(b[i])) {
+      if (std::isnan(a[i]) != std::isnan(b[i])) return INFINITY;
+      continue;
+    }
+    if (std::isinf(a[i]) || std::isinf(b[i])) {
+      if (a[i] != b[i]) return INFINITY;
+      continue;
+    }
+    worst = std::max(worst, double(std::fabs(a[i] - b[i])));
+  }
+  return worst;
+}
+
+using BrickCase = std::tuple<int /*mode*/, int /*lanes*/>;
+class BrickedRender : public ::testing::TestWithParam<BrickCase> {};
+
+TEST_P(BrickedRender, EqualsTheUnbrickedRender) {
+  const auto [mode_index, lanes] = GetParam();
+  const Mode mode = modes()[std::size_t(mode_index)];
+  struct View {
+    const char* name;
+    Projection projection;
+    double azimuth, elevation;
+    glm::dvec3 spacing;
+  };
+  const View views[] = {
+      {"perspective", Projection::Perspective, 30.0, 20.0, {1.0, 1.0, 1.0}},
+      {"orthographic, anisotropic", Projection::Orthographic, 200.0, -35.0, {1.0, 1.6, 0.7}},
+      {"perspective from below", Projection::Perspective, 110.0, 75.0, {0.8, 0.8, 1.3}},
+  };
+  double worst = 0.0;
+  for (const View& view : views) {
+    const Volume volume = coulomb_uint16(view.spacing / 40.0);
+    Renderer renderer(test::shared_device());
+    renderer.set_volume(volume);
+    renderer.set_transfer_function(transfer_function(volume, mode.isosurfaces, mode.dense));
+    Camera camera;
+    camera.projection = view.projection;
+    camera.azimuth_deg = view.azimuth;
+    camera.elevation_deg = view.elevation;
+    camera.zoom = view.projection == Projection::Orthographic ? 1.3 : 1.1;
+    RenderSettings settings;
+    settings.width = 48;
+    settings.height = 40;
+    mode.settings(settings);
+    for (const bool skipping : {true, false}) {
+      if (!skipping && lanes != 1) continue;  // once is enough (CI time)
+      const Image whole = render(renderer, camera, settings, {1, 1, 1}, lanes, skipping);
+      ASSERT_GT(test::max_alpha(whole), 0.05) << mode.name << ": blank test scene";
+      for (const glm::ivec3 grid : {glm::ivec3(2, 2, 2), glm::ivec3(3, 1, 2), glm::ivec3(1, 5, 1)}) {
+        const Image bricked = render(renderer, camera, settings, grid, lanes, skipping);
+        const std::string what = mode.name + ", " + view.name + ", bricks " +
+                                 std::to_string(grid.x) + "," + std::to_string(grid.y) + "," +
+                                 std::to_string(grid.z) + (skipping ? "" : ", no skipping");
+        const test::Difference d = test::compare(whole, bricked, kTolerance);
+        EXPECT_LE(d.max_abs, kTolerance) << what << ": " << d.describe();
+        EXPECT_LE(channel_difference(whole.depth, bricked.depth), 1e-4) << what << ": depth";
+        EXPECT_LE(channel_difference(whole.value, bricked.value), 1e-3) << what << ": value";
+        worst = std::max(worst, d.max_abs);
+      }
+    }
+  }
+  RecordProperty("worst_rgba_difference", std::to_string(worst));
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, BrickedRender,
+                         ::testing::Combine(::testing::Range(0, int(modes().size())),
+                                            ::testing::Values(1, 16)),
+                         [](const auto& info) {
+                           return modes()[std::size_t(std::get<0>(info.param))].name + "_lanes" +
+                                  std::to_string(std::get<1>(info.param));
+                         });
+
+// Rays along a grid axis, entering on a voxel plane, with a step of half a
+// voxel: every other segment starts exactly on a voxel plane, and so on
+// each brick face. Each must be owned once (the face belongs to the brick
+// above it), or a segment would be composited twice or not at all.
+TEST(Bricks, SegmentsStartingOnABrickFaceAreCountedOnce) {
+  const Volume volume = coulomb_uint16({0.025, 0.025, 0.025});
+  for (const Classification c : {Classification::Preintegrated, Classification::Post}) {
+    Renderer renderer(test::shared_device());
+    renderer.set_volume(volume);
+    renderer.set_transfer_function(transfer_function(volume, true, true));
+    RenderSettings settings;
+    settings.width = settings.height = 32;
+    settings.classification = c;
+    settings.termination_opacity = 1.0;
+    for (const double azimuth : {0.0, 90.0, 180.0, 270.0}) {
+      Camera camera;
+      camera.projection = Projection::Orthographic;
+      camera.azimuth_deg = azimuth;
+      camera.zoom = 1.3;
+      const Image whole = render(renderer, camera, settings, {1, 1, 1}, 1, true);
+      ASSERT_GT(test::max_alpha(whole), 0.05);
+      for (const glm::ivec3 grid : {glm::ivec3(4, 1, 4), glm::ivec3(5, 3, 2)}) {
+        const Image bricked = render(renderer, camera, settings, grid, 1, true);
+        const test::Difference d = test::compare(whole, bricked, kTolerance);
+        EXPECT_LE(d.max_abs, kTolerance)
+            << to_string(c) << ", azimuth " << azimuth << ": " << d.describe();
+      }
+    }
+  }
+}
+
+// The split itself: neighbours share their face, the owned cells tile the
+// volume, the ghost layer is clamped to it, and more bricks than cells is
+// refused with the axis named.
+TEST(Bricks, SplitTilesTheVolumeWithSharedFacesAndGhostLayers) {
+  const glm::ivec3 dims(41, 37, 9);
+  const std::vector<detail::Brick> bricks = detail::split_bricks(dims, {3, 2, 8}, 2);
+  ASSERT_EQ(bricks.size(), 48u);
+  for (int a = 0; a < 3; ++a) {
+    std::vector<int> faces;
+    for (const detail::Brick& b : bricks) {
+      if (b.index[(a + 1) % 3] != 0 || b.index[(a + 2) % 3] != 0) continue;
+      if (b.index[a] == 0) {
+        EXPECT_EQ(b.own_lo[a], 0);
+        EXPECT_TRUE(b.open_lo[a]);
+      }
+      faces.push_back(b.own_hi[a]);
+      EXPECT_LT(b.own_lo[a], b.own_hi[a]) << "every brick owns a cell";
+      EXPECT_EQ(b.origin[a], std::max(0, b.own_lo[a] - 2));
+      EXPECT_EQ(b.origin[a] + b.dims[a] - 1, std::min(dims[a] - 1, b.own_hi[a] + 2));
+    }
+    EXPECT_EQ(faces.back(), dims[a] - 1);
+  }
+  for (std::size_t i = 1; i < bricks.size(); ++i) {
+    if (bricks[i].index.x > 0) EXPECT_EQ(bricks[i].own_lo.x, bricks[i - 1].own_hi.x);
+  }
+  try {
+    (void)detail::split_bricks(dims, {1, 1, 9}, 2);
+    FAIL() << "9 bricks along z for 9 voxels accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("9 along z for a volume of 9 voxels"), std::string::npos)
+        << e.what();
+  }
+}
+
+// The visibility order: for eyes all around (and inside) the grid, every
+// ray from the eye through the bricks meets them in the order given
+// (checked by walking sample rays and noting the bricks they pass).
+TEST(Bricks, VisibilityOrderIsFrontToBackForEveryRay) {
+  const glm::ivec3 dims(33, 25, 17), grid(3, 2, 4);
+  const std::vector<detail::Brick> bricks = detail::split_bricks(dims, grid, 1);
+  const auto brick_at = [&](glm::dvec3 p) {
+    glm::ivec3 g;
+    for (int a = 0; a < 3; ++a) {
+      g[a] = grid[a] - 1;
+      for (int b = 0; b < grid[a]; ++b) {
+        const detail::Brick& br = bricks[std::size_t(
+            a == 0 ? b : a == 1 ? b * grid.x : b * grid.x * grid.y)];
+        if (p[a] < br.own_hi[a]) {
+          g[a] = b;
+          break;
+        }
+      }
+    }
+    return (g.z * grid.y + g.y) * grid.x + g.x;
+  };
+  std::uint32_t state = 11;
+  const auto uniform = [&] {
+    state = state * 1664525u + 1013904223u;
+    return double(state >> 8) / double(1u << 24);
+  };
+  for (int trial = 0; trial < 60; ++trial) {
+    const bool perspective = trial % 3 != 0;
+    const glm::dvec3 eye(uniform() * 80 - 24, uniform() * 60 - 18, uniform() * 50 - 16);
+    const glm::dvec3 forward = glm::dvec3(16, 12, 8) - eye;
+    const std::vector<int> order =
+        detail::visibility_order(bricks, grid, perspective, eye, forward);
+    ASSERT_EQ(order.size(), bricks.size());
+    std::vector<int> rank(bricks.size());
+    for (std::size_t k = 0; k < order.size(); ++k) rank[std::size_t(order[k])] = int(k);
+    for (int r = 0; r < 40; ++r) {
+      const glm::dvec3 target(uniform() * 32, uniform() * 24, uniform() * 16);
+      const glm::dvec3 from = perspective ? eye : target - 3.0 * forward;
+      const glm::dvec3 dir = perspective ? target - eye : forward;
+      int last = -1;
+      for (int s = 0; s <= 4000; ++s) {
+        const glm::dvec3 p = from + dir * (s / 1000.0);
+        if (p.x < 0 || p.y < 0 || p.z < 0 || p.x > 32 || p.y > 24 || p.z > 16) continue;
+        const int b = brick_at(p);
+        ASSERT_GE(rank[std::size_t(b)], last) << "trial " << trial << " ray " << r;
+        last = rank[std::size_t(b)];
+      }
+    }
+  }
+}
+
+// A volume over the device's allocation limit is split into as few bricks
+// as fit, and renders the same image; one whose smallest possible bricks
+// still do not fit is refused before anything is enqueued.
+TEST(Bricks, AVolumeOverTheAllocationLimitIsBrickedAutomatically) {
+  Device device;
+  const Volume volume = coulomb_uint16({0.025, 0.025, 0.025});  // 41 x 37 x 33 uint16, 100 KB
+  const TransferFunction tf = transfer_function(volume, true);
+  Camera camera;
+  camera.azimuth_deg = 40.0;
+  RenderSettings settings;
+  settings.width = settings.height = 32;
+  settings.classification = Classification::Post;  // no table over the lowered limit
+  Renderer renderer(device);
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(tf);
+  const Image whole = renderer.render(camera, settings);
+  EXPECT_EQ(renderer.last_stats().bricks, glm::ivec3(1));
+  DeviceInfo& info = device.impl().info;
+  const DeviceInfo real = info;
+  info.max_alloc_bytes = 70000;  // the 1D table's 64 KiB fits, the volume's 100 KB not
+  Renderer small(device);
+  small.set_volume(volume);
+  small.set_transfer_function(tf);
+  const Image bricked = small.render(camera, settings);
+  const glm::ivec3 grid = small.last_stats().bricks;
+  EXPECT_GT(grid.x * grid.y * grid.z, 1);
+  EXPECT_LE(detail::largest_brick_bytes(
+                detail::split_bricks(volume.dims(), grid, detail::brick_ghost(volume, settings)),
+                volume.type()),
+            70000u);
+  EXPECT_LE(test::compare(whole, bricked, kTolerance).max_abs, kTolerance);
+  info.max_alloc_bytes = 64;
+  Renderer tiny(device);
+  tiny.set_volume(volume);
+  try {
+    (void)tiny.render(camera, settings);
+    ADD_FAILURE() << "no DeviceError";
+  } catch (const DeviceError& e) {
+    EXPECT_NE(std::string(e.what()).find("volume brick of"), std::string::npos) << e.what();
+  }
+  info = real;
+}
+
+}  // namespace
