@@ -58,23 +58,31 @@ std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type
   return most;
 }
 
+bool is_slab(const Brick& b, glm::ivec3 dims) { return b.dims.x == dims.x && b.dims.y == dims.y; }
+
 glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
-                          unsigned long long max_bytes) {
+                          unsigned long long max_bytes, bool slabs) {
+  const glm::ivec3 n = volume.dims();
   glm::ivec3 grid = requested;
   for (;;) {
-    const std::vector<Brick> bricks = split_bricks(volume.dims(), grid, ghost);
-    if (largest_brick_bytes(bricks, volume.type()) <= max_bytes) return grid;
-    // Split the axis whose bricks are longest.
-    int axis = 0;
+    const std::vector<Brick> bricks = split_bricks(n, grid, ghost);
+    const std::size_t bytes = largest_brick_bytes(bricks, volume.type());
+    if (bytes <= max_bytes && bytes / voxel_size(volume.type()) <= kMaxBrickVoxels) return grid;
+    if (slabs && grid.x == 1 && grid.y == 1 && grid.z < std::min(n.z - 1, kMaxBricksPerAxis)) {
+      grid.z = std::min({grid.z * 2, n.z - 1, kMaxBricksPerAxis});
+      continue;
+    }
+    // Halve the axis whose bricks are longest.
+    int axis = -1;
     double longest = 0.0;
     for (int a = 0; a < 3; ++a) {
-      const double len = double(volume.dims()[a] - 1) / grid[a];
-      if (len > longest && grid[a] * 2 <= volume.dims()[a] - 1) {
+      const double len = double(n[a] - 1) / grid[a];
+      if (len > longest && grid[a] * 2 <= std::min(n[a] - 1, kMaxBricksPerAxis)) {
         longest = len;
         axis = a;
       }
     }
-    if (longest == 0.0 || grid[axis] * 2 > kMaxBricksPerAxis) return grid;  // cannot split further
+    if (axis < 0) return grid;  // as fine as it goes: the caller's checks refuse it
     grid[axis] *= 2;
   }
 }

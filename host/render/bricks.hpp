@@ -30,11 +30,21 @@ int brick_ghost(const Volume& volume, const RenderSettings& settings);
 /// when an axis has more bricks than cells. x fastest.
 std::vector<Brick> split_bricks(glm::ivec3 dims, glm::ivec3 grid, int ghost);
 
-/// The fewest bricks (splitting the longest brick axis in two, again and
-/// again) whose largest stored brick fits `max_bytes`: `requested` where
-/// that already does.
+/// Most voxels of one brick (or of an unbricked volume): the kernels index
+/// voxels with 32-bit offsets.
+constexpr std::size_t kMaxBrickVoxels = (std::size_t(1) << 31) - 1;
+
+/// The fewest bricks, from `requested` on, whose largest stored brick fits
+/// `max_bytes` and kMaxBrickVoxels: `requested` where it already does.
+/// `slabs`: split z only, so that every brick is a contiguous slab of the
+/// volume's memory (which a CPU device uses in place), as long as z allows;
+/// else the longest brick axis is halved, again and again.
 glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
-                          unsigned long long max_bytes);
+                          unsigned long long max_bytes, bool slabs);
+
+/// Whether brick `b` of a volume of `dims` is a contiguous slab of its
+/// memory (it spans the whole of x and y).
+bool is_slab(const Brick& b, glm::ivec3 dims);
 
 /// Bytes of the largest stored brick.
 std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type);

@@ -265,32 +265,52 @@ struct RendererImpl {
     }
   }
 
-  // The bricks of `grid` with `ghost` voxels of ghost layer, each its own
-  // buffer, copied from the volume's voxels by rectangle.
-  void ensure_bricks(glm::ivec3 grid, int ghost) {
-    if (brick_grid == grid && brick_ghost == ghost && !brick_buffers.empty()) return;
-    brick_buffers.clear();
-    bricks = split_bricks(volume->dims(), grid, ghost);
+  // One brick on the device: on a CPU, a slab of page-aligned voxels is
+  // used in place (as ensure_volume does with the whole volume); anything
+  // else is copied from the volume's voxels by rectangle.
+  cl::Buffer upload_brick(const Brick& b) {
     const std::size_t es = voxel_size(volume->type());
     const glm::ivec3 n = volume->dims();
-    for (const Brick& b : bricks) {
-      const std::size_t bytes = std::size_t(b.dims.x) * b.dims.y * b.dims.z * es;
-      check_allocation(dev->info, bytes, "volume brick");
-      cl::Buffer buffer = cl_call("clCreateBuffer (brick)", [&] {
-        return cl::Buffer(dev->context, CL_MEM_READ_ONLY, bytes);
-      });
-      cl_call("clEnqueueWriteBufferRect (brick)", [&] {
-        return dev->queue.enqueueWriteBufferRect(
-            buffer, CL_TRUE, {0, 0, 0},
-            {std::size_t(b.origin.x) * es, std::size_t(b.origin.y), std::size_t(b.origin.z)},
-            {std::size_t(b.dims.x) * es, std::size_t(b.dims.y), std::size_t(b.dims.z)},
-            std::size_t(b.dims.x) * es, std::size_t(b.dims.x) * es * b.dims.y,
-            std::size_t(n.x) * es, std::size_t(n.x) * es * n.y, volume->bytes().data());
-      });
-      brick_buffers.push_back(std::move(buffer));
+    const std::size_t bytes = std::size_t(b.dims.x) * b.dims.y * b.dims.z * es;
+    check_allocation(dev->info, bytes, "volume brick");
+    if (dev->info.type == DeviceType::CPU && is_slab(b, n)) {
+      const std::byte* start =
+          volume->bytes().data() + std::size_t(b.origin.z) * std::size_t(n.x) * n.y * es;
+      if (reinterpret_cast<std::uintptr_t>(start) % kVoxelAlignment == 0) {
+        return cl_call("clCreateBuffer (brick)", [&] {
+          return cl::Buffer(dev->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes,
+                            const_cast<std::byte*>(start));
+        });
+      }
     }
+    cl::Buffer buffer = cl_call("clCreateBuffer (brick)", [&] {
+      return cl::Buffer(dev->context, CL_MEM_READ_ONLY, bytes);
+    });
+    cl_call("clEnqueueWriteBufferRect (brick)", [&] {
+      return dev->queue.enqueueWriteBufferRect(
+          buffer, CL_TRUE, {0, 0, 0},
+          {std::size_t(b.origin.x) * es, std::size_t(b.origin.y), std::size_t(b.origin.z)},
+          {std::size_t(b.dims.x) * es, std::size_t(b.dims.y), std::size_t(b.dims.z)},
+          std::size_t(b.dims.x) * es, std::size_t(b.dims.x) * es * b.dims.y,
+          std::size_t(n.x) * es, std::size_t(n.x) * es * n.y, volume->bytes().data());
+    });
+    return buffer;
+  }
+
+  // The bricks of `grid` with `ghost` voxels of ghost layer, each its own
+  // buffer, kept while the grid and ghost stay.
+  void ensure_bricks(glm::ivec3 grid, int ghost) {
+    if (brick_grid == grid && brick_ghost == ghost && !brick_buffers.empty()) return;
+    release_bricks();
+    bricks = split_bricks(volume->dims(), grid, ghost);
+    for (const Brick& b : bricks) brick_buffers.push_back(upload_brick(b));
     brick_grid = grid;
     brick_ghost = ghost;
+  }
+
+  void release_bricks() {
+    brick_buffers.clear();
+    brick_grid = glm::ivec3(0);
   }
 
   void ensure_carry(std::size_t pixels) {
@@ -332,12 +352,8 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
 void Renderer::set_volume(const Volume& volume) {
   auto& r = *impl_;
-  if (volume.voxel_count() >= (std::size_t(1) << 31)) {
-    // The kernels index voxels with 32-bit offsets.
-    throw InputError("volume of " + std::to_string(volume.voxel_count()) +
-                     " voxels is too large (at most 2^31 - 1)");
-  }
-  // The device gets the voxels at the first render, whole or in bricks.
+  // The device gets the voxels at the first render, whole or in bricks
+  // (of at most 2^31 - 1 voxels each: the kernels index with 32 bits).
   r.volume_buffer = cl::Buffer();
   r.brick_buffers.clear();
   r.bricks.clear();
@@ -367,15 +383,39 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   // (grids only: closed-form fields read no voxels).
   glm::ivec3 grid(1);
   const int ghost = detail::brick_ghost(*r.volume, settings);
+  const bool cpu = r.dev->info.type == DeviceType::CPU;
   if (detail::field_option(*r.volume, settings) == CLR_FIELD_GRID) {
-    grid = detail::fitting_bricks(*r.volume, tuning.bricks, ghost, r.dev->info.max_alloc_bytes);
+    // On CPUs, z-slabs: the device reads them in place.
+    grid = detail::fitting_bricks(*r.volume, tuning.bricks, ghost, r.dev->info.max_alloc_bytes,
+                                  cpu && tuning.bricks == glm::ivec3(1));
+  } else if (r.volume->voxel_count() > detail::kMaxBrickVoxels) {
+    throw InputError("volume of " + std::to_string(r.volume->voxel_count()) +
+                     " voxels is too large for a closed-form field's grid (at most 2^31 - 1)");
   }
   const bool bricked = grid != glm::ivec3(1);
   std::vector<detail::Allocation> volume_buffers;
+  bool streaming = false;  // the bricks pass through the device one at a time
   if (bricked) {
-    for (const detail::Brick& b : detail::split_bricks(r.volume->dims(), grid, ghost)) {
-      volume_buffers.push_back(
-          {"volume brick", std::size_t(b.dims.x) * b.dims.y * b.dims.z * voxel_size(r.volume->type())});
+    const std::vector<detail::Brick> bricks = detail::split_bricks(r.volume->dims(), grid, ghost);
+    std::size_t total = 0, largest = 0;
+    for (const detail::Brick& b : bricks) {
+      const std::size_t bytes =
+          std::size_t(b.dims.x) * b.dims.y * b.dims.z * voxel_size(r.volume->type());
+      if (b.dims.x * std::size_t(b.dims.y) * b.dims.z > detail::kMaxBrickVoxels) {
+        throw InputError("bricks of " + std::to_string(bytes / voxel_size(r.volume->type())) +
+                         " voxels are too large (at most 2^31 - 1 each): ask for more bricks");
+      }
+      if (cpu && detail::is_slab(b, r.volume->dims())) continue;  // used in place
+      total += bytes;
+      largest = std::max(largest, bytes);
+      volume_buffers.push_back({"volume brick", bytes});
+    }
+    // Bricks the device's memory cannot hold all at once stream through it
+    // (out of core): each is uploaded for its pass and released after.
+    const std::size_t others = 3 * pixels * sizeof(detail::Float4) + (std::size_t(64) << 20);
+    if (total + others > r.dev->info.global_mem_bytes) {
+      streaming = true;
+      volume_buffers = {{"volume brick", largest}};
     }
     volume_buffers.push_back({"brick carry", 3 * pixels * sizeof(detail::Float4)});
   } else {
@@ -416,7 +456,12 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   const int lanes = detail::rays_per_item(tuning, r.dev->info.type == DeviceType::CPU);
   const detail::Tile tile = detail::lane_tile(lanes);
   if (bricked) {
-    r.ensure_bricks(grid, ghost);
+    if (streaming) {
+      r.release_bricks();
+      r.bricks = detail::split_bricks(r.volume->dims(), grid, ghost);
+    } else {
+      r.ensure_bricks(grid, ghost);
+    }
     r.ensure_carry(pixels);
   } else {
     r.ensure_volume();
@@ -440,7 +485,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   // one-element dummy.
   detail::KernelArgs args(kernel);
   args.set("params", params)
-      .set("volume", bricked ? r.brick_buffers[0] : r.volume_buffer)
+      .set("volume", bricked ? r.dummy_buffer : r.volume_buffer)  // bricks: set per pass
       .set("tf", r.tf_table.buffer)
       .set("table", preintegrated ? r.table.buffer : r.dummy_buffer)
       .set("iso", r.isosurfaces.buffer)
@@ -467,6 +512,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
                                      (eye - origin) * inv, forward * inv);
   }
   std::vector<cl::Event> passes(order.size());
+  cl::Buffer streamed;  // streaming: the current pass's brick
   for (std::size_t k = 0; k < order.size(); ++k) {
     if (bricked) {
       const detail::Brick& b = r.bricks[std::size_t(order[k])];
@@ -480,7 +526,14 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
                   bound(b.open_lo.z, b.own_lo.z, -INFINITY), 0.0f};
       p.own_hi = {bound(b.open_hi.x, b.own_hi.x, INFINITY), bound(b.open_hi.y, b.own_hi.y, INFINITY),
                   bound(b.open_hi.z, b.own_hi.z, INFINITY), 0.0f};
-      args.set("params", p).set("volume", r.brick_buffers[std::size_t(order[k])]);
+      // Streaming: the brick is uploaded for its pass; the queue holds it
+      // until the pass is done, and the next upload waits for that.
+      if (streaming) {
+        r.dev->queue.finish();  // the previous pass is done with its brick
+        streamed = r.upload_brick(b);
+      }
+      args.set("params", p)
+          .set("volume", streaming ? streamed : r.brick_buffers[std::size_t(order[k])]);
     }
     detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
       return r.dev->queue.enqueueNDRangeKernel(

@@ -325,8 +325,9 @@ TEST(Bricks, VisibilityOrderIsFrontToBackForEveryRay) {
 }
 
 // A volume over the device's allocation limit is split into as few bricks
-// as fit, and renders the same image; one whose smallest possible bricks
-// still do not fit is refused before anything is enqueued.
+// as fit, and renders the same image; bricks over the device's memory
+// stream through it; a volume whose smallest possible bricks still do not
+// fit is refused before anything is enqueued.
 TEST(Bricks, AVolumeOverTheAllocationLimitIsBrickedAutomatically) {
   Device device;
   const Volume volume = coulomb_uint16({0.025, 0.025, 0.025});  // 41 x 37 x 33 uint16, 100 KB
@@ -355,7 +356,19 @@ TEST(Bricks, AVolumeOverTheAllocationLimitIsBrickedAutomatically) {
                 volume.type()),
             70000u);
   EXPECT_LE(test::compare(whole, bricked, kTolerance).max_abs, kTolerance);
+  // Bricks the device's memory cannot hold all at once stream through it,
+  // one pass at a time: the same image.
+  info = real;
+  info.global_mem_bytes = (std::size_t(64) << 20) + 60000;
+  Renderer streamed(device);
+  streamed.set_volume(volume);
+  streamed.set_transfer_function(tf);
+  RenderTuning eight;
+  eight.bricks = {2, 2, 2};
+  const Image through = streamed.render(camera, settings, eight);
+  EXPECT_LE(test::compare(whole, through, kTolerance).max_abs, kTolerance);
   info.max_alloc_bytes = 64;
+  info.global_mem_bytes = real.global_mem_bytes;
   Renderer tiny(device);
   tiny.set_volume(volume);
   try {

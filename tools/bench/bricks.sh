@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Bricks and memory locality (issue 18): samples per second of 512x512
+# frames of raw uint16 volumes of 256^3, 512^3 and 1024^3 (written by
+# tools/bench/loading.sh's generator into $LOADING_DIR), unbricked and with
+# bricks of about 256^3 each, interleaved over ROUNDS rounds (default 3);
+# prints each variant's median and its ratio to the 256^3 unbricked rate.
+#   bash tools/bench/bricks.sh [BINARY]   (default build/tools/clrender)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+BIN=${1:-build/tools/clrender}
+ROUNDS=${ROUNDS:-3}
+DIR=${LOADING_DIR:-/tmp/clrender_loading}
+SIZES=${SIZES:-256 512 1024}
+for n in $SIZES; do
+  [ -f "$DIR/v$n.raw" ] || N=$n ROUNDS=1 bash tools/bench/loading.sh "$BIN" > /dev/null
+done
+declare -A rates=()
+variants=()
+for n in $SIZES; do
+  variants+=("$n:1,1,1")
+  k=$((n / 256))
+  [ "$k" -ge 2 ] && variants+=("$n:$k,$k,$k")
+done
+for r in $(seq "$ROUNDS"); do
+  for v in "${variants[@]}"; do
+    n=${v%%:*}
+    b=${v#*:}
+    rate=$("$BIN" --volume "$DIR/v$n.raw" --raw-dims "$n,$n,$n" --raw-type uint16 --size 512x512 \
+      --bricks "$b" --frames 5 --quiet -o "$DIR/bricks.png" |
+      python3 -c 'import json, sys; print(json.loads(sys.stdin.read())["msamples_per_s"])')
+    rates[$v]="${rates[$v]:-} $rate"
+  done
+done
+median() { tr ' ' '\n' | grep . | sort -g | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}'; }
+base=$(echo "${rates[256:1,1,1]}" | median)
+printf '%-8s %-8s %12s %8s\n' volume bricks Msamples/s "vs 256^3"
+for v in "${variants[@]}"; do
+  m=$(echo "${rates[$v]}" | median)
+  printf '%-8s %-8s %12.1f %8.2f\n' "${v%%:*}^3" "${v#*:}" "$m" "$(awk -v a="$m" -v b="$base" 'BEGIN {print a / b}')"
+done
