@@ -6,6 +6,7 @@
 #include <clrender/error.hpp>
 #include <cmath>
 #include <functional>
+#include <glm/geometric.hpp>
 #include <string>
 
 namespace clrender::detail {
@@ -122,6 +123,41 @@ std::vector<int> visibility_order(const std::vector<Brick>& bricks, glm::ivec3 g
   };
   visit(glm::ivec3(0), grid);
   return order;
+}
+
+PixelRect screen_rect(const RayFrame& frame, glm::dvec3 lo, glm::dvec3 hi, int width, int height) {
+  const PixelRect all{0, 0, width, height};
+  // Pixel (px, py) looks along forward + su right + sv up (perspective) or
+  // from eye + su right + sv up (orthographic), su = 2 (px + 1/2) / W - 1,
+  // sv = 1 - 2 (py + 1/2) / H; right and up are orthogonal to forward.
+  const double rr = glm::dot(frame.right, frame.right), uu = glm::dot(frame.up, frame.up);
+  double su_lo = INFINITY, su_hi = -INFINITY, sv_lo = INFINITY, sv_hi = -INFINITY;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec3 p((c & 1) ? hi.x : lo.x, (c & 2) ? hi.y : lo.y, (c & 4) ? hi.z : lo.z);
+    const glm::dvec3 v = p - frame.eye;
+    double su = glm::dot(v, frame.right) / rr, sv = glm::dot(v, frame.up) / uu;
+    if (frame.projection == Projection::Perspective) {
+      const double z = glm::dot(v, frame.forward);
+      if (!(z > 1e-9)) return all;
+      su /= z;
+      sv /= z;
+    }
+    su_lo = std::min(su_lo, su);
+    su_hi = std::max(su_hi, su);
+    sv_lo = std::min(sv_lo, sv);
+    sv_hi = std::max(sv_hi, sv);
+  }
+  if (!(std::isfinite(su_lo) && std::isfinite(su_hi) && std::isfinite(sv_lo) && std::isfinite(sv_hi))) {
+    return all;
+  }
+  // px = (su + 1) W / 2 - 1/2; py = (1 - sv) H / 2 - 1/2.
+  const auto clampi = [](double v, int n) { return int(std::clamp(v, 0.0, double(n))); };
+  PixelRect r;
+  r.x0 = clampi(std::floor((su_lo + 1.0) * width / 2.0 - 0.5) - 2.0, width);
+  r.x1 = clampi(std::ceil((su_hi + 1.0) * width / 2.0 - 0.5) + 3.0, width);
+  r.y0 = clampi(std::floor((1.0 - sv_hi) * height / 2.0 - 0.5) - 2.0, height);
+  r.y1 = clampi(std::ceil((1.0 - sv_lo) * height / 2.0 - 0.5) + 3.0, height);
+  return r;
 }
 
 }  // namespace clrender::detail

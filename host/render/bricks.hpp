@@ -2,6 +2,7 @@
 // Bricks (RenderTuning::bricks): the volume split into a grid of bricks,
 // each stored with a ghost layer, marched one pass per brick in visibility
 // order (kernels/raymarch.cl, CLR_BRICKED).
+#include <clrender/camera.hpp>
 #include <clrender/settings.hpp>
 #include <clrender/volume.hpp>
 #include <glm/vec3.hpp>
@@ -55,5 +56,15 @@ std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type
 /// (orthographic, along `forward`). Positions are in voxel index space.
 std::vector<int> visibility_order(const std::vector<Brick>& bricks, glm::ivec3 grid,
                                   bool perspective, glm::dvec3 eye_idx, glm::dvec3 forward_idx);
+
+/// Pixels [x0, x1) x [y0, y1) of an image.
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+/// A rectangle of pixels holding every pixel whose ray can meet the box
+/// [lo, hi] (world), with a margin of two pixels; the whole image where
+/// the box reaches behind the eye (perspective).
+PixelRect screen_rect(const RayFrame& frame, glm::dvec3 lo, glm::dvec3 hi, int width, int height);
 
 }  // namespace clrender::detail

@@ -511,6 +511,8 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
                                      params.projection == CLR_PROJECTION_PERSPECTIVE,
                                      (eye - origin) * inv, forward * inv);
   }
+  const RayFrame frame = make_ray_frame(camera, r.volume->box_min(), r.volume->box_max(),
+                                       double(settings.width) / settings.height);
   std::vector<cl::Event> passes(order.size());
   cl::Buffer streamed;  // streaming: the current pass's brick
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -535,12 +537,29 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
       args.set("params", p)
           .set("volume", streaming ? streamed : r.brick_buffers[std::size_t(order[k])]);
     }
+    // Tiles of pixels: all of them for the first pass (which starts every
+    // ray's state), later only those whose rays can meet the brick (the
+    // others' state stays as it is in `carry`).
+    int tx0 = 0, ty0 = 0;
+    int tx1 = (settings.width + tile.width - 1) / tile.width;
+    int ty1 = (settings.height + tile.height - 1) / tile.height;
+    if (bricked && k > 0) {
+      const detail::Brick& b = r.bricks[std::size_t(order[k])];
+      const glm::dvec3 lo = r.volume->origin() + glm::dvec3(b.own_lo) * r.volume->spacing();
+      const glm::dvec3 hi = r.volume->origin() + glm::dvec3(b.own_hi) * r.volume->spacing();
+      const detail::PixelRect px =
+          detail::screen_rect(frame, lo, hi, settings.width, settings.height);
+      tx0 = px.x0 / tile.width;
+      ty0 = px.y0 / tile.height;
+      tx1 = std::min(tx1, (px.x1 + tile.width - 1) / tile.width);
+      ty1 = std::min(ty1, (px.y1 + tile.height - 1) / tile.height);
+      if (tx1 <= tx0 || ty1 <= ty0) continue;
+    }
     detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
       return r.dev->queue.enqueueNDRangeKernel(
-          kernel, cl::NullRange,
-          cl::NDRange(std::size_t((settings.width + tile.width - 1) / tile.width),
-                      std::size_t((settings.height + tile.height - 1) / tile.height)),
-          cl::NullRange, nullptr, &passes[k]);
+          kernel, cl::NDRange(std::size_t(tx0), std::size_t(ty0)),
+          cl::NDRange(std::size_t(tx1 - tx0), std::size_t(ty1 - ty0)), cl::NullRange, nullptr,
+          &passes[k]);
     });
   }
   Image image(settings.width, settings.height);
@@ -560,7 +579,9 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
                                           counts.data());
   });
   r.stats.kernel_ms = 0.0;
-  for (const cl::Event& e : passes) r.stats.kernel_ms += detail::event_ms(e);
+  for (const cl::Event& e : passes) {
+    if (e()) r.stats.kernel_ms += detail::event_ms(e);  // passes with no pixels have none
+  }
   r.stats.bricks = grid;
   r.stats.samples = 0;
   for (cl_uint c : counts) r.stats.samples += c;
