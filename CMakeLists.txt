@@ -34,10 +34,13 @@ find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem REQUIRED)
-# NIfTI-1 through niftilib (libnifti2-dev). MetaImage is clrender's own
-# parser (zlib for compressed data).
-find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
-find_library(NIFTI_IO_LIBRARY niftiio REQUIRED)
+# NIfTI-1 and NIfTI-2 through niftilib's nifti2_io (libnifti2-dev: nifti2.h,
+# libnifti2; its nifti2_io.h comes with libniftiio-dev, a dependency). Not
+# libniftiio, the NIfTI-1-only library: it exports the same symbol names,
+# so nothing in a program may link both. MetaImage is clrender's own parser
+# (zlib for compressed data).
+find_path(NIFTI2_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
 find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
 # DICOM through GDCM (libgdcm-dev). Its CMake package on Debian 12 names the
 # command-line tools of libgdcm-tools and warns at length without them, so

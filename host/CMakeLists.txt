@@ -7,7 +7,7 @@ add_dependencies(clrender clrender_kernels)
 target_include_directories(clrender
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/kernels ${TEEM_INCLUDE_DIR}
-          ${NIFTI_INCLUDE_DIR})
+          ${NIFTI2_INCLUDE_DIR})
 # GDCM's headers warn under clang (-Wdeprecated-copy); they are not ours.
 target_include_directories(clrender SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 target_compile_definitions(clrender PRIVATE
@@ -16,5 +16,5 @@ target_compile_definitions(clrender PRIVATE
 target_link_libraries(clrender
   PUBLIC glm::glm
   PRIVATE OpenCL::OpenCL PkgConfig::OIIO $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
-          ${TEEM_LIBRARY} ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ${GDCM_LIBRARIES}
+          ${TEEM_LIBRARY} ${NIFTI2_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ${GDCM_LIBRARIES}
           ZLIB::ZLIB)

@@ -28,8 +28,8 @@ target_compile_definitions(clrender_unit_tests PRIVATE CLRENDER_VERSION="${PROJE
 target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
 # The NIfTI tests write their files with niftilib, the MetaImage tests
 # compress with zlib, the DICOM tests write with GDCM (support/dicom_writer).
-target_include_directories(clrender_unit_tests PRIVATE ${NIFTI_INCLUDE_DIR})
-target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
+target_include_directories(clrender_unit_tests PRIVATE ${NIFTI2_INCLUDE_DIR})
+target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI2_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
                       ZLIB::ZLIB)
 target_include_directories(clrender_test_support SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 target_link_libraries(clrender_test_support PRIVATE ${GDCM_LIBRARIES})

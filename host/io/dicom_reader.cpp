@@ -15,7 +15,8 @@
 // series and check the geometry, then the chosen series' pixels.
 #include <gdcmDataSet.h>
 #include <gdcmImage.h>
-#include <gdcmImageReader.h>
+#include <gdcmPhotometricInterpretation.h>
+#include <gdcmPixelFormat.h>
 #include <gdcmMediaStorage.h>
 #include <gdcmReader.h>
 #include <gdcmSequenceOfFragments.h>
@@ -340,6 +341,8 @@ std::optional<FileInfo> read_header(const std::string& file) {
     throw;
   } catch (const std::exception&) {
     return std::nullopt;
+  } catch (...) {  // GDCM throws a std::string where an assertion is compiled out
+    return std::nullopt;
   }
 }
 
@@ -446,6 +449,15 @@ void decode_rle(const std::string& file, std::size_t pixels, unsigned frames, un
 
 // Pass 2 for one file: its frames' samples, decoded, into `buffer`
 // (little endian, `bits` per sample).
+//
+// GDCM's ImageReader is not used: its PixmapReader reads some forty
+// attributes of its own (the pixel module, palettes, overlays, curves, the
+// icon, rescale, spacing) and asserts on values it does not expect (an
+// attribute of another VR, a palette without its tables: aborts found by
+// fuzz_dicom). The image handed to GDCM's codecs is built here from the
+// attributes this reader has read and checked: the size, the pixel format,
+// the photometric interpretation, the transfer syntax and the pixel data
+// element, nothing else.
 void load_pixels(const FileInfo& info, std::size_t pixels, unsigned frames, unsigned bits,
                  std::vector<char>& buffer) {
   const std::string& file = info.file;
@@ -454,12 +466,32 @@ void load_pixels(const FileInfo& info, std::size_t pixels, unsigned frames, unsi
     return;
   }
   try {
-    gdcm::ImageReader reader;
+    gdcm::Reader reader;
     reader.SetFileName(file.c_str());
     if (!reader.Read()) {
       io::fail(file, "cannot read the image (" + transfer_syntax_name(reader.GetFile()) + ")");
     }
-    const gdcm::Image& image = reader.GetImage();
+    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+    const gdcm::Tag pixel_tag(0x7fe0, 0x0010);
+    if (!ds.FindDataElement(pixel_tag)) io::fail(file, "no pixel data");
+    gdcm::Image image;
+    image.SetNumberOfDimensions(frames > 1 ? 3 : 2);
+    image.SetDimension(0, info.columns);
+    image.SetDimension(1, info.rows);
+    if (frames > 1) image.SetDimension(2, frames);
+    gdcm::PixelFormat pf;
+    pf.SetSamplesPerPixel(1);
+    pf.SetBitsAllocated(std::uint16_t(info.format.bits));
+    pf.SetBitsStored(std::uint16_t(info.format.stored));
+    pf.SetHighBit(std::uint16_t(info.format.high_bit));
+    pf.SetPixelRepresentation(std::uint16_t(info.format.representation));
+    image.SetPixelFormat(pf);
+    image.SetPhotometricInterpretation(info.photometric == "MONOCHROME1"
+                                           ? gdcm::PhotometricInterpretation::MONOCHROME1
+                                           : gdcm::PhotometricInterpretation::MONOCHROME2);
+    image.SetTransferSyntax(reader.GetFile().GetHeader().GetDataSetTransferSyntax());
+    image.SetNeedByteSwap(false);
+    image.SetDataElement(ds.GetDataElement(pixel_tag));
     const std::size_t need = pixels * frames * (bits / 8);
     if (image.GetBufferLength() != need) {
       io::fail(file, "pixel data of " + std::to_string(image.GetBufferLength()) +
@@ -474,6 +506,8 @@ void load_pixels(const FileInfo& info, std::size_t pixels, unsigned frames, unsi
     throw;
   } catch (const std::exception& e) {
     io::fail(file, std::string("cannot read the image: GDCM fails (") + e.what() + ")");
+  } catch (...) {
+    io::fail(file, "cannot read the image: GDCM fails");
   }
 }
 
@@ -659,9 +693,22 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
     }
     if (fp.GetBitsAllocated() != bits ||
         fp.GetPixelRepresentation() != pf.GetPixelRepresentation() ||
-        fp.GetSamplesPerPixel() != 1) {
+        fp.GetSamplesPerPixel() != 1 || fp.stored != pf.stored || fp.high_bit != pf.high_bit) {
       io::fail(f->file, "pixel format differs from " + fs::path(ref.file).filename().string() +
                             "'s (mixed pixel formats in series " + ref.series_uid + ")");
+    }
+    if (!f->photometric.empty() && f->photometric != "MONOCHROME1" &&
+        f->photometric != "MONOCHROME2") {
+      io::fail(f->file, "PhotometricInterpretation " + f->photometric +
+                            " (only greyscale, MONOCHROME1 or MONOCHROME2, is supported)");
+    }
+    if (f->photometric != ref.photometric) {
+      io::fail(f->file, "PhotometricInterpretation " +
+                            (f->photometric.empty() ? std::string("(none)") : f->photometric) +
+                            " where " + fs::path(ref.file).filename().string() + " has " +
+                            (ref.photometric.empty() ? std::string("none") : ref.photometric) +
+                            " (mixed photometric interpretations in series " + ref.series_uid +
+                            ")");
     }
     if (!f->orientation) io::fail(f->file, "no ImageOrientationPatient: cannot place the slice");
     for (int c = 0; c < 6; ++c) {

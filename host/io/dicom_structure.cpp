@@ -69,6 +69,83 @@ bool known_vr(const char vr[2]) {
   return false;
 }
 
+// The attributes that clrender or GDCM read as typed values (GDCM's
+// Attribute<> asserts when an explicit VR differs from the dictionary's)
+// or parse as sequences: in an explicit VR syntax each must carry one of
+// its dictionary VRs, or UN; a sequence must be SQ (or UN of undefined
+// length, whose items this walk checks). In the implicit syntax a
+// sequence of defined length must hold well-formed items (GDCM parses
+// its bytes as items when clrender asks for them).
+struct TypedAttribute {
+  std::uint32_t tag;
+  const char* vrs;  // one or more two-letter VRs
+  const char* name;
+};
+constexpr TypedAttribute kTyped[] = {
+    {0x00080008u, "CS", "ImageType"},
+    {0x00080016u, "UI", "SOPClassUID"},
+    {0x00080018u, "UI", "SOPInstanceUID"},
+    {0x00080060u, "CS", "Modality"},
+    {0x0008103eu, "LO", "SeriesDescription"},
+    {0x00180050u, "DS", "SliceThickness"},
+    {0x00180088u, "DS", "SpacingBetweenSlices"},
+    {0x00181164u, "DS", "ImagerPixelSpacing"},
+    {0x0020000du, "UI", "StudyInstanceUID"},
+    {0x0020000eu, "UI", "SeriesInstanceUID"},
+    {0x00200013u, "IS", "InstanceNumber"},
+    {0x00200032u, "DS", "ImagePositionPatient"},
+    {0x00200037u, "DS", "ImageOrientationPatient"},
+    {0x00209113u, "SQ", "PlanePositionSequence"},
+    {0x00209116u, "SQ", "PlaneOrientationSequence"},
+    {0x00280002u, "US", "SamplesPerPixel"},
+    {0x00280004u, "CS", "PhotometricInterpretation"},
+    {0x00280006u, "US", "PlanarConfiguration"},
+    {0x00280008u, "IS", "NumberOfFrames"},
+    {0x00280010u, "US", "Rows"},
+    {0x00280011u, "US", "Columns"},
+    {0x00280030u, "DS", "PixelSpacing"},
+    {0x00280034u, "IS", "PixelAspectRatio"},
+    {0x00280100u, "US", "BitsAllocated"},
+    {0x00280101u, "US", "BitsStored"},
+    {0x00280102u, "US", "HighBit"},
+    {0x00280103u, "US", "PixelRepresentation"},
+    {0x00280106u, "USSS", "SmallestImagePixelValue"},
+    {0x00280107u, "USSS", "LargestImagePixelValue"},
+    {0x00280120u, "USSS", "PixelPaddingValue"},
+    {0x00281050u, "DS", "WindowCenter"},
+    {0x00281051u, "DS", "WindowWidth"},
+    {0x00281052u, "DS", "RescaleIntercept"},
+    {0x00281053u, "DS", "RescaleSlope"},
+    {0x00281054u, "LO", "RescaleType"},
+    {0x00281101u, "USSS", "RedPaletteColorLookupTableDescriptor"},
+    {0x00281102u, "USSS", "GreenPaletteColorLookupTableDescriptor"},
+    {0x00281103u, "USSS", "BluePaletteColorLookupTableDescriptor"},
+    {0x00282110u, "CS", "LossyImageCompression"},
+    {0x00289110u, "SQ", "PixelMeasuresSequence"},
+    {0x00289145u, "SQ", "PixelValueTransformationSequence"},
+    {0x3004000cu, "DS", "GridFrameOffsetVector"},
+    {0x3004000eu, "DS", "DoseGridScaling"},
+    {0x52009229u, "SQ", "SharedFunctionalGroupsSequence"},
+    {0x52009230u, "SQ", "PerFrameFunctionalGroupsSequence"},
+};
+
+const TypedAttribute* typed_attribute(std::uint32_t tag) {
+  for (const TypedAttribute& t : kTyped) {
+    if (t.tag == tag) return &t;
+  }
+  return nullptr;
+}
+
+std::string tag_text(std::uint32_t tag) {
+  static const char* const hex = "0123456789ABCDEF";
+  std::string s = "(0000,0000)";
+  for (int k = 0; k < 4; ++k) {
+    s[std::size_t(1 + k)] = hex[(tag >> (28 - 4 * k)) & 0xf];
+    s[std::size_t(6 + k)] = hex[(tag >> (12 - 4 * k)) & 0xf];
+  }
+  return s;
+}
+
 class Walker {
  public:
   Walker(const std::string& path, std::uint64_t size)
@@ -220,6 +297,28 @@ class Walker {
       const std::uint64_t length = h.length, value_at = h.value_at;
       const char* vr = h.vr;
       const bool pixel_data = tag == 0x7fe00010u;  // also an icon's, in an item
+      const TypedAttribute* typed = typed_attribute(tag);
+      const bool typed_sq = typed && std::strcmp(typed->vrs, "SQ") == 0;
+      if (typed && !implicit) {
+        bool ok = vr[0] == 'U' && vr[1] == 'N' && (!typed_sq || length == kUndefined);
+        for (const char* v = typed->vrs; *v && !ok; v += 2) ok = vr[0] == v[0] && vr[1] == v[1];
+        if (!ok) {
+          fail_structure(at, tag_text(tag) + " " + typed->name + " with VR " + vr[0] + vr[1] +
+                                 " (must be " +
+                                 (std::strlen(typed->vrs) == 4
+                                      ? std::string(typed->vrs, 2) + " or " + (typed->vrs + 2)
+                                      : std::string(typed->vrs)) +
+                                 ")");
+        }
+      }
+      if (pixel_data && !implicit && length != kUndefined) {
+        const bool bytes = (vr[0] == 'O' && (vr[1] == 'B' || vr[1] == 'W')) ||
+                           (vr[0] == 'U' && vr[1] == 'N');
+        if (!bytes) {
+          fail_structure(at, std::string("(7FE0,0010) PixelData with VR ") + vr[0] + vr[1] +
+                                 " (must be OB or OW)");
+        }
+      }
       if (pixel_data && depth == 0) {
         layout_.has_pixels = true;
         layout_.pixel_bytes = length == kUndefined ? 0 : length;
@@ -248,7 +347,7 @@ class Walker {
         if (pixel_data && syntax_ == Syntax::Encapsulated) {
           fail_structure(at, "compressed pixel data of defined length (it must be encapsulated)");
         }
-        if (!implicit && vr[0] == 'S' && vr[1] == 'Q') {
+        if ((!implicit && vr[0] == 'S' && vr[1] == 'Q') || (implicit && typed_sq)) {
           sequence(value_at, value_at + length, depth + 1, implicit, big, false);
         }
         at = value_at + length;

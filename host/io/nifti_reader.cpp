@@ -1,5 +1,8 @@
-// NIfTI-1 volumes (.nii, .nii.gz) through niftilib.
-#include <nifti1_io.h>
+// NIfTI-1 and NIfTI-2 volumes (.nii, .nii.gz) through niftilib's nifti2_io
+// (libnifti2), which reads both headers into one image with 64-bit sizes
+// and double-precision transforms. (libniftiio, the NIfTI-1-only library,
+// exports the same symbol names: a program links one or the other.)
+#include <nifti2_io.h>
 #include <zlib.h>
 
 #include <clrender/error.hpp>
@@ -20,6 +23,10 @@ namespace clrender {
 namespace {
 
 constexpr int kNifti1HeaderBytes = 348;
+constexpr int kNifti2HeaderBytes = 540;
+// Sizes beyond this are refused before anything is allocated (the grid is
+// indexed with int; the 16 GiB volume limit is checked after).
+constexpr std::int64_t kMaxDim = std::int64_t(1) << 30;
 
 // niftilib keeps its verbosity in process-wide state.
 std::mutex& nifti_mutex() {
@@ -51,47 +58,101 @@ std::int32_t swapped(std::int32_t v) {
 
 // The voxel sizes as the file holds them: niftilib replaces bad ones.
 struct RawPixdim {
-  float v[4];
+  double v[4];
 };
+
+std::int64_t swapped64(std::int64_t v) {
+  std::uint64_t u;
+  std::memcpy(&u, &v, 8);
+  std::uint64_t r = 0;
+  for (int b = 0; b < 8; ++b) r = (r << 8) | ((u >> (8 * b)) & 0xffu);
+  std::memcpy(&v, &r, 8);
+  return v;
+}
 
 // niftilib's own checks end in a null pointer and nothing said; this looks at
 // the first bytes (through zlib, which reads plain files too) to say why.
-RawPixdim check_nifti1_header(const std::string& path) {
+// NIfTI-1 (sizeof_hdr 348, magic "n+1"/"ni1") and NIfTI-2 (sizeof_hdr 540,
+// magic "n+2"/"ni2"), either byte order.
+RawPixdim check_nifti_header(const std::string& path) {
   gzFile f = gzopen(path.c_str(), "rb");
   if (!f) io::fail(path, "cannot read: cannot open");
-  unsigned char header[kNifti1HeaderBytes];
+  unsigned char header[kNifti2HeaderBytes];
   const int got = gzread(f, header, sizeof header);
   gzclose(f);
   if (got < 0) io::fail(path, "cannot read: corrupt gzip stream");
-  if (got < kNifti1HeaderBytes) {
+  std::int32_t sizeof_hdr = 0;
+  if (got >= 4) std::memcpy(&sizeof_hdr, header, 4);
+  const bool v2 = sizeof_hdr == kNifti2HeaderBytes || swapped(sizeof_hdr) == kNifti2HeaderBytes;
+  const int need = v2 ? kNifti2HeaderBytes : kNifti1HeaderBytes;
+  if (got < need) {
     std::ostringstream m;
-    m << "truncated header: " << got << " bytes (a NIfTI-1 header has " << kNifti1HeaderBytes
-      << ")";
+    m << "truncated header: " << got << " bytes (a NIfTI-" << (v2 ? 2 : 1) << " header has "
+      << need << ")";
     io::fail(path, m.str());
   }
-  std::int32_t sizeof_hdr;
-  std::memcpy(&sizeof_hdr, header, 4);
-  if (sizeof_hdr == 540 || swapped(sizeof_hdr) == 540) {
-    io::fail(path, "is NIfTI-2 (sizeof_hdr 540); only NIfTI-1 is supported");
+  RawPixdim pixdim;
+  if (v2) {
+    const bool swap = sizeof_hdr != kNifti2HeaderBytes;
+    const char* magic = reinterpret_cast<const char*>(header + 4);
+    // The signature's last four bytes ("\r\n\032\n") are not required:
+    // niftilib writes NIfTI-2 without them.
+    if (std::memcmp(magic, "n+2", 4) != 0 && std::memcmp(magic, "ni2", 4) != 0) {
+      io::fail(path, "not a NIfTI-2 file (sizeof_hdr 540, but magic is not \"n+2\" or \"ni2\")");
+    }
+    // dim[0..7] (int64 at byte 16): niftilib takes any value; say which is wrong.
+    std::int64_t dim[8];
+    std::memcpy(dim, header + 16, sizeof dim);
+    if (swap) {
+      for (std::int64_t& d : dim) d = swapped64(d);
+    }
+    if (dim[0] < 1 || dim[0] > 7) {
+      io::fail(path, "dim[0] is " + std::to_string(dim[0]) + " (must be 1 to 7)");
+    }
+    for (int a = 1; a <= dim[0]; ++a) {
+      if (dim[a] < 1 || dim[a] > kMaxDim) {
+        io::fail(path, "dim[" + std::to_string(a) + "] is " + std::to_string(dim[a]) +
+                           " (must be 1 to " + std::to_string(kMaxDim) + ")");
+      }
+    }
+    std::int64_t vox_offset;
+    std::memcpy(&vox_offset, header + 168, 8);
+    if (swap) vox_offset = swapped64(vox_offset);
+    if (magic[1] == '+' && (vox_offset < kNifti2HeaderBytes || vox_offset > (std::int64_t(1) << 40))) {
+      io::fail(path, "vox_offset is " + std::to_string(vox_offset) +
+                         " (a single-file NIfTI-2 needs at least 540, after the header)");
+    }
+    constexpr int kPixdimOffset = 104;
+    std::memcpy(pixdim.v, header + kPixdimOffset, sizeof pixdim.v);
+    if (swap) {
+      for (double& d : pixdim.v) {
+        std::int64_t bits;
+        std::memcpy(&bits, &d, 8);
+        bits = swapped64(bits);
+        std::memcpy(&d, &bits, 8);
+      }
+    }
+    return pixdim;
   }
   if (sizeof_hdr != kNifti1HeaderBytes && swapped(sizeof_hdr) != kNifti1HeaderBytes) {
-    io::fail(path, "not a NIfTI-1 file (sizeof_hdr is not 348)");
+    io::fail(path, "not a NIfTI file (sizeof_hdr is neither 348, NIfTI-1, nor 540, NIfTI-2)");
   }
   const char* magic = reinterpret_cast<const char*>(header + 344);
   if (std::memcmp(magic, "n+1", 4) != 0 && std::memcmp(magic, "ni1", 4) != 0) {
     io::fail(path, "not a NIfTI-1 file (magic is not \"n+1\" or \"ni1\")");
   }
-  RawPixdim pixdim;
   constexpr int kPixdimOffset = 76;
-  std::memcpy(pixdim.v, header + kPixdimOffset, sizeof pixdim.v);
+  float raw[4];
+  std::memcpy(raw, header + kPixdimOffset, sizeof raw);
   if (sizeof_hdr != kNifti1HeaderBytes) {
-    for (float& f : pixdim.v) {
+    for (float& f : raw) {
       std::int32_t bits;
       std::memcpy(&bits, &f, 4);
       bits = swapped(bits);
       std::memcpy(&f, &bits, 4);
     }
   }
+  for (int a = 0; a < 4; ++a) pixdim.v[a] = raw[a];
   return pixdim;
 }
 
@@ -159,7 +220,7 @@ bool sample_type_for(int datatype, SampleType* out) {
 io::GridPlacement placement_of(const std::string& path, const nifti_image& n, const RawPixdim& raw,
                                std::string* field) {
   io::GridPlacement p;
-  const mat44* m = nullptr;
+  const nifti_dmat44* m = nullptr;
   if (n.sform_code > 0) {
     m = &n.sto_xyz;
     *field = "sform";
@@ -193,7 +254,7 @@ io::GridPlacement placement_of(const std::string& path, const nifti_image& n, co
 
 Volume read_nifti(const std::string& path, const ReadOptions& options) {
   io::check_readable_file(path);
-  const RawPixdim raw_pixdim = check_nifti1_header(path);
+  const RawPixdim raw_pixdim = check_nifti_header(path);
   std::unique_lock<std::mutex> lock(nifti_mutex());
   std::optional<QuietNifti> quiet(std::in_place);
   std::unique_ptr<nifti_image, NiftiDeleter> n(nifti_image_read(path.c_str(), 0));
@@ -222,9 +283,9 @@ Volume read_nifti(const std::string& path, const ReadOptions& options) {
   }
   const bool scaled = slope != 1.0 || inter != 0.0;
   const VoxelType out_type = scaled ? VoxelType::Float32 : io::stored_type(type);
-  const std::uint64_t dims[3] = {std::uint64_t(std::max(n->nx, 0)),
-                                 std::uint64_t(std::max(n->ny, 0)),
-                                 std::uint64_t(std::max(n->nz, 0))};
+  const std::uint64_t dims[3] = {std::uint64_t(std::max<std::int64_t>(n->nx, 0)),
+                                 std::uint64_t(std::max<std::int64_t>(n->ny, 0)),
+                                 std::uint64_t(std::max<std::int64_t>(n->nz, 0))};
   io::check_volume_size(path, dims, io::sample_size(type), voxel_size(out_type),
                         nifti_datatype_string(n->datatype));
   std::string field;
@@ -232,14 +293,14 @@ Volume read_nifti(const std::string& path, const ReadOptions& options) {
 
   const std::uint64_t need = dims[0] * dims[1] * dims[2] * io::sample_size(type);
   const bool gz = n->iname && nifti_is_gzfile(n->iname) != 0;
-  if (n->iname) check_data_size(path, n->iname, std::uint64_t(std::max(n->iname_offset, 0)), need);
+  if (n->iname) check_data_size(path, n->iname, std::uint64_t(std::max<std::int64_t>(n->iname_offset, 0)), need);
   if (nifti_image_load(n.get()) != 0 || !n->data) {
     io::fail(path, gz ? "cannot read gzip data: truncated or corrupt"
                       : "cannot read data: truncated or unreadable");
   }
   const std::size_t count = dims[0] * dims[1] * dims[2];
   std::vector<std::byte> data = io::convert_samples(n->data, count, type, slope, inter);
-  const glm::ivec3 grid(n->nx, n->ny, n->nz);
+  const glm::ivec3 grid(int(n->nx), int(n->ny), int(n->nz));
   n.reset();
   quiet.reset();
   lock.unlock();

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -367,9 +368,26 @@ TEST(DicomFuzzSeeds, EverySeedReadsAsAVolume) {
                  input.substr(start, end - start));
       start = end + 8;
     }
-    // regression_* inputs are what a hunt found: refused, cleanly.
-    if (e.path().filename().string().rfind("regression_", 0) == 0) {
-      EXPECT_THROW(clrender::read_volume(dir.path().string()), clrender::InputError);
+    // regression_* inputs are what a hunt found: refused, cleanly (some
+    // with the message they must give: the file, the field, the fault).
+    const std::string name = e.path().filename().string();
+    if (name.rfind("regression_", 0) == 0) {
+      static const std::map<std::string, std::pair<std::string, std::string>> kMessages = {
+          {"regression_gdcm_assert_attribute_vr_high_bit.dcm",
+           {"slice0.dcm: malformed DICOM at byte ", "(0028,0102) HighBit with VR SS (must be US)"}},
+          {"regression_gdcm_assert_attribute_vr_rescale_intercept.dcm",
+           {"slice0.dcm: malformed DICOM at byte ",
+            "(0028,1052) RescaleIntercept with VR DA (must be DS)"}},
+          {"regression_gdcm_assert_pixmap_reader_palette.dcm",
+           {"slice1.dcm: PhotometricInterpretation PALETTE COL (only greyscale", ""}},
+      };
+      const auto expected = kMessages.find(name);
+      if (expected != kMessages.end()) {
+        expect_input_error([&] { clrender::read_volume(dir.path().string()); },
+                           {expected->second.first, expected->second.second});
+      } else {
+        EXPECT_THROW(clrender::read_volume(dir.path().string()), clrender::InputError);
+      }
       continue;
     }
     const Volume v = clrender::read_volume(dir.path().string());

@@ -4,7 +4,7 @@
 // absent; the folder is CLRENDER_SAMPLE_DATA_DIR (environment) or data/ in
 // the source tree.
 #include <gtest/gtest.h>
-#include <nifti1_io.h>
+#include <nifti2_io.h>
 
 #include <clrender/io.hpp>
 #include <cstdlib>
@@ -70,7 +70,7 @@ TEST(SampleData, KmeansHeadIsPermutedAndFlippedIntoWorldAxes) {
   ASSERT_EQ(n->ny, 128);
   ASSERT_EQ(n->nz, 62);
   // The sform sends i to -x (step 2), j to +z (step 2), k to +y (step 3).
-  const mat44& m = n->sto_xyz;
+  const nifti_dmat44& m = n->sto_xyz;
   ASSERT_EQ(m.m[0][0], -2.0f);
   ASSERT_EQ(m.m[2][1], 2.0f);
   ASSERT_EQ(m.m[1][2], 3.0f);

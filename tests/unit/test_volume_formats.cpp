@@ -1,10 +1,11 @@
-// NIfTI-1, MetaImage and raw readers (host/io/): files are written by the
-// test itself, through niftilib and zlib where a real writer is needed
+// NIfTI-1 and NIfTI-2, MetaImage and raw readers (host/io/): files are
+// written by the test itself, through niftilib (nifti2_io, which writes
+// both NIfTI versions) and zlib where a real writer is needed
 // (gzip, zlib, quaternions) and by hand where the bytes matter (byte order,
 // truncation, broken headers, absurd sizes). MetaImage files that ITK's
 // MetaIO wrote are among the fuzz seeds (test_metaimage_verdicts.cpp).
 #include <gtest/gtest.h>
-#include <nifti1_io.h>
+#include <nifti2_io.h>
 #include <zlib.h>
 
 #include <array>
@@ -12,6 +13,7 @@
 #include <clrender/io.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <string>
@@ -81,7 +83,7 @@ using NiftiPtr = std::unique_ptr<nifti_image, NiftiFree>;
 template <typename T>
 NiftiPtr new_nifti(int datatype, const std::vector<T>& values,
                    glm::vec3 pixdim = {0.5f, 1.f, 2.f}) {
-  const int dims[8] = {3, kNx, kNy, kNz, 1, 1, 1, 1};
+  const std::int64_t dims[8] = {3, kNx, kNy, kNz, 1, 1, 1, 1};
   NiftiPtr n(nifti_make_new_nim(dims, datatype, 1));
   std::memcpy(n->data, values.data(), values.size() * sizeof(T));
   n->dx = n->pixdim[1] = pixdim.x;
@@ -92,15 +94,42 @@ NiftiPtr new_nifti(int datatype, const std::vector<T>& values,
 }
 
 // The first three rows of the sform matrix.
-void set_sform(nifti_image* n, const std::array<std::array<float, 4>, 3>& rows) {
+void set_sform(nifti_image* n, const std::array<std::array<double, 4>, 3>& rows) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) n->sto_xyz.m[r][c] = rows[r][c];
 }
 
-void write_nifti(nifti_image* n, const std::string& path) {
-  ASSERT_EQ(nifti_set_filenames(n, path.c_str(), 0, 1), 0);
-  nifti_image_write(n);
-  ASSERT_TRUE(std::filesystem::exists(path)) << path;
+// A single-file NIfTI-1 (version 1), written by niftilib, or NIfTI-2
+// (version 2): the header is niftilib's own conversion of the image
+// (nifti_convert_nim2n2hdr), written here with the full signature and the
+// data after it, since niftilib 3.0 writes NIfTI-2 only for images that do
+// not fit NIfTI-1. A ".gz" name is gzipped through zlib.
+void write_nifti(nifti_image* n, const std::string& path, int version = 1) {
+  if (version == 1) {
+    ASSERT_EQ(nifti_set_filenames(n, path.c_str(), 0, 1), 0);
+    nifti_image_write(n);
+    ASSERT_TRUE(std::filesystem::exists(path)) << path;
+    return;
+  }
+  nifti_2_header h;
+  n->nifti_type = NIFTI_FTYPE_NIFTI2_1;
+  n->iname_offset = 544;  // the header, then 4 bytes: no extensions
+  ASSERT_EQ(nifti_convert_nim2n2hdr(n, &h), 0);
+  n->nifti_type = NIFTI_FTYPE_NIFTI1_1;
+  ASSERT_EQ(h.sizeof_hdr, 540);
+  ASSERT_EQ(h.vox_offset, 544);
+  std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);
+  std::string bytes(reinterpret_cast<const char*>(&h), sizeof h);
+  bytes += std::string(4, '\0');
+  bytes.append(static_cast<const char*>(n->data), std::size_t(n->nvox) * std::size_t(n->nbyper));
+  if (path.size() > 3 && path.substr(path.size() - 3) == ".gz") {
+    gzFile f = gzopen(path.c_str(), "wb");
+    ASSERT_TRUE(f) << path;
+    ASSERT_EQ(gzwrite(f, bytes.data(), unsigned(bytes.size())), int(bytes.size()));
+    ASSERT_EQ(gzclose(f), Z_OK);
+  } else {
+    write_file(path, bytes);
+  }
 }
 
 // Overwrites bytes of a written (uncompressed) file.
@@ -272,7 +301,8 @@ TEST(Nifti, RefusesTruncatedHeaderAndOtherFiles) {
   expect_input_error([&] { clrender::read_nifti(path); },
                      {path, "truncated header: 100 bytes (a NIfTI-1 header has 348)"});
   write_file(path, std::string(400, 'x'));
-  expect_input_error([&] { clrender::read_nifti(path); }, {path, "not a NIfTI-1 file"});
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "not a NIfTI file (sizeof_hdr is neither 348"});
   write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), path);
   patch(path, 344, std::uint32_t(0x12345678));  // the magic
   expect_input_error([&] { clrender::read_nifti(path); }, {path, "magic"});
@@ -298,6 +328,119 @@ TEST(Nifti, RefusesSeriesAndUnsupportedTypes) {
   patch(rgb, kDatatypeOffset, std::int16_t(DT_RGB24));
   patch(rgb, kDatatypeOffset + 2, std::int16_t(24));
   expect_input_error([&] { clrender::read_nifti(rgb); }, {rgb, "datatype RGB24 is not supported"});
+}
+
+// --- NIfTI-2 (the version-2 header: 540 bytes, 64-bit sizes, doubles) ------
+
+constexpr std::size_t kN2DimOffset = 16, kN2PixdimOffset = 104, kN2VoxOffset = 168,
+                      kN2DatatypeOffset = 12;
+
+void expect_same_volume(const Volume& a, const Volume& b) {
+  ASSERT_EQ(a.type(), b.type());
+  ASSERT_EQ(a.dims(), b.dims());
+  EXPECT_EQ(a.spacing(), b.spacing());
+  EXPECT_EQ(a.origin(), b.origin());
+  for (int k = 0; k < a.dims().z; ++k)
+    for (int j = 0; j < a.dims().y; ++j)
+      for (int i = 0; i < a.dims().x; ++i) ASSERT_EQ(a.voxel(i, j, k), b.voxel(i, j, k));
+}
+
+TEST(Nifti2, ReadsVoxelForVoxelAsTheSameDataInNifti1) {
+  TempDir dir;
+  // The sform case: axes permuted and flipped into world axes.
+  NiftiPtr n = new_nifti(DT_INT16, pattern_values<std::int16_t>(), {2.f, 1.5f, 3.f});
+  n->sform_code = NIFTI_XFORM_SCANNER_ANAT;
+  set_sform(n.get(), {{{0, -1.5, 0, 5}, {2, 0, 0, 6}, {0, 0, 3, 7}}});
+  const std::string v1 = dir.file("sform1.nii"), v2 = dir.file("sform2.nii"),
+                    v2gz = dir.file("sform2.nii.gz");
+  write_nifti(n.get(), v1, 1);
+  write_nifti(n.get(), v2, 2);
+  write_nifti(n.get(), v2gz, 2);
+  EXPECT_EQ(read_file(v2gz).substr(0, 2), "\x1f\x8b");
+  const Volume a = clrender::read_volume(v1), b = clrender::read_volume(v2);
+  expect_permuted_and_flipped(b);
+  expect_same_volume(a, b);
+  expect_same_volume(a, clrender::read_volume(v2gz));
+
+  // The qform case (no sform), with scaling and another stored type.
+  NiftiPtr q = new_nifti(DT_UINT16, pattern_values<std::uint16_t>(), {0.5f, 1.f, 2.f});
+  q->qform_code = NIFTI_XFORM_SCANNER_ANAT;
+  q->quatern_d = 1.0;
+  q->qfac = -1.0;
+  q->qoffset_x = 10.0;
+  q->qoffset_y = 20.0;
+  q->qoffset_z = 30.0;
+  q->scl_slope = 0.5;
+  q->scl_inter = 3.0;
+  const std::string q1 = dir.file("q1.nii"), q2 = dir.file("q2.nii");
+  write_nifti(q.get(), q1, 1);
+  write_nifti(q.get(), q2, 2);
+  const Volume c = clrender::read_volume(q2);
+  EXPECT_EQ(c.type(), VoxelType::Float32);
+  EXPECT_EQ(c.spacing(), glm::dvec3(0.5, 1.0, 2.0));
+  EXPECT_NEAR(c.origin().x, 10.0 - 0.5 * (kNx - 1), 1e-9);
+  EXPECT_NEAR(c.origin().z, 30.0 - 2.0 * (kNz - 1), 1e-9);
+  EXPECT_EQ(c.voxel(0, 0, 0), 0.5 * pattern(kNx - 1, kNy - 1, kNz - 1) + 3.0);
+  expect_same_volume(clrender::read_volume(q1), c);
+}
+
+TEST(Nifti2, RefusesBadHeaders) {
+  TempDir dir;
+  const std::string path = dir.file("bad2.nii");
+  const auto fresh = [&] {
+    write_nifti(new_nifti(DT_INT16, pattern_values<std::int16_t>()).get(), path, 2);
+  };
+  fresh();
+  const std::string good = read_file(path);
+  write_file(path, good.substr(0, 500));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "truncated header: 500 bytes (a NIfTI-2 header has 540)"});
+  fresh();
+  patch(path, 4, std::uint32_t(0x31312b6e));  // "n+11"
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "not a NIfTI-2 file (sizeof_hdr 540, but magic is not \"n+2\" or \"ni2\")"});
+  // niftilib itself writes "n+2" without the rest of the signature: read.
+  fresh();
+  patch(path, 8, std::uint32_t(0));
+  expect_pattern(clrender::read_nifti(path));
+  for (std::int64_t bad : {std::int64_t(0), std::int64_t(8), std::int64_t(-3)}) {
+    fresh();
+    patch(path, kN2DimOffset, bad);
+    expect_input_error([&] { clrender::read_nifti(path); },
+                       {path, "dim[0] is " + std::to_string(bad), "(must be 1 to 7)"});
+  }
+  for (std::int64_t bad : {std::int64_t(0), std::int64_t(-5), std::int64_t(1) << 40}) {
+    fresh();
+    patch(path, kN2DimOffset + 8 * 2, bad);
+    expect_input_error([&] { clrender::read_nifti(path); },
+                       {path, "dim[2] is " + std::to_string(bad), "must be 1 to 1073741824"});
+  }
+  fresh();
+  for (int a = 1; a <= 3; ++a) patch(path, kN2DimOffset + 8 * a, std::int64_t(30000));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "30000x30000x30000", "exceed the 16 GiB limit"});
+  fresh();
+  patch(path, kN2VoxOffset, std::int64_t(100));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "vox_offset is 100", "at least 540"});
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    fresh();
+    patch(path, kN2PixdimOffset + 2 * 8, bad);  // pixdim[2]
+    expect_input_error([&] { clrender::read_nifti(path); }, {path, "pixdim[2] is", "> 0"});
+  }
+  fresh();
+  write_file(path, good.substr(0, good.size() - 5));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "truncated data", "the header needs 48"});
+  fresh();
+  patch(path, kN2DimOffset, std::int64_t(4));
+  patch(path, kN2DimOffset + 8 * 4, std::int64_t(2));
+  expect_input_error([&] { clrender::read_nifti(path); }, {path, "dim[4] is 2"});
+  fresh();
+  patch(path, kN2DatatypeOffset, std::int16_t(DT_RGB24));
+  patch(path, kN2DatatypeOffset + 2, std::int16_t(24));
+  expect_input_error([&] { clrender::read_nifti(path); },
+                     {path, "datatype RGB24 is not supported"});
 }
 
 // --- MetaImage ---------------------------------------------------------------
