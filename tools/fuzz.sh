@@ -17,14 +17,17 @@
 # machine, which is what CI uses. (Coverage feedback still lets later inputs
 # drift slightly between runs; the seeds' replay is exact.)
 #
-# fuzz_dicom is the exception: under FUZZ_RUNS it replays its seeds only.
-# Debian's GDCM keeps its assertions, and the reader's own structure check
-# (host/io/dicom_structure.cpp) does not yet refuse every input that trips
-# one: a two-minute hunt finds several (tests/fuzz/known_crashes/dicom). Which
-# of them a fixed-seed run meets depends on the build's code layout, not only
-# on the seed (a run on one checkout passed, the same commit in another
-# folder aborted at input 7394), so the mutations would make CI fail by
-# chance. They come back when the reader contains GDCM (issue 19).
+#   FUZZ_TARGETS="dicom nifti" bash tools/fuzz.sh   (only these targets, built alone)
+#
+# fuzz_dicom gets the same fixed-seed mutations as the others. GDCM (Debian
+# keeps its assertions on) sees only what the reader has checked first: the
+# structure walk (host/io/dicom_structure.cpp: lengths, nesting, delimiters,
+# and the VR of every attribute read as a typed value) and the reader's own
+# checks of the pixel module; GDCM's PixmapReader, which asserted on
+# attributes of an unexpected VR or a palette without its tables, is not
+# used. Which inputs the mutations reach depends on the build's code layout
+# (the same commit in two folders drifts apart after a few thousand inputs),
+# so the run was checked clean from more than one checkout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-30}
@@ -34,6 +37,10 @@ if [[ -n "${FUZZ_RUNS:-}" ]]; then
 else
   budget=(-max_total_time="$SECONDS_EACH")
   budget_text="${SECONDS_EACH}s"
+fi
+if [[ -n "${FUZZ_TARGETS:-}" ]]; then
+  BUILD_TARGETS=""
+  for t in $FUZZ_TARGETS; do BUILD_TARGETS+=" fuzz_$t"; done
 fi
 source tools/sanitized_build.sh
 
@@ -52,12 +59,11 @@ for source in tests/fuzz/fuzz_*.cpp; do
     rm -rf "$corpus"  # the same start every time
   fi
   mkdir -p "$corpus"
+  if [[ -n "${FUZZ_TARGETS:-}" && " $FUZZ_TARGETS " != *" ${name#fuzz_} "* ]]; then
+    continue
+  fi
   run_budget=("${budget[@]}")
   run_text=$budget_text
-  if [[ -n "${FUZZ_RUNS:-}" && $name == fuzz_dicom ]]; then
-    run_budget=(-seed=1 -runs=0)
-    run_text="its seeds only (see the note above)"
-  fi
   echo "fuzz.sh: $name for $run_text (seeds: $seeds)"
   # stdin from /dev/null: a detached header naming /dev/stdin must not block.
   if ! "$BUILD_DIR/tests/fuzz/$name" "${run_budget[@]}" -timeout=10 -rss_limit_mb=2048 \

@@ -4,9 +4,11 @@
 # (libgdcm-dev) reads DICOM; python3-pydicom only ships real DICOM files for
 # tests/unit/test_dicom.cpp (its tests skip without it). MetaImage needs no
 # package (clrender's own parser; ITK's libinsighttoolkit5-dev, which
-# brought GDCM, DCMTK, HDF5 and MINC, is no longer needed; it also brought
-# libnifti2-dev, whose nifti1.h, znzlib.h and libznz.so the NIfTI reader
-# needs besides libniftiio-dev's nifti1_io.h, so that is named here).
+# brought GDCM, DCMTK, HDF5 and MINC, is no longer needed). NIfTI-1 and
+# NIfTI-2 are read through niftilib's nifti2_io: libnifti2-dev has nifti2.h
+# and libnifti2.so; nifti2_io.h itself comes with libniftiio-dev, which
+# libnifti2-dev depends on (so it is not named; its libniftiio.so, the
+# NIfTI-1-only library with the same symbol names, is not linked).
 set -euo pipefail
 
 PACKAGES=(

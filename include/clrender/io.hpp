@@ -26,7 +26,7 @@ struct ReadOptions {
 };
 
 /// Reads a volume, choosing the reader by extension: .nrrd, .nhdr (NRRD),
-/// .nii, .nii.gz (NIfTI-1), .mhd, .mha (MetaImage), .dcm, .dicom, .ima
+/// .nii, .nii.gz (NIfTI-1 or NIfTI-2), .mhd, .mha (MetaImage), .dcm, .dicom, .ima
 /// (DICOM); a folder, or a file that starts as DICOM files do, is DICOM.
 /// Raw files need their layout: read_raw. The readers may run on several
 /// threads at once.
@@ -80,7 +80,7 @@ struct RawLayout {
 /// converted as for NRRD.
 Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOptions& options = {});
 
-/// NIfTI-1 (.nii, .nii.gz) through niftilib: uint8, int16, uint16, float32
+/// NIfTI-1 or NIfTI-2 (.nii, .nii.gz) through niftilib: uint8, int16, uint16, float32
 /// kept, other real types converted to float32; scl_slope/scl_inter applied
 /// (then float32); sform (else qform, else pixdim) gives the placement:
 /// axis-aligned grids are permuted and flipped into world (RAS) axes, others
