@@ -15,9 +15,9 @@
 // series and check the geometry, then the chosen series' pixels.
 #include <gdcmDataSet.h>
 #include <gdcmImage.h>
+#include <gdcmMediaStorage.h>
 #include <gdcmPhotometricInterpretation.h>
 #include <gdcmPixelFormat.h>
-#include <gdcmMediaStorage.h>
 #include <gdcmReader.h>
 #include <gdcmSequenceOfFragments.h>
 #include <gdcmSequenceOfItems.h>

@@ -312,8 +312,8 @@ class Walker {
         }
       }
       if (pixel_data && !implicit && length != kUndefined) {
-        const bool bytes = (vr[0] == 'O' && (vr[1] == 'B' || vr[1] == 'W')) ||
-                           (vr[0] == 'U' && vr[1] == 'N');
+        const bool bytes =
+            (vr[0] == 'O' && (vr[1] == 'B' || vr[1] == 'W')) || (vr[0] == 'U' && vr[1] == 'N');
         if (!bytes) {
           fail_structure(at, std::string("(7FE0,0010) PixelData with VR ") + vr[0] + vr[1] +
                                  " (must be OB or OW)");

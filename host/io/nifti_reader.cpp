@@ -87,8 +87,8 @@ RawPixdim check_nifti_header(const std::string& path) {
   const int need = v2 ? kNifti2HeaderBytes : kNifti1HeaderBytes;
   if (got < need) {
     std::ostringstream m;
-    m << "truncated header: " << got << " bytes (a NIfTI-" << (v2 ? 2 : 1) << " header has "
-      << need << ")";
+    m << "truncated header: " << got << " bytes (a NIfTI-" << (v2 ? 2 : 1) << " header has " << need
+      << ")";
     io::fail(path, m.str());
   }
   RawPixdim pixdim;
@@ -118,7 +118,8 @@ RawPixdim check_nifti_header(const std::string& path) {
     std::int64_t vox_offset;
     std::memcpy(&vox_offset, header + 168, 8);
     if (swap) vox_offset = swapped64(vox_offset);
-    if (magic[1] == '+' && (vox_offset < kNifti2HeaderBytes || vox_offset > (std::int64_t(1) << 40))) {
+    if (magic[1] == '+' &&
+        (vox_offset < kNifti2HeaderBytes || vox_offset > (std::int64_t(1) << 40))) {
       io::fail(path, "vox_offset is " + std::to_string(vox_offset) +
                          " (a single-file NIfTI-2 needs at least 540, after the header)");
     }
@@ -293,7 +294,9 @@ Volume read_nifti(const std::string& path, const ReadOptions& options) {
 
   const std::uint64_t need = dims[0] * dims[1] * dims[2] * io::sample_size(type);
   const bool gz = n->iname && nifti_is_gzfile(n->iname) != 0;
-  if (n->iname) check_data_size(path, n->iname, std::uint64_t(std::max<std::int64_t>(n->iname_offset, 0)), need);
+  if (n->iname)
+    check_data_size(path, n->iname, std::uint64_t(std::max<std::int64_t>(n->iname_offset, 0)),
+                    need);
   if (nifti_image_load(n.get()) != 0 || !n->data) {
     io::fail(path, gz ? "cannot read gzip data: truncated or corrupt"
                       : "cannot read data: truncated or unreadable");

@@ -397,8 +397,9 @@ TEST(Nifti2, RefusesBadHeaders) {
                      {path, "truncated header: 500 bytes (a NIfTI-2 header has 540)"});
   fresh();
   patch(path, 4, std::uint32_t(0x31312b6e));  // "n+11"
-  expect_input_error([&] { clrender::read_nifti(path); },
-                     {path, "not a NIfTI-2 file (sizeof_hdr 540, but magic is not \"n+2\" or \"ni2\")"});
+  expect_input_error(
+      [&] { clrender::read_nifti(path); },
+      {path, "not a NIfTI-2 file (sizeof_hdr 540, but magic is not \"n+2\" or \"ni2\")"});
   // niftilib itself writes "n+2" without the rest of the signature: read.
   fresh();
   patch(path, 8, std::uint32_t(0));
