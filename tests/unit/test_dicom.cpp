@@ -346,6 +346,41 @@ TEST(Dicom, RefusesMalformedFilesBeforeGdcmSeesThem) {
   std::string meta = good;
   meta[132 + 8] = char(meta[132 + 8] + 1);  // the meta group's length
   expect_malformed(meta, "(0002,0000) does not match");
+  // An attribute read as a typed value, with another VR: GDCM asserts.
+  std::string high_bit = good;
+  const std::size_t hb =
+      high_bit.find(std::string("\x28\x00\x02\x01"
+                                "US",
+                                6));
+  ASSERT_NE(hb, std::string::npos);
+  high_bit[hb + 4] = 'S';
+  high_bit[hb + 5] = 'S';
+  expect_malformed(high_bit, "(0028,0102) HighBit with VR SS (must be US)");
+  std::string slope = good;
+  const std::size_t rs =
+      slope.find(std::string("\x28\x00\x53\x10"
+                             "DS",
+                             6));
+  ASSERT_NE(rs, std::string::npos);
+  slope[rs + 4] = 'L';
+  slope[rs + 5] = 'O';
+  expect_malformed(slope, "(0028,1053) RescaleSlope with VR LO (must be DS)");
+  // Every file of the series is greyscale, as the first one is (GDCM's
+  // image reader asserted on a palette image without its tables).
+  const auto with_photometric = [&](const std::string& pi) {
+    std::string bytes = good;
+    const std::size_t at = bytes.find("MONOCHROME2");
+    EXPECT_NE(at, std::string::npos);
+    bytes.replace(at, pi.size(), pi);
+    return bytes;
+  };
+  write_file(victim, with_photometric("PALETTE COL"));
+  expect_input_error([&] { clrender::read_volume(dir.path().string()); },
+                     {victim, "PhotometricInterpretation PALETTE COL (only greyscale"});
+  write_file(victim, with_photometric("MONOCHROME1"));
+  expect_input_error([&] { clrender::read_volume(dir.path().string()); },
+                     {victim, "PhotometricInterpretation MONOCHROME1 where",
+                      "(mixed photometric interpretations in series"});
   write_file(victim, good);
   EXPECT_NO_THROW(clrender::read_volume(dir.path().string()));
 }
