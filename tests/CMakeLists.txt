@@ -26,7 +26,7 @@ endforeach()
 target_link_libraries(clrender_unit_tests PRIVATE PkgConfig::OIIO ${TEEM_LIBRARY})
 target_compile_definitions(clrender_unit_tests PRIVATE CLRENDER_VERSION="${PROJECT_VERSION}")
 target_include_directories(clrender_unit_tests PRIVATE ${TEEM_INCLUDE_DIR})
-# The NIfTI tests write their files with niftilib, the MetaImage tests
+# The NIfTI tests write their files with niftilib (nifti2_io, both versions), the MetaImage tests
 # compress with zlib, the DICOM tests write with GDCM (support/dicom_writer).
 target_include_directories(clrender_unit_tests PRIVATE ${NIFTI2_INCLUDE_DIR})
 target_link_libraries(clrender_unit_tests PRIVATE ${NIFTI2_LIBRARY} ${NIFTI_ZNZ_LIBRARY}

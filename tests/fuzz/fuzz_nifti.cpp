@@ -1,4 +1,4 @@
-// NIfTI-1 through niftilib (host/io/nifti_reader.cpp), uncompressed single files.
+// NIfTI-1 and NIfTI-2 through niftilib (host/io/nifti_reader.cpp), uncompressed single files.
 #include <clrender/io.hpp>
 
 #include "fuzz_support.hpp"
