@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -345,6 +346,41 @@ TEST(Dicom, RefusesMalformedFilesBeforeGdcmSeesThem) {
   std::string meta = good;
   meta[132 + 8] = char(meta[132 + 8] + 1);  // the meta group's length
   expect_malformed(meta, "(0002,0000) does not match");
+  // An attribute read as a typed value, with another VR: GDCM asserts.
+  std::string high_bit = good;
+  const std::size_t hb =
+      high_bit.find(std::string("\x28\x00\x02\x01"
+                                "US",
+                                6));
+  ASSERT_NE(hb, std::string::npos);
+  high_bit[hb + 4] = 'S';
+  high_bit[hb + 5] = 'S';
+  expect_malformed(high_bit, "(0028,0102) HighBit with VR SS (must be US)");
+  std::string slope = good;
+  const std::size_t rs =
+      slope.find(std::string("\x28\x00\x53\x10"
+                             "DS",
+                             6));
+  ASSERT_NE(rs, std::string::npos);
+  slope[rs + 4] = 'L';
+  slope[rs + 5] = 'O';
+  expect_malformed(slope, "(0028,1053) RescaleSlope with VR LO (must be DS)");
+  // Every file of the series is greyscale, as the first one is (GDCM's
+  // image reader asserted on a palette image without its tables).
+  const auto with_photometric = [&](const std::string& pi) {
+    std::string bytes = good;
+    const std::size_t at = bytes.find("MONOCHROME2");
+    EXPECT_NE(at, std::string::npos);
+    bytes.replace(at, pi.size(), pi);
+    return bytes;
+  };
+  write_file(victim, with_photometric("PALETTE COL"));
+  expect_input_error([&] { clrender::read_volume(dir.path().string()); },
+                     {victim, "PhotometricInterpretation PALETTE COL (only greyscale"});
+  write_file(victim, with_photometric("MONOCHROME1"));
+  expect_input_error([&] { clrender::read_volume(dir.path().string()); },
+                     {victim, "PhotometricInterpretation MONOCHROME1 where",
+                      "(mixed photometric interpretations in series"});
   write_file(victim, good);
   EXPECT_NO_THROW(clrender::read_volume(dir.path().string()));
 }
@@ -367,9 +403,26 @@ TEST(DicomFuzzSeeds, EverySeedReadsAsAVolume) {
                  input.substr(start, end - start));
       start = end + 8;
     }
-    // regression_* inputs are what a hunt found: refused, cleanly.
-    if (e.path().filename().string().rfind("regression_", 0) == 0) {
-      EXPECT_THROW(clrender::read_volume(dir.path().string()), clrender::InputError);
+    // regression_* inputs are what a hunt found: refused, cleanly (some
+    // with the message they must give: the file, the field, the fault).
+    const std::string name = e.path().filename().string();
+    if (name.rfind("regression_", 0) == 0) {
+      static const std::map<std::string, std::pair<std::string, std::string>> kMessages = {
+          {"regression_gdcm_assert_attribute_vr_high_bit.dcm",
+           {"slice0.dcm: malformed DICOM at byte ", "(0028,0102) HighBit with VR SS (must be US)"}},
+          {"regression_gdcm_assert_attribute_vr_rescale_intercept.dcm",
+           {"slice0.dcm: malformed DICOM at byte ",
+            "(0028,1052) RescaleIntercept with VR DA (must be DS)"}},
+          {"regression_gdcm_assert_pixmap_reader_palette.dcm",
+           {"slice1.dcm: PhotometricInterpretation PALETTE COL (only greyscale", ""}},
+      };
+      const auto expected = kMessages.find(name);
+      if (expected != kMessages.end()) {
+        expect_input_error([&] { clrender::read_volume(dir.path().string()); },
+                           {expected->second.first, expected->second.second});
+      } else {
+        EXPECT_THROW(clrender::read_volume(dir.path().string()), clrender::InputError);
+      }
       continue;
     }
     const Volume v = clrender::read_volume(dir.path().string());
