@@ -297,6 +297,23 @@ Volume read_nifti(const std::string& path, const ReadOptions& options) {
   if (n->iname)
     check_data_size(path, n->iname, std::uint64_t(std::max<std::int64_t>(n->iname_offset, 0)),
                     need);
+  const bool as_is = type == SampleType::UInt8 || type == SampleType::Int16 ||
+                     type == SampleType::UInt16 || type == SampleType::Float32;
+  if (!gz && !scaled && as_is && n->iname && n->iname_offset >= 0) {
+    // Uncompressed, stored as it is: read once, straight into voxel memory
+    // (io::read_voxels), not through niftilib's buffer and a copy.
+    const std::string file = n->iname;
+    const std::uint64_t offset = std::uint64_t(n->iname_offset);
+    // niftilib: byteorder 2 is MSB_FIRST (a macro of its private part).
+    const ByteOrder order = n->byteorder == 2 ? ByteOrder::Big : ByteOrder::Little;
+    const glm::ivec3 grid(int(n->nx), int(n->ny), int(n->nz));
+    const std::size_t count = dims[0] * dims[1] * dims[2];
+    n.reset();
+    quiet.reset();
+    lock.unlock();
+    io::Voxels data = io::read_voxels(path, file, offset, count, type, order);
+    return io::place_volume(path, field, grid, placement, out_type, std::move(data), options.log);
+  }
   if (nifti_image_load(n.get()) != 0 || !n->data) {
     io::fail(path, gz ? "cannot read gzip data: truncated or corrupt"
                       : "cannot read data: truncated or unreadable");

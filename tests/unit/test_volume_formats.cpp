@@ -150,6 +150,8 @@ TEST(Nifti, ReadsInt16WithVoxelSizes) {
   EXPECT_EQ(v.spacing(), glm::dvec3(0.5, 1.0, 2.0));
   EXPECT_EQ(v.origin(), glm::dvec3(0.0));
   expect_pattern(v);
+  // Uncompressed and stored as it is: read once into page-aligned voxels.
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(v.bytes().data()) % 4096, 0u);
 }
 
 TEST(Nifti, ReadsGzipAndKeepsStoredTypes) {
