@@ -32,3 +32,27 @@ target_compile_definitions(clrender_claims_lib PRIVATE
 add_executable(clrender_claims claims/main.cpp)
 target_link_libraries(clrender_claims PRIVATE clrender_claims_lib CLI11::CLI11
                       nlohmann_json::nlohmann_json)
+
+# The browser viewer (`clrender serve`, docs/viewer.md): its server as a
+# library that the CLI and the tests link, over header-only Boost.Beast and
+# Asio; its page (serve/www) embedded at build time as the kernels are.
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+file(GLOB CLRENDER_WWW_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/www/*)
+list(SORT CLRENDER_WWW_FILES)
+string(REPLACE ";" "|" _www "${CLRENDER_WWW_FILES}")
+set(CLRENDER_EMBEDDED_WWW ${CMAKE_CURRENT_BINARY_DIR}/embedded_www.cpp)
+add_custom_command(
+  OUTPUT ${CLRENDER_EMBEDDED_WWW}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CLRENDER_EMBEDDED_WWW} "-DFILES=${_www}"
+          -DHEADER=embedded_assets.hpp -DNAMESPACE=clrender::serve::assets
+          -DFUNCTION=embedded_www_files -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${CLRENDER_WWW_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding the viewer's page"
+  VERBATIM)
+add_library(clrender_serve STATIC serve/server.cpp serve/routes.cpp serve/render_worker.cpp
+            ${CLRENDER_EMBEDDED_WWW})
+target_include_directories(clrender_serve PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/serve)
+target_link_libraries(clrender_serve PUBLIC clrender Boost::headers Threads::Threads
+                      nlohmann_json::nlohmann_json)
+target_link_libraries(clrender_cli PRIVATE clrender_serve)

@@ -4,6 +4,7 @@
 // it only after OIIO has closed it successfully, so neither a failed write nor
 // a crash mid-write leaves a truncated image or clobbers a good one.
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
@@ -285,6 +286,39 @@ void write_image(const std::string& path, const Image& image,
     if (!out->close()) temporary.fail(out->geterror());
   }
   temporary.commit();
+}
+
+std::vector<std::uint8_t> srgb8_pixels(const Image& image,
+                                       const std::optional<glm::dvec4>& background) {
+  validate("image", image, background);
+  return to_png_pixels(image, background);
+}
+
+std::vector<std::uint8_t> encode_png(const Image& image,
+                                     const std::optional<glm::dvec4>& background,
+                                     const ImageMetadata& metadata, int compression_level) {
+  validate("PNG in memory", image, background);
+  // The same spec as write_image's PNG, so the bytes decode to the same pixels.
+  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+  const std::vector<std::uint8_t> pixels = to_png_pixels(image, background);
+  spec.attribute("oiio:UnassociatedAlpha", 1);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  spec.alpha_channel = 3;
+  if (compression_level >= 0) spec.attribute("png:compressionLevel", std::min(compression_level, 9));
+  set_metadata(spec, metadata);
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
+  const auto fail = [](const std::string& why) {
+    throw Error("PNG in memory: cannot encode: " + one_line(why));
+  };
+  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create("memory.png");
+  if (!out) fail(OIIO::geterror());
+  if (!out->set_ioproxy(&proxy)) fail("this OpenImageIO's PNG writer takes no I/O proxy");
+  if (!out->open("memory.png", spec)) fail(out->geterror());
+  if (!out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close()) {
+    fail(out->geterror());
+  }
+  return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
 }
 
 ImageMetadata read_image_metadata(const std::string& path) {

@@ -8,6 +8,7 @@
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
 #include <glm/vec4.hpp>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -138,6 +139,17 @@ struct ImageMetadata {
 void write_image(const std::string& path, const Image& image,
                  const std::optional<glm::dvec4>& background = std::nullopt,
                  const ImageMetadata& metadata = {});
+
+/// The 8-bit sRGB RGBA pixels (row 0 at the top) that write_image puts in a
+/// PNG: straight alpha, or composited over `background` when given.
+std::vector<std::uint8_t> srgb8_pixels(const Image& image,
+                                       const std::optional<glm::dvec4>& background = std::nullopt);
+
+/// The PNG file write_image would write, as bytes in memory (for a server).
+/// `compression_level` is zlib's, 0 (none) to 9; -1: OpenImageIO's default.
+std::vector<std::uint8_t> encode_png(const Image& image,
+                                     const std::optional<glm::dvec4>& background = std::nullopt,
+                                     const ImageMetadata& metadata = {}, int compression_level = -1);
 
 /// The metadata of an image file (any format OpenImageIO reads; fields it
 /// lacks are empty). Throws InputError when the file cannot be opened.

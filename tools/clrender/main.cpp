@@ -4,7 +4,10 @@
 // A thin shell over the library's Scene (clrender/scene.hpp): every flag is
 // a key of the scene format, its default a default Scene's; --scene FILE is
 // read by the library, the flags given here override its keys, and the
-// result is rendered and written.
+// result is rendered and written. `clrender serve` takes the same flags and
+// serves the scene to the browser viewer (tools/serve, docs/viewer.md).
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -22,8 +25,10 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "server.hpp"
 #include "turntable.hpp"
 
 using namespace clrender;
@@ -209,12 +214,67 @@ bool save_folder_writable(const std::string& save_scene) {
   return false;
 }
 
+// `clrender serve [render flags | --scene FILE] [--port N] [--host ADDR]
+// [--data-dir DIR]`: prints one line with the page's address and serves
+// until SIGINT or SIGTERM.
+int serve_main(int argc, char** argv) {
+  CLI::App app{"clrender serve: the interactive viewer in a browser (docs/viewer.md)", "clrender serve"};
+  std::string scene_file;
+  serve::ServeOptions options;
+  SceneFlags flags(app);
+  app.add_option("--scene", scene_file, "start from this JSON scene file (flags override it)");
+  app.add_option("--port", options.port, "TCP port; 0 picks a free one")->capture_default_str();
+  app.add_option("--host", options.host, "address to listen on")->capture_default_str();
+  app.add_option("--data-dir", options.data_dir,
+                 "folder whose files (volumes, transfer functions) scenes may name");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "clrender serve: " << e.what() << " (see --help)" << std::endl;
+    return 2;
+  }
+  try {
+    if (!scene_file.empty()) options.scene = read_scene(scene_file);
+    apply_scene_values(options.scene, flags.given(), "", "--");
+    options.scene.validate();
+  } catch (const std::exception& e) {
+    std::cerr << "clrender serve: " << e.what() << std::endl;
+    return 2;
+  }
+  // Every thread the server starts inherits the blocked signals; this one
+  // waits for them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::unique_ptr<serve::Server> server;
+  try {
+    server = std::make_unique<serve::Server>(std::move(options));
+  } catch (const std::exception& e) {
+    std::cerr << "clrender serve: " << e.what() << std::endl;
+    return 1;
+  }
+  std::cout << "clrender: serving " << server->url() << std::endl;
+  std::thread network([&] { server->run(); });
+  int received = 0;
+  sigwait(&signals, &received);
+  server->stop();
+  network.join();
+  server.reset();
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   // The library's warnings (e.g. a rotated grid) on stderr, "PATH: warning: ...".
   set_log_callback([](const LogMessage& m) { std::cerr << to_string(m) << '\n'; });
-  CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL"};
+  if (argc >= 2 && std::string(argv[1]) == "serve") return serve_main(argc - 1, argv + 1);
+  CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL\n"
+               "`clrender serve [flags]` opens the viewer in a browser (clrender serve --help)"};
   Command c;
   SceneFlags flags(app);
   app.add_option("--scene", c.scene,
