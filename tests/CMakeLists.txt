@@ -59,6 +59,23 @@ add_test(NAME package.install_and_build_example
 set_tests_properties(package.install_and_build_example PROPERTIES TIMEOUT 600)
 # The claims of the paper's figures (tools/claims), asserted.
 target_link_libraries(clrender_render_tests PRIVATE clrender_claims_lib)
+# The viewer (`clrender serve`): its request rules and server in C++
+# (tests/serve, with the server's library), and the page in a real headless
+# Chromium (tests/browser; skipped, saying why, without chromium,
+# chromium-driver or python3-selenium: Debian's, so /usr/bin/python3).
+file(GLOB _serve_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*.cpp)
+add_executable(clrender_serve_tests ${_serve_sources})
+target_link_libraries(clrender_serve_tests PRIVATE clrender_serve clrender_test_support
+                      GTest::gtest_main PkgConfig::OIIO)
+add_dependencies(clrender_serve_tests clrender_cli)
+gtest_discover_tests(clrender_serve_tests TEST_PREFIX "serve." DISCOVERY_TIMEOUT 60)
+find_program(CLRENDER_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(CLRENDER_SYSTEM_PYTHON)
+  add_test(NAME browser.ViewerInHeadlessChromium
+           COMMAND ${CLRENDER_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/test_viewer.py
+                   $<TARGET_FILE:clrender_cli> ${CMAKE_CURRENT_BINARY_DIR}/viewer_screenshot.png)
+  set_tests_properties(browser.ViewerInHeadlessChromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
 # The Python module's tests (tests/python), when the module is built.
 if(TARGET clrender_python)
   add_subdirectory(python)

@@ -7,6 +7,9 @@
 # brought GDCM, DCMTK, HDF5 and MINC, is no longer needed; it also brought
 # libnifti2-dev, whose nifti1.h, znzlib.h and libznz.so the NIfTI reader
 # needs besides libniftiio-dev's nifti1_io.h, so that is named here).
+# The viewer (`clrender serve`) uses header-only Boost.Beast and Asio
+# (libboost-dev); its browser test drives Debian's chromium through
+# chromium-driver and python3-selenium (it skips without them).
 set -euo pipefail
 
 PACKAGES=(
@@ -20,6 +23,7 @@ PACKAGES=(
   python3-pydicom
   clang-14 libclang-rt-14-dev
   python3-dev pybind11-dev python3-numpy python3-pytest python3-openimageio
+  libboost-dev chromium chromium-driver python3-selenium
 )
 
 missing=()
