@@ -56,3 +56,9 @@ target_include_directories(clrender_serve PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ser
 target_link_libraries(clrender_serve PUBLIC clrender Boost::headers Threads::Threads
                       nlohmann_json::nlohmann_json)
 target_link_libraries(clrender_cli PRIVATE clrender_serve)
+# The viewer's end-to-end speed (not a test; docs/viewer.md, "Speed").
+add_executable(clrender_viewer_bench serve/bench_viewer.cpp)
+target_link_libraries(clrender_viewer_bench PRIVATE clrender_serve)
+target_compile_definitions(clrender_viewer_bench PRIVATE
+  CLRENDER_CLI_PATH="$<TARGET_FILE:clrender_cli>")
+add_dependencies(clrender_viewer_bench clrender_cli)

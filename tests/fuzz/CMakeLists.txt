@@ -11,3 +11,5 @@ foreach(source ${_fuzz_sources})
   target_link_libraries(${name} PRIVATE clrender)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The viewer's request rules live in the server's library (tools/serve).
+target_link_libraries(fuzz_serve_request PRIVATE clrender_serve)
