@@ -68,8 +68,9 @@ def main():
     clrender, screenshot = sys.argv[1], sys.argv[2]
     work = tempfile.mkdtemp(prefix="clrender_viewer_")
     server = subprocess.Popen(
-        [clrender, "serve", "--volume", "builtin:marschner-lobb:64", "--size", "256x256",
-         "--azimuth", "20", "--elevation", "15", "--port", "0"],
+        [clrender, "serve", "--volume", "builtin:coulomb:96", "--size", "320x320",
+         "--silhouette", "exact", "--background", "0.12,0.12,0.14",
+         "--azimuth", "20", "--elevation", "25", "--port", "0"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     driver = None
     try:
@@ -118,6 +119,9 @@ def main():
         h1 = settled_hash()
         print("after the drag: azimuth", azimuth, h1)
         assert h1 != h0, "the image did not change after turning the volume"
+        driver.execute_script("window.scrollTo(0, 0)")
+        with open(screenshot, "wb") as f:
+            f.write(driver.get_screenshot_as_png())
 
         # 3. Drag the highest attenuation point of the editor down.
         tf = js("clrenderViewer.tf")
@@ -146,10 +150,6 @@ def main():
         print("after the tf edit:", h2)
         assert h2 != h1, "the image did not change after editing the transfer function"
 
-        driver.execute_script("window.scrollTo(0, 0)")
-        with open(screenshot, "wb") as f:
-            f.write(driver.get_screenshot_as_png())
-
         # 4. Save the scene through the page's button; render it with the CLI.
         driver.find_element(By.ID, "savescene").click()
         saved = os.path.join(work, "scene.json")
@@ -157,7 +157,7 @@ def main():
                  and not os.path.exists(saved + ".crdownload"), timeout=60)
         with open(saved) as f:
             scene = json.load(f)
-        assert scene["size"] == "256x256", scene.get("size")
+        assert scene["size"] == "320x320", scene.get("size")
         page_rgba = base64.b64decode(driver.execute_script(
             "const a = clrenderViewer.lastFrame.rgba; let s = '';"
             "for (let i = 0; i < a.length; i += 8192) s += String.fromCharCode.apply(null, a.subarray(i, i + 8192));"
@@ -174,7 +174,7 @@ def main():
             spec = img.spec()
             pixels = img.read_image("uint8")
             img.close()
-            assert (spec.width, spec.height, spec.nchannels) == (256, 256, 4), (
+            assert (spec.width, spec.height, spec.nchannels) == (320, 320, 4), (
                 spec.width, spec.height, spec.nchannels)
             cli_rgba = pixels.tobytes()
             assert len(cli_rgba) == len(page_rgba)

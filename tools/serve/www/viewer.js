@@ -119,7 +119,14 @@
     try { m = JSON.parse(text); } catch (e) { return; }
     if (m.type === 'state') {
       state = m;
-      if (adoptTf || !tf) { tf = clone(m.tf); adoptTf = false; }
+      if (adoptTf || !tf) {
+        tf = clone(m.tf);
+        adoptTf = false;
+        // The curve's vertical range: a round number above its highest point.
+        const top = Math.max(...tf.attenuation.map((a) => a[1]), 1e-3) * 1.25;
+        const step = Math.pow(10, Math.floor(Math.log10(top)));
+        $('taumax').value = Number((Math.ceil(top / step) * step).toPrecision(3));
+      }
       fillPresets();
       drawTf();
       renderIsos();
@@ -524,7 +531,11 @@
     for (const el of keyed) {
       if (el.dataset.key in scene) el.value = scene[el.dataset.key];
     }
-    $('background').value = scene.background || '';
+    const bg = $('background');
+    if (scene.background && ![...bg.options].some((o) => o.value === scene.background)) {
+      bg.append(Object.assign(document.createElement('option'), { value: scene.background, textContent: scene.background }));
+    }
+    bg.value = scene.background || '';
     const ss = scene['spacing-scale'] || 1;
     $('spacing').value = Math.log10(ss);
     $('ssval').textContent = ss;
