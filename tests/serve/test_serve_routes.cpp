@@ -148,6 +148,10 @@ TEST(ServeRoutes, SceneMayNameOnlyTheStartingVolumeOrDataDirFiles) {
   };
   EXPECT_EQ(put(R"({"volume": "builtin:marschner-lobb:32"})"), 200);
   EXPECT_EQ(put(R"({"volume": "builtin:marschner-lobb:2000"})"), 403);
+  EXPECT_EQ(put(R"({"volume": "builtin:marschner-lobb"})"), 403);  // :128, not :32
+  Policy q = p;
+  q.start_volume = volume_identity("builtin:marschner-lobb");
+  EXPECT_EQ(route(make(http::verb::put, "/api/scene", R"({"volume": "builtin:marschner-lobb:128"})", true), q).status, 200);
   EXPECT_EQ(put(R"({"volume": "builtin:coulomb"})"), 403);
   EXPECT_EQ(put(R"({"volume": "/etc/passwd", "raw-dims": [2, 2, 2]})"), 403);
   EXPECT_EQ(put("{\"volume\": \"" + (dir / "outside.nrrd").string() + "\"}"), 403);

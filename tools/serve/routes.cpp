@@ -174,10 +174,19 @@ std::optional<Asset> find_asset(const std::string& path) {
   return std::nullopt;
 }
 
+std::string volume_identity(const std::string& spec) {
+  if (spec.rfind("builtin:", 0) == 0) {
+    const bool has_grid = spec.find(':', 8) != std::string::npos;
+    return has_grid ? spec : spec + ":" + std::to_string(kDefaultBuiltinGrid);
+  }
+  const std::string c = canonical_or_empty(spec);
+  return c.empty() ? spec : c;
+}
+
 void check_scene_files(const Scene& scene, const Policy& policy) {
   const std::string& spec = scene.volume.spec;
   if (spec.rfind("builtin:", 0) == 0) {
-    if (spec != policy.start_volume) {
+    if (volume_identity(spec) != policy.start_volume) {
       throw Refusal{403, "volume: " + spec +
                              " is not the volume the server started with (" +
                              policy.start_volume + ")"};

@@ -29,8 +29,7 @@ struct Policy {
   /// `Host` values accepted ("127.0.0.1:8080", "localhost:8080"); an
   /// `Origin`, when present, must be "http://" + one of them.
   std::vector<std::string> allowed_hosts;
-  /// The volume the server started with: a builtin:NAME[:N] spec as written,
-  /// or a file's canonical path.
+  /// The volume the server started with, as volume_identity() gives it.
   std::string start_volume;
   std::string start_tf;  ///< its transfer-function file's canonical path, if any
   /// Canonical --data-dir, empty when none: files under it may be named.
@@ -94,6 +93,11 @@ struct StreamRequest {
 /// could be read (else 0) in `id`.
 StreamRequest parse_stream_message(const std::string& text, const Policy& policy,
                                    std::uint64_t& id);
+
+/// What a volume spec names, for comparing scenes with the starting one:
+/// builtin:NAME:N (the default grid written out), or a file's canonical
+/// path (symbolic links resolved).
+std::string volume_identity(const std::string& spec);
 
 /// Whether two strings are equal, in time that does not depend on where they
 /// differ (for the token).

@@ -400,8 +400,7 @@ Server::Server(ServeOptions options) : impl_(std::make_unique<Impl>()) {
     }
     p.data_dir = canonical(m.options.data_dir);
   }
-  p.start_volume = start.volume.spec.rfind("builtin:", 0) == 0 ? start.volume.spec
-                                                                : canonical(start.volume.spec);
+  p.start_volume = volume_identity(start.volume.spec);
   if (!start.tf.path.empty()) p.start_tf = canonical(start.tf.path.substr(0, start.tf.path.find('#')));
   m.scene = start;
 
