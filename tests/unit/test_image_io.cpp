@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -383,6 +385,57 @@ TEST_F(ImageIo, AnimationWriterRejectsBadInputAndLeavesNothingUnfinished) {
     EXPECT_THROW(gif.add_frame(Image(4, 5)), InputError);
   }  // destroyed unfinished
   EXPECT_TRUE(listing().empty());
+}
+
+// srgb8_pixels converts by table (host/io/image_io.cpp); the bytes must be
+// those of the curve itself: round(255 * sRGB(v)), the IEC 61966-2-1 curve
+// written here again, on a dense sweep, random values, and the few doubles
+// on either side of every byte's boundary.
+TEST(ImageBytes, SrgbByTableEqualsTheCurve) {
+  const auto curve = [](double c) {
+    const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+    return static_cast<std::uint8_t>(std::lround(std::min(1.0, std::max(0.0, s)) * 255.0));
+  };
+  const auto inverse = [](double s) {
+    return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+  };
+  std::vector<double> values;
+  for (int i = 0; i <= (1 << 18); ++i) values.push_back(double(i) / (1 << 18));
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 100000; ++i) values.push_back(u(random));
+  for (int b = 0; b < 255; ++b) {
+    double v = inverse((b + 0.5) / 255.0);
+    for (int k = 0; k < 8; ++k) v = std::nextafter(v, 0.0);
+    for (int k = 0; k < 16; ++k, v = std::nextafter(v, 2.0)) values.push_back(std::min(v, 1.0));
+  }
+  Image image(int(values.size()), 1);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    for (int k = 0; k < 3; ++k) image.rgba[i * 4 + k] = 0.0f;
+    image.rgba[i * 4 + 3] = 1.0f;
+  }
+  // Colour channels hold floats: compare on the floats the image holds.
+  for (std::size_t i = 0; i < values.size(); ++i) image.rgba[i * 4] = float(values[i]);
+  const std::vector<std::uint8_t> bytes = srgb8_pixels(image);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (bytes[i * 4] != curve(double(image.rgba[i * 4]))) ++differ;
+  }
+  EXPECT_EQ(differ, 0u) << "of " << values.size();
+  // And on doubles between the floats: a float image cannot hold them, so
+  // premultiplied colour over alpha makes them (c / a in double).
+  Image half(int(values.size()), 1);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    half.rgba[i * 4] = float(values[i] * 0.75);
+    half.rgba[i * 4 + 3] = 0.75f;
+  }
+  const std::vector<std::uint8_t> hb = srgb8_pixels(half);
+  differ = 0;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double straight = double(half.rgba[i * 4]) / double(half.rgba[i * 4 + 3]);
+    if (hb[i * 4] != curve(std::min(1.0, straight))) ++differ;
+  }
+  EXPECT_EQ(differ, 0u) << "of " << values.size();
 }
 
 }  // namespace
