@@ -405,8 +405,11 @@ Server::Server(ServeOptions options) : impl_(std::make_unique<Impl>()) {
   m.scene = start;
 
   beast::error_code ec;
-  const auto address = asio::ip::make_address(m.options.host, ec);
-  if (ec) throw InputError("--host: '" + m.options.host + "' is not an IP address");
+  const auto address = asio::ip::make_address(
+      m.options.host == "localhost" ? std::string("127.0.0.1") : m.options.host, ec);
+  if (ec) {
+    throw InputError("--host: '" + m.options.host + "' is not an IP address (or localhost)");
+  }
   const tcp::endpoint endpoint(address, static_cast<unsigned short>(m.options.port));
   m.acceptor.open(endpoint.protocol(), ec);
   if (!ec) m.acceptor.set_option(asio::socket_base::reuse_address(true), ec);
