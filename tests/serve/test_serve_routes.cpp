@@ -197,6 +197,9 @@ TEST(ServeRoutes, StreamMessagesAreChecked) {
   EXPECT_EQ(refused(R"({"id": 4, "scene": {"volume": "builtin:coulomb"}})"), 403);
   EXPECT_EQ(refused(R"({"id": 5, "scene": {"volume": "builtin:marschner-lobb:32", "size": "5000x5"}})"), 400);
   EXPECT_EQ(refused(R"({"id": 6, "scene": {"volume": "builtin:marschner-lobb:32"}, "x": 1})"), 400);
+  EXPECT_EQ(refused(R"({"id": 8, "scene": {"tf": )" + std::string(500000, '[')), 400);
+  // Brackets inside strings are text, not nesting.
+  EXPECT_EQ(refused(R"({"id": 9, "scene": {"volume": "builtin:marschner-lobb:32", "title": "\"[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["}})"), 200);
   const StreamRequest ok = parse_stream_message(
       R"({"id": 7, "scene": {"volume": "builtin:marschner-lobb:32", "size": "64x48"}})", p, id);
   EXPECT_EQ(ok.id, 7u);

@@ -110,6 +110,30 @@ std::string bearer_token(const Request& request) {
   return value.substr(prefix.size());
 }
 
+// JSON nested deeper than a scene ever is (the deepest, a preset list with
+// its points, is 4) is refused before any parser sees it: writing or
+// destroying a document a million arrays deep recurses once per level.
+void check_nesting(const std::string& text, const std::string& source) {
+  constexpr int kMaxDepth = 32;
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxDepth) {
+        throw Refusal{400, source + ": JSON nested deeper than " + std::to_string(kMaxDepth)};
+      }
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
 }  // namespace
 
 std::string error_body(const std::string& message) {
@@ -207,6 +231,7 @@ void check_scene_files(const Scene& scene, const Policy& policy) {
 
 Scene parse_allowed_scene(const std::string& json, const std::string& source,
                           const Policy& policy) {
+  check_nesting(json, source);
   Scene scene;
   try {
     scene = parse_scene(json, source, policy.data_dir);
@@ -220,6 +245,7 @@ Scene parse_allowed_scene(const std::string& json, const std::string& source,
 StreamRequest parse_stream_message(const std::string& text, const Policy& policy,
                                    std::uint64_t& id) {
   id = 0;
+  check_nesting(text, "stream");
   Json j = Json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) {
     throw Refusal{400, "stream: a message is a JSON object {\"id\": N, \"scene\": {...}}"};

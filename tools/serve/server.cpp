@@ -454,7 +454,15 @@ std::string Server::url() const {
 }
 
 void Server::run() {
-  impl_->ioc.run();
+  // A handler that throws (out of memory, say) loses its connection, not
+  // the server.
+  for (;;) {
+    try {
+      impl_->ioc.run();
+      return;
+    } catch (...) {
+    }
+  }
 }
 
 void Server::stop() {
