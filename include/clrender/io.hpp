@@ -7,8 +7,8 @@
 #include <clrender/log.hpp>
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
-#include <glm/vec4.hpp>
 #include <cstdint>
+#include <glm/vec4.hpp>
 #include <memory>
 #include <optional>
 #include <string>
@@ -149,7 +149,8 @@ std::vector<std::uint8_t> srgb8_pixels(const Image& image,
 /// `compression_level` is zlib's, 0 (none) to 9; -1: OpenImageIO's default.
 std::vector<std::uint8_t> encode_png(const Image& image,
                                      const std::optional<glm::dvec4>& background = std::nullopt,
-                                     const ImageMetadata& metadata = {}, int compression_level = -1);
+                                     const ImageMetadata& metadata = {},
+                                     int compression_level = -1);
 
 /// The metadata of an image file (any format OpenImageIO reads; fields it
 /// lacks are empty). Throws InputError when the file cannot be opened.

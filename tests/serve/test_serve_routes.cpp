@@ -72,7 +72,8 @@ TEST(ServeRoutes, ApiNeedsTheTokenAsBearerOrQuery) {
   EXPECT_EQ(status(make(http::verb::get, "/api/scene?token=wrong")), 401);
   EXPECT_EQ(status(make(http::verb::get, "/api/scene?token=" + p.token.substr(1))), 401);
   EXPECT_EQ(status(make(http::verb::get, "/api/scene?token=" + p.token + "0")), 401);
-  EXPECT_EQ(route(make(http::verb::get, "/api/scene?token=" + p.token), p).action, Action::GetScene);
+  EXPECT_EQ(route(make(http::verb::get, "/api/scene?token=" + p.token), p).action,
+            Action::GetScene);
   EXPECT_EQ(route(make(http::verb::get, "/api/scene", "", true), p).action, Action::GetScene);
   Request basic = make(http::verb::get, "/api/scene");
   basic.set(http::field::authorization, "Basic " + p.token);
@@ -116,19 +117,19 @@ TEST(ServeRoutes, BodyOverOneMebibyteIsTooLarge) {
 }
 
 TEST(ServeRoutes, MalformedScenesAre400WithOneLine) {
-  for (const char* body : {"", "{", "[]", "{\"azimut\": 3}", "{\"azimuth\": \"left\"}",
-                           "{\"size\": \"0x0\"}", "{\"zoom\": -1}", "{\"step\": {}}",
-                           "{\"tf\": {\"colors\": 3}}", "\xff\xfe{}"}) {
+  for (const char* body :
+       {"", "{", "[]", "{\"azimut\": 3}", "{\"azimuth\": \"left\"}", "{\"size\": \"0x0\"}",
+        "{\"zoom\": -1}", "{\"step\": {}}", "{\"tf\": {\"colors\": 3}}", "\xff\xfe{}"}) {
     const Routed r = route(make(http::verb::put, "/api/scene", body, true), policy());
     EXPECT_EQ(r.status, 400) << body;
     const std::string e = error_of(r);
     EXPECT_FALSE(e.empty()) << body;
     EXPECT_EQ(e.find('\n'), std::string::npos) << body;
   }
-  const Routed ok = route(
-      make(http::verb::put, "/api/scene",
-           "{\"volume\": \"builtin:marschner-lobb:32\", \"azimuth\": 40}", true),
-      policy());
+  const Routed ok =
+      route(make(http::verb::put, "/api/scene",
+                 "{\"volume\": \"builtin:marschner-lobb:32\", \"azimuth\": 40}", true),
+            policy());
   ASSERT_EQ(ok.action, Action::PutScene) << ok.body;
   EXPECT_EQ(ok.scene->camera.azimuth_deg, 40);
 }
@@ -151,7 +152,11 @@ TEST(ServeRoutes, SceneMayNameOnlyTheStartingVolumeOrDataDirFiles) {
   EXPECT_EQ(put(R"({"volume": "builtin:marschner-lobb"})"), 403);  // :128, not :32
   Policy q = p;
   q.start_volume = volume_identity("builtin:marschner-lobb");
-  EXPECT_EQ(route(make(http::verb::put, "/api/scene", R"({"volume": "builtin:marschner-lobb:128"})", true), q).status, 200);
+  EXPECT_EQ(route(make(http::verb::put, "/api/scene", R"({"volume": "builtin:marschner-lobb:128"})",
+                       true),
+                  q)
+                .status,
+            200);
   EXPECT_EQ(put(R"({"volume": "builtin:coulomb"})"), 403);
   EXPECT_EQ(put(R"({"volume": "/etc/passwd", "raw-dims": [2, 2, 2]})"), 403);
   EXPECT_EQ(put("{\"volume\": \"" + (dir / "outside.nrrd").string() + "\"}"), 403);
@@ -195,11 +200,16 @@ TEST(ServeRoutes, StreamMessagesAreChecked) {
   EXPECT_EQ(refused(R"({"id": 3})"), 400);
   EXPECT_EQ(id, 3u);
   EXPECT_EQ(refused(R"({"id": 4, "scene": {"volume": "builtin:coulomb"}})"), 403);
-  EXPECT_EQ(refused(R"({"id": 5, "scene": {"volume": "builtin:marschner-lobb:32", "size": "5000x5"}})"), 400);
+  EXPECT_EQ(
+      refused(R"({"id": 5, "scene": {"volume": "builtin:marschner-lobb:32", "size": "5000x5"}})"),
+      400);
   EXPECT_EQ(refused(R"({"id": 6, "scene": {"volume": "builtin:marschner-lobb:32"}, "x": 1})"), 400);
   EXPECT_EQ(refused(R"({"id": 8, "scene": {"tf": )" + std::string(500000, '[')), 400);
   // Brackets inside strings are text, not nesting.
-  EXPECT_EQ(refused(R"({"id": 9, "scene": {"volume": "builtin:marschner-lobb:32", "title": "\"[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["}})"), 200);
+  EXPECT_EQ(
+      refused(
+          R"({"id": 9, "scene": {"volume": "builtin:marschner-lobb:32", "title": "\"[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["}})"),
+      200);
   const StreamRequest ok = parse_stream_message(
       R"({"id": 7, "scene": {"volume": "builtin:marschner-lobb:32", "size": "64x48"}})", p, id);
   EXPECT_EQ(ok.id, 7u);

@@ -2,12 +2,11 @@
 // process on a free port: status codes, the scene round trip, the PNG, the
 // histogram, the WebSocket stream, bad input that must not stop it; and
 // `clrender serve` as a child process (its one line, its exit on SIGTERM).
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <OpenImageIO/imageio.h>
 
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
@@ -146,9 +145,9 @@ TEST_F(ServeServer, TokenHostAndOriginAreChecked) {
             200);
   EXPECT_EQ(request(http::verb::get, "/api/scene", "", true, {{"Host", "rebound.example"}}).status,
             403);
-  EXPECT_EQ(request(http::verb::get, "/api/scene", "", true, {{"Origin", "http://evil.example"}})
-                .status,
-            403);
+  EXPECT_EQ(
+      request(http::verb::get, "/api/scene", "", true, {{"Origin", "http://evil.example"}}).status,
+      403);
   EXPECT_EQ(
       request(http::verb::get, "/api/scene", "", true, {{"Origin", "http://" + host()}}).status,
       200);
@@ -320,9 +319,9 @@ TEST_F(ServeServer, StreamSendsStateThenFramesAndErrorsForBadMessages) {
 
 TEST_F(ServeServer, StreamNeedsTokenAndOwnOrigin) {
   EXPECT_THROW(StreamClient(server_->port(), "/api/stream"), beast::system_error);
-  EXPECT_THROW(StreamClient(server_->port(), "/api/stream?token=" + server_->token(),
-                            "http://evil.example"),
-               beast::system_error);
+  EXPECT_THROW(
+      StreamClient(server_->port(), "/api/stream?token=" + server_->token(), "http://evil.example"),
+      beast::system_error);
   EXPECT_EQ(request(http::verb::get, "/api/scene").status, 200);
 }
 
@@ -413,8 +412,8 @@ Child start_cli(const std::vector<std::string>& args) {
 TEST(ServeCli, PrintsOneLineWithAFreshTokenAndExitsZeroOnSignal) {
   std::vector<std::string> tokens;
   for (int sig : {SIGTERM, SIGINT}) {
-    Child c = start_cli({"serve", "--volume", "builtin:marschner-lobb:32", "--size", "32x32",
-                         "--port", "0"});
+    Child c = start_cli(
+        {"serve", "--volume", "builtin:marschner-lobb:32", "--size", "32x32", "--port", "0"});
     ASSERT_GT(c.pid, 0);
     char line[512] = {0};
     ASSERT_NE(std::fgets(line, sizeof line, c.out), nullptr);

@@ -218,7 +218,8 @@ bool save_folder_writable(const std::string& save_scene) {
 // [--data-dir DIR]`: prints one line with the page's address and serves
 // until SIGINT or SIGTERM.
 int serve_main(int argc, char** argv) {
-  CLI::App app{"clrender serve: the interactive viewer in a browser (docs/viewer.md)", "clrender serve"};
+  CLI::App app{"clrender serve: the interactive viewer in a browser (docs/viewer.md)",
+               "clrender serve"};
   std::string scene_file;
   serve::ServeOptions options;
   SceneFlags flags(app);
@@ -273,8 +274,9 @@ int main(int argc, char** argv) {
   // The library's warnings (e.g. a rotated grid) on stderr, "PATH: warning: ...".
   set_log_callback([](const LogMessage& m) { std::cerr << to_string(m) << '\n'; });
   if (argc >= 2 && std::string(argv[1]) == "serve") return serve_main(argc - 1, argv + 1);
-  CLI::App app{"clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL\n"
-               "`clrender serve [flags]` opens the viewer in a browser (clrender serve --help)"};
+  CLI::App app{
+      "clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL\n"
+      "`clrender serve [flags]` opens the viewer in a browser (clrender serve --help)"};
   Command c;
   SceneFlags flags(app);
   app.add_option("--scene", c.scene,

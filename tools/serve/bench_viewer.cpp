@@ -10,11 +10,11 @@
 // tf_edit:   a transfer-function point moved, to the new full frame
 // api_render: GET /api/render of the full size (PNG), against the CLI's
 //            `--frames` render of the same scene (its wall_ms_median)
+#include <algorithm>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -161,10 +161,11 @@ int main(int argc, char** argv) {
     if (p) pclose(p);
     std::filesystem::remove(file);
     const Json timing = Json::parse(out);
-    result["api_render"] = {{"wall_ms_median", median(api)},
-                            {"cli_wall_ms_median", timing.at("wall_ms_median")},
-                            {"cli_render_ms_median", timing.at("render_ms_median")},
-                            {"ratio_to_cli_wall", median(api) / timing.at("wall_ms_median").get<double>()}};
+    result["api_render"] = {
+        {"wall_ms_median", median(api)},
+        {"cli_wall_ms_median", timing.at("wall_ms_median")},
+        {"cli_render_ms_median", timing.at("render_ms_median")},
+        {"ratio_to_cli_wall", median(api) / timing.at("wall_ms_median").get<double>()}};
     result["device"] = timing.at("device");
   } catch (const std::exception& e) {
     result["error"] = e.what();

@@ -149,11 +149,11 @@ struct RenderWorker::Loaded {
     for (const PresetInfo& p : builtin_presets()) {
       presets.push_back({{"name", p.name}, {"description", p.description}});
     }
-    Json j = {{"type", "state"},
-              {"histogram", Json::parse(histogram)},
-              {"tf", Json::parse(transfer_function_json(*tf, volume->value_min(),
-                                                        volume->value_max()))},
-              {"presets", presets}};
+    Json j = {
+        {"type", "state"},
+        {"histogram", Json::parse(histogram)},
+        {"tf", Json::parse(transfer_function_json(*tf, volume->value_min(), volume->value_max()))},
+        {"presets", presets}};
     state_json = std::make_shared<const std::string>(j.dump());
   }
 };

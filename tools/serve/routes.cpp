@@ -120,8 +120,10 @@ void check_nesting(const std::string& text, const std::string& source) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '[' || c == '{') {
@@ -137,8 +139,7 @@ void check_nesting(const std::string& text, const std::string& source) {
 }  // namespace
 
 std::string error_body(const std::string& message) {
-  return Json{{"error", one_line(message)}}.dump(-1, ' ', false,
-                                                 Json::error_handler_t::replace);
+  return Json{{"error", one_line(message)}}.dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 
 bool constant_time_equal(const std::string& a, const std::string& b) {
@@ -211,8 +212,7 @@ void check_scene_files(const Scene& scene, const Policy& policy) {
   const std::string& spec = scene.volume.spec;
   if (spec.rfind("builtin:", 0) == 0) {
     if (volume_identity(spec) != policy.start_volume) {
-      throw Refusal{403, "volume: " + spec +
-                             " is not the volume the server started with (" +
+      throw Refusal{403, "volume: " + spec + " is not the volume the server started with (" +
                              policy.start_volume + ")"};
     }
   } else if (!file_allowed(spec, policy.start_volume, policy)) {
@@ -268,8 +268,8 @@ StreamRequest parse_stream_message(const std::string& text, const Policy& policy
   r.id = id;
   r.scene = parse_allowed_scene(scene_it->dump(), "stream scene", policy);
   if (r.scene.settings.width > kMaxImageSide || r.scene.settings.height > kMaxImageSide) {
-    throw Refusal{400, "stream scene: size: at most " + std::to_string(kMaxImageSide) +
-                           " pixels a side"};
+    throw Refusal{
+        400, "stream scene: size: at most " + std::to_string(kMaxImageSide) + " pixels a side"};
   }
   return r;
 }

@@ -77,8 +77,7 @@ std::optional<Asset> find_asset(const std::string& path);
 /// A scene from JSON text with the policy's file rules applied: relative
 /// paths are taken under the data folder (else the working directory).
 /// Throws Refusal (400 for malformed or invalid, 403 for a file outside).
-Scene parse_allowed_scene(const std::string& json, const std::string& source,
-                          const Policy& policy);
+Scene parse_allowed_scene(const std::string& json, const std::string& source, const Policy& policy);
 
 /// Throws Refusal 403 when the scene names a volume or transfer-function
 /// file the policy does not allow.

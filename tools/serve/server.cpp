@@ -76,10 +76,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_->body_limit(kMaxBodyBytes);
     parser_->header_limit(64 * 1024);
     stream_.expires_after(std::chrono::seconds(120));
-    http::async_read(stream_, buffer_, *parser_,
-                     [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                       self->on_read(ec);
-                     });
+    http::async_read(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
   }
 
   static bool is_parse_error(const beast::error_code& ec) {
@@ -133,12 +132,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         });
       }
       case Action::Histogram:
-        return submit(JobKind::Histogram, server_.current_scene(), [](HttpSession& s, JobResult res) {
-          if (res.status != 200) {
-            return s.send(res.status, "application/json", error_body(res.error));
-          }
-          s.send(200, "application/json", std::move(res.body));
-        });
+        return submit(JobKind::Histogram, server_.current_scene(),
+                      [](HttpSession& s, JobResult res) {
+                        if (res.status != 200) {
+                          return s.send(res.status, "application/json", error_body(res.error));
+                        }
+                        s.send(200, "application/json", std::move(res.body));
+                      });
       case Action::Stream:
         return become_stream(std::move(request));
     }
@@ -401,7 +401,8 @@ Server::Server(ServeOptions options) : impl_(std::make_unique<Impl>()) {
     p.data_dir = canonical(m.options.data_dir);
   }
   p.start_volume = volume_identity(start.volume.spec);
-  if (!start.tf.path.empty()) p.start_tf = canonical(start.tf.path.substr(0, start.tf.path.find('#')));
+  if (!start.tf.path.empty())
+    p.start_tf = canonical(start.tf.path.substr(0, start.tf.path.find('#')));
   m.scene = start;
 
   beast::error_code ec;
