@@ -317,6 +317,26 @@ TEST_F(ServeServer, StreamSendsStateThenFramesAndErrorsForBadMessages) {
   EXPECT_LE(frames, 6);
 }
 
+// Two tabs at once: each gets its own scene's frames.
+TEST_F(ServeServer, TwoStreamsRenderTheirOwnScenes) {
+  StreamClient a(server_->port(), "/api/stream?token=" + server_->token());
+  StreamClient b(server_->port(), "/api/stream?token=" + server_->token());
+  Scene sa = small_scene(), sb = small_scene();
+  sb.camera.azimuth_deg = 120;
+  sb.settings.width = 32;
+  a.send({{"id", 1}, {"scene", scene_json(sa)}});
+  b.send({{"id", 1}, {"scene", scene_json(sb)}});
+  const auto frame_of = [](StreamClient& c) {
+    for (;;) {
+      auto [binary, m] = c.receive();
+      if (binary) return m;
+    }
+  };
+  const std::string fa = frame_of(a), fb = frame_of(b);
+  EXPECT_EQ(std::vector<std::uint8_t>(fa.begin() + 40, fa.end()), library_pixels(sa));
+  EXPECT_EQ(std::vector<std::uint8_t>(fb.begin() + 40, fb.end()), library_pixels(sb));
+}
+
 TEST_F(ServeServer, StreamNeedsTokenAndOwnOrigin) {
   EXPECT_THROW(StreamClient(server_->port(), "/api/stream"), beast::system_error);
   EXPECT_THROW(
