@@ -19,7 +19,10 @@
   let tf = null;         // the transfer function being edited (inline format)
   let adoptTf = true;    // take the server's transfer function into the editor
   let ws = null;
-  let nextId = 1, lastSent = null, inflight = 0, dirty = false, wantLow = false;
+  // Requests sent and not yet answered, by id. Answers come in order and the
+  // server may drop a frame a newer one supersedes, so an answer to id N
+  // answers every request up to N.
+  let nextId = 1, lastSent = null, outstanding = [], dirty = false, wantLow = false;
   let lastFrame = null, frameCount = 0;
   let interacting = false, restTimer = 0, lastMessageTime = 0;
   let pan = [0, 0];      // in units of the bounding sphere's radius
@@ -74,7 +77,7 @@
   // ---- the stream ------------------------------------------------------
   function request(low) {
     if (!scene) return;
-    if (!ws || ws.readyState !== WebSocket.OPEN || inflight >= 2) {
+    if (!ws || ws.readyState !== WebSocket.OPEN || outstanding.length >= 2) {
       dirty = true;
       wantLow = low;
       return;
@@ -82,11 +85,12 @@
     const id = nextId++;
     lastSent = { id, low };
     ws.send(JSON.stringify({ id, scene: sceneToSend(low) }));
-    inflight++;
+    outstanding.push(id);
+    if (outstanding.length === 1) lastMessageTime = performance.now();
   }
 
-  function afterAnswer() {
-    inflight = Math.max(0, inflight - 1);
+  function afterAnswer(id) {
+    outstanding = outstanding.filter((k) => k > id);
     lastMessageTime = performance.now();
     if (dirty) { dirty = false; request(wantLow && interacting); }
   }
@@ -111,7 +115,7 @@
     $('frame').textContent = w + '×' + h + ', ' + kernelMs.toFixed(1) + ' ms kernel, ' +
       wallMs.toFixed(1) + ' ms in all';
     showMessage('');
-    afterAnswer();
+    afterAnswer(id);
   }
 
   function onText(text) {
@@ -132,7 +136,7 @@
       renderIsos();
     } else if (m.type === 'error') {
       showMessage(m.error);
-      afterAnswer();
+      afterAnswer(m.id || 0);
     }
   }
 
@@ -141,15 +145,15 @@
       '/api/stream?token=' + encodeURIComponent(token);
     ws = new WebSocket(url);
     ws.binaryType = 'arraybuffer';
-    ws.onopen = () => { inflight = 0; request(false); };
+    ws.onopen = () => { outstanding = []; request(false); };
     ws.onmessage = (e) => (typeof e.data === 'string' ? onText(e.data) : onFrame(e.data));
     ws.onclose = () => { showMessage('connection closed; reconnecting…'); setTimeout(connect, 1000); };
   }
 
   // A lost answer (never expected) must not stall the page.
   setInterval(() => {
-    if (inflight > 0 && performance.now() - lastMessageTime > 10000) {
-      inflight = 0;
+    if (outstanding.length > 0 && performance.now() - lastMessageTime > 10000) {
+      outstanding = [];
       request(interacting);
     }
   }, 2000);
@@ -587,7 +591,7 @@
     sceneText,
     // The full-resolution frame of the latest request is on screen.
     settled() {
-      return !!(lastFrame && lastSent && !interacting && !dirty && inflight === 0 &&
+      return !!(lastFrame && lastSent && !interacting && !dirty && outstanding.length === 0 &&
                 lastFrame.id === lastSent.id && !lastSent.low);
     },
     frameHash() {
