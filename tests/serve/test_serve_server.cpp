@@ -15,6 +15,7 @@
 #include <clrender/io.hpp>
 #include <clrender/renderer.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
@@ -178,10 +179,54 @@ TEST_F(ServeServer, SceneRoundTripsAndABadSceneKeepsThePrevious) {
   put_scene(small_scene());
 }
 
-TEST_F(ServeServer, MissingVolumeUnderDataDirIsRefusedAndSceneKept) {
-  // A file name that parses but cannot be loaded: the start volume's
-  // policy refuses it before loading (no --data-dir here).
+TEST_F(ServeServer, FileOutsideDataDirIsForbidden) {
+  // No --data-dir here: any file but the starting volume is refused, before
+  // anything is read.
   EXPECT_EQ(request(http::verb::put, "/api/scene", R"({"volume": "nowhere.nrrd"})").status, 403);
+}
+
+// A second server with a data folder: a scene naming a file there that
+// cannot be loaded parses and is allowed, then fails to load: 400, and the
+// previous scene stays.
+TEST(ServeDataDir, UnloadableFileIs400AndThePreviousSceneStays) {
+  const std::string dir = ::testing::TempDir() + "clrender_serve_data";
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir + "/broken.nrrd") << "NRRD0004\nnot a header\n"; }
+  ServeOptions o;
+  o.scene = small_scene();
+  o.port = 0;
+  o.data_dir = dir;
+  Server server(std::move(o));
+  std::thread t([&] { server.run(); });
+  const auto call = [&](http::verb verb, const std::string& target, const std::string& body) {
+    asio::io_context ioc;
+    tcp::socket socket(ioc);
+    socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), server.port()));
+    http::request<http::string_body> req{verb, target, 11};
+    req.set(http::field::host, "localhost:" + std::to_string(server.port()));
+    req.set(http::field::authorization, "Bearer " + server.token());
+    req.body() = body;
+    req.prepare_payload();
+    http::write(socket, req);
+    beast::flat_buffer buffer;
+    http::response<http::string_body> res;
+    http::read(socket, buffer, res);
+    return std::make_pair(int(res.result_int()), res.body());
+  };
+  const auto before = call(http::verb::get, "/api/scene", "");
+  ASSERT_EQ(before.first, 200);
+  for (const char* volume : {"broken.nrrd", "missing.nrrd"}) {
+    const auto put =
+        call(http::verb::put, "/api/scene", std::string(R"({"volume": ")") + volume + R"("})");
+    EXPECT_EQ(put.first, 400) << volume << ": " << put.second;
+    EXPECT_NE(Json::parse(put.second).at("error").get<std::string>().find(volume),
+              std::string::npos)
+        << put.second;
+  }
+  EXPECT_EQ(call(http::verb::get, "/api/scene", "").second, before.second);
+  server.stop();
+  t.join();
+  std::filesystem::remove_all(dir);
 }
 
 TEST_F(ServeServer, BodyOverOneMebibyteIs413AndTheServerGoesOn) {
