@@ -9,6 +9,9 @@
 # and libnifti2.so; nifti2_io.h itself comes with libniftiio-dev, which
 # libnifti2-dev depends on (so it is not named; its libniftiio.so, the
 # NIfTI-1-only library with the same symbol names, is not linked).
+# The viewer (`clrender serve`) uses header-only Boost.Beast and Asio
+# (libboost-dev); its browser test drives Debian's chromium through
+# chromium-driver and python3-selenium (it skips without them).
 set -euo pipefail
 
 PACKAGES=(
@@ -22,6 +25,7 @@ PACKAGES=(
   python3-pydicom
   clang-14 libclang-rt-14-dev
   python3-dev pybind11-dev python3-numpy python3-pytest python3-openimageio
+  libboost-dev chromium chromium-driver python3-selenium
 )
 
 missing=()

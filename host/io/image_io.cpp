@@ -4,6 +4,7 @@
 // it only after OIIO has closed it successfully, so neither a failed write nor
 // a crash mid-write leaves a truncated image or clobbers a good one.
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
@@ -14,6 +15,7 @@
 #include <clrender/io.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -69,6 +71,46 @@ std::uint8_t to_byte(double v) {
   return static_cast<std::uint8_t>(std::lround(clamp01(v) * 255.0));
 }
 
+// to_byte(linear_to_srgb(v)) for v in [0, 1], by table: the curve's byte is
+// a step function of v, and `threshold[b]` is the smallest double whose byte
+// is at least b, found by bisection over the doubles' bit patterns (which
+// order positive doubles) on the same two functions. Eight comparisons
+// replace a pow() per channel (a 512x512 frame: about 2 ms instead of 15),
+// giving the same bytes wherever the curve's floating-point evaluation is
+// monotonic (tests/unit/test_image_io.cpp compares the two).
+class SrgbBytes {
+ public:
+  SrgbBytes() {
+    const auto byte_of = [](std::uint64_t bits) {
+      double v;
+      std::memcpy(&v, &bits, sizeof v);
+      return to_byte(linear_to_srgb(v));
+    };
+    std::uint64_t one;
+    const double one_d = 1.0;
+    std::memcpy(&one, &one_d, sizeof one);
+    threshold_[0] = 0.0;
+    for (int b = 1; b < 256; ++b) {
+      std::uint64_t lo = 0, hi = one;  // byte_of(lo) < b <= byte_of(hi)
+      while (hi - lo > 1) {
+        const std::uint64_t mid = lo + (hi - lo) / 2;
+        (byte_of(mid) >= b ? hi : lo) = mid;
+      }
+      std::memcpy(&threshold_[b], &hi, sizeof(double));
+    }
+  }
+  std::uint8_t operator()(double v) const {  // v in [0, 1]
+    // b + step never passes 255 (128 + 64 + ... + 1); no branches, so
+    // noisy images cost no mispredictions.
+    int b = 0;
+    for (int step = 128; step > 0; step >>= 1) b += step * int(threshold_[b + step] <= v);
+    return static_cast<std::uint8_t>(b);
+  }
+
+ private:
+  double threshold_[256];
+};
+
 // Linear premultiplied floats to 8-bit sRGB with straight alpha.
 //
 // The background is taken as a display colour, the way users pick one
@@ -79,6 +121,7 @@ std::uint8_t to_byte(double v) {
 // is opaque and needs no un-premultiplying.
 std::vector<std::uint8_t> to_png_pixels(const Image& image,
                                         const std::optional<glm::dvec4>& background) {
+  static const SrgbBytes srgb;
   const std::size_t n = std::size_t(image.width) * image.height;
   std::vector<std::uint8_t> out(n * 4);
   glm::dvec3 bg_lin(0.0);
@@ -98,7 +141,7 @@ std::vector<std::uint8_t> to_png_pixels(const Image& image,
     for (int k = 0; k < 3; ++k) {
       // Fully transparent pixels carry no colour; 0 avoids dividing by 0.
       const double straight = a > 0.0 ? c[k] / a : 0.0;
-      out[i * 4 + k] = to_byte(linear_to_srgb(clamp01(straight)));
+      out[i * 4 + k] = srgb(clamp01(straight));
     }
     out[i * 4 + 3] = to_byte(a);
   }
@@ -285,6 +328,39 @@ void write_image(const std::string& path, const Image& image,
     if (!out->close()) temporary.fail(out->geterror());
   }
   temporary.commit();
+}
+
+std::vector<std::uint8_t> srgb8_pixels(const Image& image,
+                                       const std::optional<glm::dvec4>& background) {
+  validate("image", image, background);
+  return to_png_pixels(image, background);
+}
+
+std::vector<std::uint8_t> encode_png(const Image& image,
+                                     const std::optional<glm::dvec4>& background,
+                                     const ImageMetadata& metadata, int compression_level) {
+  validate("PNG in memory", image, background);
+  // The same spec as write_image's PNG, so the bytes decode to the same pixels.
+  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+  const std::vector<std::uint8_t> pixels = to_png_pixels(image, background);
+  spec.attribute("oiio:UnassociatedAlpha", 1);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  spec.alpha_channel = 3;
+  if (compression_level >= 0) spec.attribute("png:compressionLevel", std::min(compression_level, 9));
+  set_metadata(spec, metadata);
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
+  const auto fail = [](const std::string& why) {
+    throw Error("PNG in memory: cannot encode: " + one_line(why));
+  };
+  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create("memory.png");
+  if (!out) fail(OIIO::geterror());
+  if (!out->set_ioproxy(&proxy)) fail("this OpenImageIO's PNG writer takes no I/O proxy");
+  if (!out->open("memory.png", spec)) fail(out->geterror());
+  if (!out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) || !out->close()) {
+    fail(out->geterror());
+  }
+  return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
 }
 
 ImageMetadata read_image_metadata(const std::string& path) {
