@@ -842,13 +842,14 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   m.value = 0.0f;
   m.depth = INFINITY;
   m.crossing.x0 = m.crossing.x1 = m.crossing.a0 = m.crossing.a1 = 0.0f;
-  /* Bricks: the march's state as the previous pass left it, three float4 a
-   * pixel in `carry` (acc; the depth crossing; value, depth, sample count). */
-  if (CLR_BRICKED && params.brick_origin.w == 0) {
+  /* Bricks: the march's state as the previous pass left it (the host fills
+   * `carry` with the fresh state first), four float4 a pixel: acc; the
+   * depth crossing; value, depth, sample count; unused. */
+  if (CLR_BRICKED) {
     CLR_FOR_LANES(k) {
       if (CLR_LANE_I(inside, k)) {
         const size_t c =
-            3 * ((size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k));
+            4 * ((size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k));
         const float4 acc = carry[c], cr = carry[c + 1], vd = carry[c + 2];
         CLR_LANE(m.acc.rgb.x, k) = acc.x;
         CLR_LANE(m.acc.rgb.y, k) = acc.y;
@@ -882,10 +883,10 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
       depths[pixel] = CLR_LANE_I(hit, k) ? CLR_LANE(depth, k) : INFINITY;
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
       if (CLR_BRICKED) {
-        carry[3 * pixel] = rgba_lane(m.acc, k);
-        carry[3 * pixel + 1] = (float4)(CLR_LANE(m.crossing.x0, k), CLR_LANE(m.crossing.x1, k),
+        carry[4 * pixel] = rgba_lane(m.acc, k);
+        carry[4 * pixel + 1] = (float4)(CLR_LANE(m.crossing.x0, k), CLR_LANE(m.crossing.x1, k),
                                         CLR_LANE(m.crossing.a0, k), CLR_LANE(m.crossing.a1, k));
-        carry[3 * pixel + 2] = (float4)(CLR_LANE(m.value, k), CLR_LANE(m.depth, k),
+        carry[4 * pixel + 2] = (float4)(CLR_LANE(m.value, k), CLR_LANE(m.depth, k),
                                         as_float(CLR_LANE_I(m.count, k)), 0.0f);
       }
     }

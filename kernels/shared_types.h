@@ -102,7 +102,7 @@ struct alignas(16) Int4 {
   /* Bricks (CLR_BRICKED): this pass's brick holds voxels brick_origin ..     \
    * brick_origin + brick_dims - 1 (its own and a ghost layer) and owns the    \
    * segments that start in [own_lo, own_hi) (voxel index space, infinite on  \
-   * the volume's outer faces); brick_origin.w = 1 on the first pass. */      \
+   * the volume's outer faces). */                                            \
   X(CLR_INT4, brick_origin)                                                     \
   X(CLR_INT4, brick_dims)                                                       \
   X(CLR_FLOAT4, own_lo)                                                         \

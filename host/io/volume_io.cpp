@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <unistd.h>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +18,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/voxel_memory.hpp"
 #include "core/warn.hpp"
 
 namespace clrender::io {
@@ -264,19 +264,9 @@ Voxels Voxels::from(std::vector<std::byte> bytes) {
 }
 
 std::shared_ptr<std::byte> allocate_voxels(const std::string& path, std::size_t bytes) {
-  // Volumes of a huge page or more are aligned to one and asked to live in
-  // them (Linux: transparent huge pages, where enabled for madvise): rays
-  // cross z-slices far apart, and with 4 KiB pages nearly every sample of
-  // a large volume missed the TLB.
-  constexpr std::size_t kPage = 4096, kHugePage = std::size_t(2) << 20;
-  const std::size_t align = bytes >= kHugePage ? kHugePage : kPage;
-  const std::size_t rounded = (std::max<std::size_t>(bytes, 1) + align - 1) / align * align;
-  void* p = std::aligned_alloc(align, rounded);
+  std::shared_ptr<std::byte> p = detail::allocate_voxel_memory(bytes);
   if (!p) fail(path, "cannot read: out of memory for " + std::to_string(bytes) + " bytes of voxels");
-#ifdef MADV_HUGEPAGE
-  if (align == kHugePage) (void)::madvise(p, rounded, MADV_HUGEPAGE);
-#endif
-  return std::shared_ptr<std::byte>(static_cast<std::byte*>(p), [](std::byte* q) { std::free(q); });
+  return p;
 }
 
 Voxels read_voxels(const std::string& path, const std::string& file, int fd, std::uint64_t offset,

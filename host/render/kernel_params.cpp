@@ -154,7 +154,7 @@ RenderParams make_render_params(const Volume& volume, const TransferFunction& tf
   }
   p.dims = {volume.dims().x, volume.dims().y, volume.dims().z, 0};
   // One brick, the whole volume (set per pass when bricked).
-  p.brick_origin = {0, 0, 0, 1};
+  p.brick_origin = {0, 0, 0, 0};
   p.brick_dims = p.dims;
   p.own_lo = {-INFINITY, -INFINITY, -INFINITY, 0.0f};
   p.own_hi = {INFINITY, INFINITY, INFINITY, 0.0f};

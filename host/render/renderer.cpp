@@ -21,6 +21,8 @@ namespace {
 // (CL_MEM_USE_HOST_PTR): a page, which also meets every device's
 // CL_DEVICE_MEM_BASE_ADDR_ALIGN.
 constexpr std::uintptr_t kVoxelAlignment = 4096;
+// Float4s of the rays' state per pixel between brick passes (raymarch.cl).
+constexpr std::size_t kCarryPerPixel = 4;
 }  // namespace
 
 namespace detail {
@@ -313,10 +315,40 @@ struct RendererImpl {
     brick_grid = glm::ivec3(0);
   }
 
+  // The state a ray starts with (raymarch.cl's, per pixel: acc 0, crossing
+  // 0, value 0, depth +inf, count 0) and a miss's outputs.
+  void fill_brick_start(std::size_t pixels, bool blend) {
+    struct alignas(16) Start {
+      Float4 acc, crossing, rest, unused;
+    };
+    static_assert(sizeof(Start) == kCarryPerPixel * sizeof(Float4));
+    Start start{};
+    start.rest = {0.0f, INFINITY, 0.0f, 0.0f};
+    cl_call("clEnqueueFillBuffer (brick state)", [&] {
+      return dev->queue.enqueueFillBuffer(carry_buffer, start, 0, pixels * sizeof(Start));
+    });
+    cl_call("clEnqueueFillBuffer (image)", [&] {
+      return dev->queue.enqueueFillBuffer(image_buffer, Float4{}, 0, pixels * sizeof(Float4));
+    });
+    cl_call("clEnqueueFillBuffer (depth)", [&] {
+      return dev->queue.enqueueFillBuffer(depth_buffer, cl_float(INFINITY), 0,
+                                          pixels * sizeof(cl_float));
+    });
+    cl_call("clEnqueueFillBuffer (sample counts)", [&] {
+      return dev->queue.enqueueFillBuffer(count_buffer, cl_uint(0), 0, pixels * sizeof(cl_uint));
+    });
+    if (blend) {
+      cl_call("clEnqueueFillBuffer (values)", [&] {
+        return dev->queue.enqueueFillBuffer(value_buffer, cl_float(NAN), 0,
+                                            pixels * sizeof(cl_float));
+      });
+    }
+  }
+
   void ensure_carry(std::size_t pixels) {
     if (pixels <= carry_capacity) return;
     carry_buffer = cl_call("clCreateBuffer (brick carry)", [&] {
-      return cl::Buffer(dev->context, CL_MEM_READ_WRITE, 3 * pixels * sizeof(Float4));
+      return cl::Buffer(dev->context, CL_MEM_READ_WRITE, kCarryPerPixel * pixels * sizeof(Float4));
     });
     carry_capacity = pixels;
   }
@@ -412,12 +444,13 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
     }
     // Bricks the device's memory cannot hold all at once stream through it
     // (out of core): each is uploaded for its pass and released after.
-    const std::size_t others = 3 * pixels * sizeof(detail::Float4) + (std::size_t(64) << 20);
+    const std::size_t others =
+        kCarryPerPixel * pixels * sizeof(detail::Float4) + (std::size_t(64) << 20);
     if (total + others > r.dev->info.global_mem_bytes) {
       streaming = true;
       volume_buffers = {{"volume brick", largest}};
     }
-    volume_buffers.push_back({"brick carry", 3 * pixels * sizeof(detail::Float4)});
+    volume_buffers.push_back({"brick carry", kCarryPerPixel * pixels * sizeof(detail::Float4)});
   } else {
     volume_buffers.push_back({"volume", r.volume->bytes().size()});
   }
@@ -513,13 +546,20 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   }
   const RayFrame frame = make_ray_frame(camera, r.volume->box_min(), r.volume->box_max(),
                                        double(settings.width) / settings.height);
+  if (bricked) {
+    // Every ray's fresh state, and the outputs of a ray that meets no brick
+    // (a miss): each pass then runs only over the pixels its brick can
+    // reach. (A full first pass instead left one of PoCL's threads idle
+    // where bricks split the screen into halves of unequal work.)
+    r.fill_brick_start(pixels, blend);
+  }
   std::vector<cl::Event> passes(order.size());
   cl::Buffer streamed;  // streaming: the current pass's brick
   for (std::size_t k = 0; k < order.size(); ++k) {
     if (bricked) {
       const detail::Brick& b = r.bricks[std::size_t(order[k])];
       detail::RenderParams p = params;
-      p.brick_origin = {b.origin.x, b.origin.y, b.origin.z, k == 0 ? 1 : 0};
+      p.brick_origin = {b.origin.x, b.origin.y, b.origin.z, 0};
       p.brick_dims = {b.dims.x, b.dims.y, b.dims.z, 0};
       const auto bound = [](bool open, int face, float infinity) {
         return open ? infinity : float(face);
@@ -543,17 +583,21 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
     int tx0 = 0, ty0 = 0;
     int tx1 = (settings.width + tile.width - 1) / tile.width;
     int ty1 = (settings.height + tile.height - 1) / tile.height;
-    if (bricked && k > 0) {
+    if (bricked) {
       const detail::Brick& b = r.bricks[std::size_t(order[k])];
       const glm::dvec3 lo = r.volume->origin() + glm::dvec3(b.own_lo) * r.volume->spacing();
       const glm::dvec3 hi = r.volume->origin() + glm::dvec3(b.own_hi) * r.volume->spacing();
       const detail::PixelRect px =
           detail::screen_rect(frame, lo, hi, settings.width, settings.height);
-      tx0 = px.x0 / tile.width;
-      ty0 = px.y0 / tile.height;
-      tx1 = std::min(tx1, (px.x1 + tile.width - 1) / tile.width);
-      ty1 = std::min(ty1, (px.y1 + tile.height - 1) / tile.height);
-      if (tx1 <= tx0 || ty1 <= ty0) continue;
+      // In whole blocks of 8 x 8 tiles: PoCL picks the work-group size
+      // from the global size, and for sizes with no such factor took tiny
+      // groups, which made each pass cost nearly a whole frame.
+      constexpr int kBlock = 8;
+      tx0 = px.x0 / tile.width / kBlock * kBlock;
+      ty0 = px.y0 / tile.height / kBlock * kBlock;
+      tx1 = std::min(tx1, ((px.x1 + tile.width - 1) / tile.width + kBlock - 1) / kBlock * kBlock);
+      ty1 = std::min(ty1, ((px.y1 + tile.height - 1) / tile.height + kBlock - 1) / kBlock * kBlock);
+      if (px.x1 <= px.x0 || px.y1 <= px.y0) continue;
     }
     detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
       return r.dev->queue.enqueueNDRangeKernel(

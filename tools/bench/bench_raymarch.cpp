@@ -96,6 +96,8 @@ struct Variant {
   /// A clipping plane through the box's centre and a crop box of its
   /// middle 80 % per axis.
   bool clipped = false;
+  /// Bricks per axis (RenderTuning::bricks).
+  int bricks = 1;
 };
 
 void BM_Raymarch(benchmark::State& state, Variant v) {
@@ -111,6 +113,7 @@ void BM_Raymarch(benchmark::State& state, Variant v) {
   settings.silhouette = v.silhouette;
   settings.blend = v.blend;
   tuning.empty_space_skipping = v.empty_space_skipping;
+  tuning.bricks = glm::ivec3(v.bricks);
   if (state.range(1) > 0) settings.table_size = int(state.range(1));
   tuning.rays_per_item = int(state.range(2));
   const Integral integral = v.integral;
@@ -273,6 +276,7 @@ std::string variant_name(const Variant& v) {
   if (!v.empty_space_skipping) name += "_no_skip";
   if (v.blend != Blend::Composite) name += std::string("_blend_") + to_string(v.blend);
   if (v.clipped) name += "_clipped";
+  if (v.bricks > 1) name += "_bricks" + std::to_string(v.bricks);
   std::replace(name.begin(), name.end(), '-', '_');
   return name;
 }
@@ -340,6 +344,15 @@ void register_raymarch_benchmarks() {
   add_raymarch({SI, PRE, V::UInt16, GRID, false, Shading::None, Silhouette::Off, true, Blend::Max,
                 true},
                {{128}, {0}, {0}});
+  // Bricks: one pass per brick, the rays' state carried; compare samples
+  // per second with the unbricked rows (the pass overhead; at 512^3 also
+  // the locality of smaller bricks).
+  for (Variant v : {Variant{SI, PRE, V::UInt16}, Variant{SI, POST, V::UInt16}}) {
+    v.bricks = 2;
+    add_raymarch(v, {{256, 512}, {0}, {0}});
+    v.bricks = 4;
+    add_raymarch(v, {{512}, {0}, {0}});
+  }
   // Standard pre-integration with 3D lookups for every segment (the
   // paper's section 6 comparison against the 2D scale-invariant lookups).
   add_raymarch({STD, PRE, V::UInt16, GRID, true}, {{128, 256}, {0}, {0}});
