@@ -50,6 +50,7 @@ struct Stream {
   websocket::stream<tcp::socket> ws{ioc};
   Stream(int port, const std::string& token) {
     ws.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+    ws.next_layer().set_option(tcp::no_delay(true));  // as a browser does
     ws.handshake("127.0.0.1:" + std::to_string(port), "/api/stream?token=" + token);
   }
   // Sends a scene and waits for its frame; returns the server's kernel ms.
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
     asio::io_context ioc;
     tcp::socket socket(ioc);
     socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+    socket.set_option(tcp::no_delay(true));
     http::request<http::empty_body> req{http::verb::get, target, 11};
     req.set(http::field::host, "127.0.0.1:" + std::to_string(port));
     req.set(http::field::authorization, "Bearer " + server.token());

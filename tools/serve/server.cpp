@@ -368,7 +368,13 @@ std::string host_for_url(const std::string& host) {
 void Server::Impl::accept() {
   acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
     if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
-    if (!ec) std::make_shared<HttpSession>(std::move(socket), *this)->start();
+    if (!ec) {
+      // Frames and answers are written whole: without Nagle's algorithm a
+      // small write is not held back waiting for the peer's delayed ACK.
+      beast::error_code ignored;
+      socket.set_option(tcp::no_delay(true), ignored);
+      std::make_shared<HttpSession>(std::move(socket), *this)->start();
+    }
     accept();
   });
 }
