@@ -18,8 +18,9 @@ mkdir -p "$DIR"
 for n in 64 "$N"; do
   f="$DIR/v$n.raw"
   [ -f "$f" ] && [ "$(stat -c %s "$f")" -eq $((n * n * n * 2)) ] && continue
-  # A sphere-like ramp, written slice by slice (numpy from Debian).
-  python3 - "$n" "$f" <<'PY'
+  # A sphere-like ramp, written slice by slice (numpy from Debian: the
+  # system Python, PYTHON to choose another).
+  "${PYTHON:-/usr/bin/python3}" - "$n" "$f" <<'PY'
 import sys
 import numpy as np
 n, out = int(sys.argv[1]), sys.argv[2]
