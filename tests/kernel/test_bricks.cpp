@@ -99,7 +99,7 @@ std::vector<Mode> modes() {
        }},
       {"early_termination", [](S& s) { s.termination_opacity = 0.4; }, true},
       {"long_steps", [](S& s) { s.step_voxels = 2.7; }, true},
-      {"post_long_steps_blend_max",
+      {"long_steps_blend_max",
        [](S& s) {
          s.step_voxels = 3.1;
          s.blend = Blend::Max;
