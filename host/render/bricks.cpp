@@ -51,11 +51,13 @@ std::vector<Brick> split_bricks(glm::ivec3 dims, glm::ivec3 grid, int ghost) {
   return out;
 }
 
+std::size_t brick_bytes(const Brick& b, VoxelType type) {
+  return std::size_t(b.dims.x) * std::size_t(b.dims.y) * std::size_t(b.dims.z) * voxel_size(type);
+}
+
 std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type) {
   std::size_t most = 0;
-  for (const Brick& b : bricks) {
-    most = std::max(most, std::size_t(b.dims.x) * b.dims.y * b.dims.z * voxel_size(type));
-  }
+  for (const Brick& b : bricks) most = std::max(most, brick_bytes(b, type));
   return most;
 }
 

@@ -13,7 +13,7 @@ namespace clrender::detail {
 struct Brick {
   glm::ivec3 index{0};  ///< in the brick grid
   /// The segments it owns start in [own_lo, own_hi) (voxel index space);
-  /// on the volume's outer faces the bound is infinite (own_open_lo/hi).
+  /// on the volume's outer faces the bound is infinite (open_lo/hi).
   glm::ivec3 own_lo{0}, own_hi{0};
   glm::bvec3 open_lo{false}, open_hi{false};
   /// The voxels it stores: origin .. origin + dims - 1 (owned and ghost).
@@ -46,6 +46,9 @@ glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
 /// Whether brick `b` of a volume of `dims` is a contiguous slab of its
 /// memory (it spans the whole of x and y).
 bool is_slab(const Brick& b, glm::ivec3 dims);
+
+/// Bytes of brick `b`'s stored voxels.
+std::size_t brick_bytes(const Brick& b, VoxelType type);
 
 /// Bytes of the largest stored brick.
 std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type);

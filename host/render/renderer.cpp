@@ -198,7 +198,7 @@ struct RendererImpl {
 
   // Everything a render with `s` holds on the device at once, checked
   // against the device's limits before anything is allocated or enqueued.
-  // `volume`: the volume's buffer, or its bricks'.
+  // `buffers`: the volume's, or its bricks' and their carried state.
   void check_memory(const RenderSettings& s, const RenderTuning& t,
                     std::vector<Allocation> buffers) const {
     const std::size_t pixels = std::size_t(s.width) * std::size_t(s.height);
@@ -273,7 +273,7 @@ struct RendererImpl {
   cl::Buffer upload_brick(const Brick& b) {
     const std::size_t es = voxel_size(volume->type());
     const glm::ivec3 n = volume->dims();
-    const std::size_t bytes = std::size_t(b.dims.x) * b.dims.y * b.dims.z * es;
+    const std::size_t bytes = brick_bytes(b, volume->type());
     check_allocation(dev->info, bytes, "volume brick");
     if (dev->info.type == DeviceType::CPU && is_slab(b, n)) {
       const std::byte* start =
@@ -431,9 +431,8 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
     const std::vector<detail::Brick> bricks = detail::split_bricks(r.volume->dims(), grid, ghost);
     std::size_t total = 0, largest = 0;
     for (const detail::Brick& b : bricks) {
-      const std::size_t bytes =
-          std::size_t(b.dims.x) * b.dims.y * b.dims.z * voxel_size(r.volume->type());
-      if (b.dims.x * std::size_t(b.dims.y) * b.dims.z > detail::kMaxBrickVoxels) {
+      const std::size_t bytes = detail::brick_bytes(b, r.volume->type());
+      if (bytes / voxel_size(r.volume->type()) > detail::kMaxBrickVoxels) {
         throw InputError("bricks of " + std::to_string(bytes / voxel_size(r.volume->type())) +
                          " voxels are too large (at most 2^31 - 1 each): ask for more bricks");
       }
