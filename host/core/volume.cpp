@@ -197,7 +197,12 @@ const char* to_string(VoxelType type) {
 
 Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
                std::vector<std::byte> data)
-    : dims_(dims), spacing_(spacing), origin_(origin), type_(type), size_(data.size()) {
+    : dims_(dims),
+      spacing_(spacing),
+      origin_(origin),
+      type_(type),
+      stored_{glm::ivec3(0), dims},
+      size_(data.size()) {
   // The vector moved into a shared block; the pointer aliases its bytes.
   auto block = std::make_shared<const std::vector<std::byte>>(std::move(data));
   data_ = std::shared_ptr<const std::byte>(block, block->data());
@@ -210,12 +215,49 @@ Volume::Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType
       spacing_(spacing),
       origin_(origin),
       type_(type),
+      stored_{glm::ivec3(0), dims},
       data_(std::move(data)),
       size_(size) {
   validate_and_measure();
 }
 
-void Volume::validate_and_measure() {
+Volume Volume::part(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
+                    VoxelBox box, std::shared_ptr<const std::byte> data, std::size_t size) {
+  // Checked as a whole volume of no voxels, then given its box.
+  Volume v(dims, spacing, origin, type, nullptr, 0, NoMeasure{});
+  constexpr int K = BlockRanges::kBlock;
+  for (int a = 0; a < 3; ++a) {
+    const int last = box.lo[a] + box.dims[a] - 1;
+    if (box.lo[a] < 0 || box.dims[a] < 2 || last > dims[a] - 1 || box.lo[a] % K != 0 ||
+        (last % K != 0 && last != dims[a] - 1)) {
+      std::ostringstream m;
+      m << "volume part: axis " << a << " holds voxels " << box.lo[a] << " to " << last
+        << " of " << dims[a] << " (at least 2, inside the grid, from a multiple of " << K
+        << " to a multiple of " << K << " or the last voxel)";
+      throw InputError(m.str());
+    }
+  }
+  v.stored_ = box;
+  v.data_ = std::move(data);
+  v.size_ = size;
+  v.validate_and_measure();
+  return v;
+}
+
+Volume Volume::with_ranges(double value_min, double value_max,
+                           std::shared_ptr<const BlockRanges> blocks) const {
+  if (!blocks || blocks->dims != blocks_->dims ||
+      blocks->lo.size() != blocks_->lo.size() || blocks->hi.size() != blocks_->hi.size()) {
+    throw Error("Volume::with_ranges: block ranges of another grid");
+  }
+  Volume v = *this;
+  v.value_min_ = value_min;
+  v.value_max_ = value_max;
+  v.blocks_ = std::move(blocks);
+  return v;
+}
+
+void Volume::check_geometry() const {
   const glm::ivec3 dims = dims_;
   const glm::dvec3 spacing = spacing_, origin = origin_;
   for (int a = 0; a < 3; ++a) {
@@ -231,7 +273,13 @@ void Volume::validate_and_measure() {
     }
     if (!std::isfinite(origin[a])) throw InputError("volume: origin is not finite");
   }
-  const std::size_t expected = voxel_count() * voxel_size(type_);
+}
+
+void Volume::validate_and_measure() {
+  check_geometry();
+  const glm::ivec3 dims = stored_.dims;
+  const std::size_t expected =
+      std::size_t(dims.x) * std::size_t(dims.y) * std::size_t(dims.z) * voxel_size(type_);
   if (size_ != expected || (size_ > 0 && !data_)) {
     std::ostringstream m;
     m << "volume: " << (data_ ? size_ : 0) << " bytes of data for " << dims.x << "x" << dims.y
@@ -242,14 +290,37 @@ void Volume::validate_and_measure() {
   if (m.first_bad != kNoVoxel) {
     std::ostringstream msg;
     const std::size_t i = m.first_bad, nx = std::size_t(dims.x), ny = std::size_t(dims.y);
-    msg << "volume: voxel " << i << " (x " << i % nx << ", y " << i / nx % ny << ", z "
-        << i / (nx * ny) << ") = " << load_voxel(type_, data_.get(), i)
+    const glm::ivec3 at = stored_.lo + glm::ivec3(int(i % nx), int(i / nx % ny), int(i / (nx * ny)));
+    const std::size_t whole = (std::size_t(at.z) * dims_.y + at.y) * dims_.x + at.x;
+    msg << "volume: voxel " << whole << " (x " << at.x << ", y " << at.y << ", z " << at.z
+        << ") = " << load_voxel(type_, data_.get(), i)
         << " is not finite (NaN and infinity are refused; the first is named)";
     throw InputError(msg.str());
   }
   value_min_ = m.lo;
   value_max_ = m.hi;
-  blocks_ = m.blocks;
+  if (!is_part()) {
+    blocks_ = m.blocks;
+    return;
+  }
+  // A part's blocks are whole blocks of the grid (Volume::part's
+  // alignment): placed there, the others empty.
+  auto whole = std::make_shared<BlockRanges>();
+  whole->dims = (dims_ - 2) / BlockRanges::kBlock + 1;
+  const std::size_t count = std::size_t(whole->dims.x) * whole->dims.y * whole->dims.z;
+  whole->lo.assign(count, std::numeric_limits<float>::infinity());
+  whole->hi.assign(count, -std::numeric_limits<float>::infinity());
+  const glm::ivec3 d = m.blocks->dims, at = stored_.lo / BlockRanges::kBlock;
+  for (int z = 0; z < d.z; ++z)
+    for (int y = 0; y < d.y; ++y)
+      for (int x = 0; x < d.x; ++x) {
+        const std::size_t from = (std::size_t(z) * d.y + y) * d.x + x;
+        const std::size_t to =
+            (std::size_t(z + at.z) * whole->dims.y + (y + at.y)) * whole->dims.x + (x + at.x);
+        whole->lo[to] = m.blocks->lo[from];
+        whole->hi[to] = m.blocks->hi[from];
+      }
+  blocks_ = std::move(whole);
 }
 
 Volume Volume::from_floats(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin,
@@ -282,7 +353,8 @@ std::size_t Volume::voxel_count() const {
 }
 
 double Volume::voxel(int i, int j, int k) const {
-  std::size_t index = (std::size_t(k) * dims_.y + j) * dims_.x + i;
+  const glm::ivec3 n = stored_.dims, at = glm::ivec3(i, j, k) - stored_.lo;
+  std::size_t index = (std::size_t(at.z) * n.y + at.y) * n.x + at.x;
   return load_voxel(type_, data_.get(), index);
 }
 

@@ -49,6 +49,11 @@ struct BlockRanges {
   std::vector<float> lo, hi;  ///< per block, x fastest, data units
 };
 
+/// A box of voxels of a grid: lo .. lo + dims - 1 on each axis.
+struct VoxelBox {
+  glm::ivec3 lo{0}, dims{0};
+};
+
 /// A regular grid of scalar samples. Voxel (i, j, k) sits at
 /// origin + (i*dx, j*dy, k*dz) in world space; x varies fastest in memory.
 /// The volume's box runs from the first voxel centre to the last.
@@ -70,6 +75,25 @@ class Volume {
   Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
          std::shared_ptr<const std::byte> data, std::size_t size);
 
+  /// Part of a volume, for sort-last rendering (each MPI rank holds its
+  /// own): the whole grid is `dims` voxels placed by `spacing` and `origin`,
+  /// of which `data` holds only those of `box` (x fastest, `size` bytes).
+  /// The box must lie in the grid, span at least 2 voxels on each axis and
+  /// be aligned to BlockRanges::kBlock (lo a multiple of it, and its last
+  /// voxel a multiple of it or the grid's last), so that its blocks are
+  /// whole blocks of the grid. value_min(), value_max() and block_ranges()
+  /// then describe the stored voxels (blocks outside the box are empty:
+  /// lo +inf, hi -inf) until with_ranges() gives the whole's.
+  static Volume part(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
+                     VoxelBox box, std::shared_ptr<const std::byte> data, std::size_t size);
+
+  /// The same voxels with the value range and block ranges of the whole
+  /// volume (a part's, gathered from every part: the element-wise min of
+  /// the parts' lo and max of their hi). `blocks` must have this volume's
+  /// block grid.
+  Volume with_ranges(double value_min, double value_max,
+                     std::shared_ptr<const BlockRanges> blocks) const;
+
   /// Convenience: a float32 volume from values (x fastest).
   static Volume from_floats(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin,
                             const std::vector<float>& values);
@@ -82,8 +106,13 @@ class Volume {
   glm::dvec3 spacing() const { return spacing_; }
   glm::dvec3 origin() const { return origin_; }
   VoxelType type() const { return type_; }
+  /// The stored voxels: all of them, or a part's box (stored()).
   VoxelBytes bytes() const { return {data_.get(), size_}; }
+  /// Voxels of the whole grid (a part stores fewer: stored()).
   std::size_t voxel_count() const;
+  /// The voxels held: the whole grid, or a part's box.
+  VoxelBox stored() const { return stored_; }
+  bool is_part() const { return stored_.dims != dims_; }
 
   /// Smallest and largest voxel value.
   double value_min() const { return value_min_; }
@@ -92,7 +121,7 @@ class Volume {
   /// The value range of each block of kBlock^3 voxels (BlockRanges).
   const BlockRanges& block_ranges() const { return *blocks_; }
 
-  /// Value of voxel (i, j, k), as a double.
+  /// Value of voxel (i, j, k) of the grid, as a double (a part: of its box).
   double voxel(int i, int j, int k) const;
 
   glm::dvec3 box_min() const { return origin_; }
@@ -108,11 +137,21 @@ class Volume {
   // The checks of the constructors; value_min_, value_max_ and blocks_, in
   // one pass over the voxels on every core.
   void validate_and_measure();
+  void check_geometry() const;
+  struct NoMeasure {};
+  // Geometry only (Volume::part fills in its voxels).
+  Volume(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
+         std::shared_ptr<const std::byte> data, std::size_t size, NoMeasure)
+      : dims_(dims), spacing_(spacing), origin_(origin), type_(type), stored_{glm::ivec3(0), dims},
+        data_(std::move(data)), size_(size) {
+    check_geometry();
+  }
 
   glm::ivec3 dims_;
   glm::dvec3 spacing_;
   glm::dvec3 origin_;
   VoxelType type_;
+  VoxelBox stored_;  // {0, dims_} but for parts
   std::shared_ptr<const std::byte> data_;  // shared by copies, never changed
   std::size_t size_ = 0;
   double value_min_ = 0.0;
