@@ -844,7 +844,8 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   m.crossing.x0 = m.crossing.x1 = m.crossing.a0 = m.crossing.a1 = 0.0f;
   /* Bricks: the march's state as the previous pass left it (the host fills
    * `carry` with the fresh state first), four float4 a pixel: acc; the
-   * depth crossing; value, depth, sample count; unused. */
+   * depth crossing; value, depth, sample count, unused; the outputs value
+   * and depth, two unused. */
   if (CLR_BRICKED) {
     CLR_FOR_LANES(k) {
       if (CLR_LANE_I(inside, k)) {
@@ -876,18 +877,21 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
           (size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k);
       image[pixel] = rgba_lane(m.acc, k);
       /* The blend modes' value in data units; NaN where the ray misses. */
-      if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
-        values[pixel] =
-            CLR_LANE_I(hit, k) ? CLR_LANE(m.value, k) / params.value_scale + params.value_lo : NAN;
-      }
-      depths[pixel] = CLR_LANE_I(hit, k) ? CLR_LANE(depth, k) : INFINITY;
+      const float value =
+          CLR_LANE_I(hit, k) ? CLR_LANE(m.value, k) / params.value_scale + params.value_lo : NAN;
+      if (CLR_BLEND != CLR_BLEND_COMPOSITE) values[pixel] = value;
+      const float pixel_depth = CLR_LANE_I(hit, k) ? CLR_LANE(depth, k) : INFINITY;
+      depths[pixel] = pixel_depth;
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
+      /* The fourth float4 holds the outputs too, so that the state alone
+       * is the image so far (sort-last: Renderer::march). */
       if (CLR_BRICKED) {
         carry[4 * pixel] = rgba_lane(m.acc, k);
         carry[4 * pixel + 1] = (float4)(CLR_LANE(m.crossing.x0, k), CLR_LANE(m.crossing.x1, k),
                                         CLR_LANE(m.crossing.a0, k), CLR_LANE(m.crossing.a1, k));
         carry[4 * pixel + 2] = (float4)(CLR_LANE(m.value, k), CLR_LANE(m.depth, k),
                                         as_float(CLR_LANE_I(m.count, k)), 0.0f);
+        carry[4 * pixel + 3] = (float4)(value, pixel_depth, 0.0f, 0.0f);
       }
     }
   }

@@ -168,6 +168,40 @@ Device::~Device() {
 Device::Device(Device&&) noexcept = default;
 Device& Device::operator=(Device&&) noexcept = default;
 
+Device::Device(std::unique_ptr<detail::DeviceImpl> impl) : impl_(std::move(impl)) {}
+
+std::vector<Device> Device::split(int parts) const {
+  const unsigned units = impl_->info.compute_units;
+  if (parts < 1 || unsigned(parts) > units) {
+    throw DeviceError(description() + ": cannot split " + std::to_string(units) +
+                          " compute units into " + std::to_string(parts) + " sub-devices",
+                      CL_INVALID_VALUE);
+  }
+  const cl_device_partition_property props[] = {
+      CL_DEVICE_PARTITION_EQUALLY, cl_device_partition_property(units / unsigned(parts)), 0};
+  std::vector<cl::Device> subs;
+  cl_int err = CL_SUCCESS;
+  try {
+    err = impl_->device.createSubDevices(props, &subs);
+  } catch (const cl::Error& e) {
+    err = e.err();
+  }
+  if (err != CL_SUCCESS || subs.size() < std::size_t(parts)) {
+    throw DeviceError(description() + ": device fission into " + std::to_string(parts) +
+                          " sub-devices failed (clCreateSubDevices)",
+                      err != CL_SUCCESS ? err : CL_INVALID_VALUE);
+  }
+  std::vector<Device> out;
+  const std::lock_guard<std::mutex> lock(platform_mutex());
+  for (int k = 0; k < parts; ++k) {
+    DeviceInfo info = impl_->info;
+    info.compute_units = units / unsigned(parts);
+    info.device_name += " (part " + std::to_string(k + 1) + " of " + std::to_string(parts) + ")";
+    out.push_back(Device(std::make_unique<detail::DeviceImpl>(info, subs[std::size_t(k)])));
+  }
+  return out;
+}
+
 const DeviceInfo& Device::info() const { return impl_->info; }
 std::string Device::description() const { return describe(impl_->info); }
 

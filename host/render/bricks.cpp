@@ -162,4 +162,18 @@ PixelRect screen_rect(const RayFrame& frame, glm::dvec3 lo, glm::dvec3 hi, int w
   return r;
 }
 
+PixelRect brick_rect(const Volume& volume, const RayFrame& frame, const Brick& b, int width,
+                     int height) {
+  const glm::dvec3 lo = volume.origin() + glm::dvec3(b.own_lo) * volume.spacing();
+  const glm::dvec3 hi = volume.origin() + glm::dvec3(b.own_hi) * volume.spacing();
+  return screen_rect(frame, lo, hi, width, height);
+}
+
+std::vector<int> frame_order(const Volume& volume, const RayFrame& frame,
+                             const std::vector<Brick>& bricks, glm::ivec3 grid) {
+  const glm::dvec3 inv = 1.0 / volume.spacing();
+  return visibility_order(bricks, grid, frame.projection == Projection::Perspective,
+                          (frame.eye - volume.origin()) * inv, frame.forward * inv);
+}
+
 }  // namespace clrender::detail

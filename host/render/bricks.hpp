@@ -70,4 +70,13 @@ struct PixelRect {
 /// the box reaches behind the eye (perspective).
 PixelRect screen_rect(const RayFrame& frame, glm::dvec3 lo, glm::dvec3 hi, int width, int height);
 
+/// The pixels whose rays can meet the cells brick `b` owns (screen_rect
+/// of its owned box) in `frame`.
+PixelRect brick_rect(const Volume& volume, const RayFrame& frame, const Brick& b, int width,
+                     int height);
+
+/// visibility_order for the eye and direction of `frame`.
+std::vector<int> frame_order(const Volume& volume, const RayFrame& frame,
+                             const std::vector<Brick>& bricks, glm::ivec3 grid);
+
 }  // namespace clrender::detail

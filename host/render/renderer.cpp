@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
 #include <functional>
@@ -96,6 +97,23 @@ struct Cached {
     buffer = std::move(b);
   }
   void clear() { *this = Cached(); }
+};
+
+// A render's set-up, everything but its passes (RendererImpl::prepare).
+struct Frame {
+  RenderParams params;
+  glm::ivec3 grid{1};
+  bool bricked = false;
+  bool streaming = false;  // the bricks pass through the device one at a time
+  bool blend = false;
+  std::size_t pixels = 0;
+  Tile tile;
+  cl::Kernel kernel;
+  std::optional<KernelArgs> args;   // of `kernel`: a Frame is not moved once prepared
+  cl::Buffer lights, clip;          // the kernel's arguments need them alive
+  std::vector<int> order = {0};    // bricks front to back
+  RayFrame frame;
+  std::vector<cl::Event> passes;
 };
 
 struct RendererImpl {
@@ -267,17 +285,40 @@ struct RendererImpl {
     }
   }
 
+  // Throws unless a part of a volume (Volume::part) stores brick `b`.
+  void check_stored(const Brick& b) const {
+    const VoxelBox box = volume->stored();
+    for (int a = 0; a < 3; ++a) {
+      if (b.origin[a] < box.lo[a] || b.origin[a] + b.dims[a] > box.lo[a] + box.dims[a]) {
+        throw Error("Renderer: the volume part holds voxels " + std::to_string(box.lo[a]) +
+                    " to " + std::to_string(box.lo[a] + box.dims[a] - 1) + " of axis " +
+                    std::to_string(a) + ", not all of its brick's " + std::to_string(b.origin[a]) +
+                    " to " + std::to_string(b.origin[a] + b.dims[a] - 1));
+      }
+    }
+  }
+
+  // Whether brick `b` is a contiguous slab of the stored voxels (which a
+  // CPU device may use in place).
+  bool in_place(const Brick& b) const {
+    const VoxelBox box = volume->stored();
+    return b.origin.x == box.lo.x && b.origin.y == box.lo.y && b.dims.x == box.dims.x &&
+           b.dims.y == box.dims.y;
+  }
+
   // One brick on the device: on a CPU, a slab of page-aligned voxels is
   // used in place (as ensure_volume does with the whole volume); anything
   // else is copied from the volume's voxels by rectangle.
   cl::Buffer upload_brick(const Brick& b) {
+    check_stored(b);
     const std::size_t es = voxel_size(volume->type());
-    const glm::ivec3 n = volume->dims();
+    const VoxelBox box = volume->stored();
+    const glm::ivec3 n = box.dims, at = b.origin - box.lo;
     const std::size_t bytes = brick_bytes(b, volume->type());
     check_allocation(dev->info, bytes, "volume brick");
-    if (dev->info.type == DeviceType::CPU && is_slab(b, n)) {
+    if (dev->info.type == DeviceType::CPU && in_place(b)) {
       const std::byte* start =
-          volume->bytes().data() + std::size_t(b.origin.z) * std::size_t(n.x) * n.y * es;
+          volume->bytes().data() + std::size_t(at.z) * std::size_t(n.x) * n.y * es;
       if (reinterpret_cast<std::uintptr_t>(start) % kVoxelAlignment == 0) {
         return cl_call("clCreateBuffer (brick)", [&] {
           return cl::Buffer(dev->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes,
@@ -291,7 +332,7 @@ struct RendererImpl {
     cl_call("clEnqueueWriteBufferRect (brick)", [&] {
       return dev->queue.enqueueWriteBufferRect(
           buffer, CL_TRUE, {0, 0, 0},
-          {std::size_t(b.origin.x) * es, std::size_t(b.origin.y), std::size_t(b.origin.z)},
+          {std::size_t(at.x) * es, std::size_t(at.y), std::size_t(at.z)},
           {std::size_t(b.dims.x) * es, std::size_t(b.dims.y), std::size_t(b.dims.z)},
           std::size_t(b.dims.x) * es, std::size_t(b.dims.x) * es * b.dims.y,
           std::size_t(n.x) * es, std::size_t(n.x) * es * n.y, volume->bytes().data());
@@ -300,14 +341,20 @@ struct RendererImpl {
   }
 
   // The bricks of `grid` with `ghost` voxels of ghost layer, each its own
-  // buffer, kept while the grid and ghost stay.
+  // buffer once a pass needs it (brick_buffer), kept while the grid and
+  // ghost stay.
   void ensure_bricks(glm::ivec3 grid, int ghost) {
     if (brick_grid == grid && brick_ghost == ghost && !brick_buffers.empty()) return;
     release_bricks();
     bricks = split_bricks(volume->dims(), grid, ghost);
-    for (const Brick& b : bricks) brick_buffers.push_back(upload_brick(b));
+    brick_buffers.resize(bricks.size());
     brick_grid = grid;
     brick_ghost = ghost;
+  }
+
+  const cl::Buffer& brick_buffer(std::size_t index) {
+    if (!brick_buffers[index]()) brick_buffers[index] = upload_brick(bricks[index]);
+    return brick_buffers[index];
   }
 
   void release_bricks() {
@@ -319,11 +366,13 @@ struct RendererImpl {
   // 0, value 0, depth +inf, count 0) and a miss's outputs.
   void fill_brick_start(std::size_t pixels, bool blend) {
     struct alignas(16) Start {
-      Float4 acc, crossing, rest, unused;
+      Float4 acc, crossing, rest, outputs;
     };
     static_assert(sizeof(Start) == kCarryPerPixel * sizeof(Float4));
+    static_assert(sizeof(Start) == RayStates::kFloats * sizeof(float));
     Start start{};
     start.rest = {0.0f, INFINITY, 0.0f, 0.0f};
+    start.outputs = {NAN, INFINITY, 0.0f, 0.0f};
     cl_call("clEnqueueFillBuffer (brick state)", [&] {
       return dev->queue.enqueueFillBuffer(carry_buffer, start, 0, pixels * sizeof(Start));
     });
@@ -366,6 +415,221 @@ struct RendererImpl {
                               "clCreateBuffer (cell ranges)");
   }
 
+
+  // Everything a render needs before its passes: tables, buffers, the
+  // kernel and its arguments, the bricks' order. `subset`: sort-last
+  // (Renderer::march): only these bricks of tuning.bricks are needed here.
+  void prepare(Frame& f, const Camera& camera, const RenderSettings& settings,
+               const RenderTuning& tuning, const std::vector<int>* subset) {
+    if (!volume) throw Error("Renderer::render: no volume set");
+    if (!tf) {
+      tf = TransferFunction::default_for_volume();
+      ++tf_version;
+    }
+    f.params = make_render_params(*volume, *tf, camera, settings, tuning);
+    f.pixels = std::size_t(settings.width) * settings.height;
+    // Bricks: as asked, or as few as let each fit one device allocation
+    // (grids only: closed-form fields read no voxels).
+    const int ghost = detail::brick_ghost(*volume, settings);
+    const bool cpu = dev->info.type == DeviceType::CPU;
+    if (subset) {
+      if (field_option(*volume, settings) != CLR_FIELD_GRID) {
+        throw InputError("sort-last rendering needs a voxel grid (field evaluation 'grid')");
+      }
+      f.grid = tuning.bricks;
+    } else if (field_option(*volume, settings) == CLR_FIELD_GRID) {
+      // On CPUs, z-slabs: the device reads them in place.
+      f.grid = fitting_bricks(*volume, tuning.bricks, ghost, dev->info.max_alloc_bytes,
+                              cpu && tuning.bricks == glm::ivec3(1));
+    } else if (volume->voxel_count() > kMaxBrickVoxels) {
+      throw InputError("volume of " + std::to_string(volume->voxel_count()) +
+                       " voxels is too large for a closed-form field's grid (at most 2^31 - 1)");
+    }
+    f.bricked = subset || f.grid != glm::ivec3(1);
+    if (volume->is_part() && !subset) {
+      throw Error("Renderer::render: the volume is a part of one (Volume::part): march its bricks");
+    }
+    std::vector<Allocation> volume_buffers;
+    if (f.bricked) {
+      const std::vector<Brick> all = split_bricks(volume->dims(), f.grid, ghost);
+      std::size_t total = 0, largest = 0;
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        const Brick& b = all[i];
+        if (subset && std::find(subset->begin(), subset->end(), int(i)) == subset->end()) continue;
+        check_stored(b);
+        const std::size_t bytes = brick_bytes(b, volume->type());
+        if (bytes / voxel_size(volume->type()) > kMaxBrickVoxels) {
+          throw InputError("bricks of " + std::to_string(bytes / voxel_size(volume->type())) +
+                           " voxels are too large (at most 2^31 - 1 each): ask for more bricks");
+        }
+        if (cpu && in_place(b)) continue;  // used in place
+        total += bytes;
+        largest = std::max(largest, bytes);
+        volume_buffers.push_back({"volume brick", bytes});
+      }
+      // Bricks the device's memory cannot hold all at once stream through it
+      // (out of core): each is uploaded for its pass and released after.
+      const std::size_t others =
+          kCarryPerPixel * f.pixels * sizeof(Float4) + (std::size_t(64) << 20);
+      if (!subset && total + others > dev->info.global_mem_bytes) {
+        f.streaming = true;
+        volume_buffers = {{"volume brick", largest}};
+      }
+      volume_buffers.push_back({"brick carry", kCarryPerPixel * f.pixels * sizeof(Float4)});
+    } else {
+      volume_buffers.push_back({"volume", volume->bytes().size()});
+    }
+    check_memory(settings, tuning, std::move(volume_buffers));
+    const bool preintegrated = settings.classification == Classification::Preintegrated;
+    std::optional<TransferFunction> effective;  // made only if a table is rebuilt
+    const auto get_effective = [&]() -> const TransferFunction& {
+      if (!effective) effective = effective_transfer_function(*tf, *volume, settings);
+      return *effective;
+    };
+    ensure_tf_table(get_effective, settings, tuning);
+    ensure_isosurfaces(settings);
+    ensure_skip_flags(get_effective, settings, tuning);
+    stats.table_ms = 0.0;
+    stats.table_rebuilt = false;
+    if (preintegrated) {
+      const PreintegrationKey key = table_key(settings);
+      if (!table.holds(key)) {
+        stats.table_ms = build_table(get_effective(), settings, key);
+        stats.table_rebuilt = true;
+      }
+    }
+    ensure_pixels(f.pixels);
+    f.blend = settings.blend != Blend::Composite;
+    if (f.blend) ensure_values();
+
+    // The check costs about 15 % per segment on PoCL where nothing is empty
+    // (measured on the Coulomb scene), so it is compiled in only when at least
+    // a tenth of the macro-cells can be skipped.
+    // Blend max and min decide per ray as they go, so no fraction is known:
+    // always on (bench: see docs/api.md).
+    const bool extreme_skip = settings.blend == Blend::Max || settings.blend == Blend::Min;
+    const bool skipping = uses_empty_space_skipping(*volume, settings, tuning) &&
+                          (extreme_skip || empty_fraction >= 0.1);
+    if (skipping && extreme_skip) ensure_cell_ranges();
+    const int lanes = rays_per_item(tuning, cpu);
+    f.tile = lane_tile(lanes);
+    if (f.bricked) {
+      if (f.streaming) {
+        release_bricks();
+        bricks = split_bricks(volume->dims(), f.grid, ghost);
+      } else {
+        ensure_bricks(f.grid, ghost);
+      }
+      ensure_carry(f.pixels);
+    } else {
+      ensure_volume();
+    }
+    const cl::Program& program = dev->programs.get(
+        "raymarch.cl", raymarch_options(*volume, settings, tuning, skipping, lanes, f.bricked));
+    f.kernel =
+        cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
+    const std::vector<Float4> lights = world_lights(camera, *volume, settings);
+    f.lights = make_buffer(dev->context, lights.data(), lights.size() * sizeof(Float4),
+                           "clCreateBuffer (lights)");
+    const std::vector<Float4> clip = clip_half_spaces(settings);
+    f.clip =
+        clip.empty() ? dummy_buffer
+                     : make_buffer(dev->context, clip.data(), clip.size() * sizeof(Float4),
+                                   "clCreateBuffer (clip planes)");
+    // By the names of kernels/raymarch.cl's signature; unused inputs get a
+    // one-element dummy.
+    f.args.emplace(f.kernel);
+    f.args->set("params", f.params)
+        .set("volume", f.bricked ? dummy_buffer : volume_buffer)  // bricks: set per pass
+        .set("tf", tf_table.buffer)
+        .set("table", preintegrated ? table.buffer : dummy_buffer)
+        .set("iso", isosurfaces.buffer)
+        .set("iso_count", cl_int(iso_count))
+        .set("lights", f.lights)
+        .set("skip", skipping && !extreme_skip ? skip.buffer : dummy_buffer)
+        .set("cell_range", skipping && extreme_skip ? cell_ranges : dummy_buffer)
+        .set("clip", f.clip)
+        .set("image", image_buffer)
+        .set("values", f.blend ? value_buffer : dummy_buffer)
+        .set("depths", depth_buffer)
+        .set("sample_counts", count_buffer)
+        .set("carry", f.bricked ? carry_buffer : dummy_buffer)
+        .check_complete();
+    // One pass, or one per brick in an order every ray meets them in.
+    f.frame = make_ray_frame(camera, volume->box_min(), volume->box_max(),
+                             double(settings.width) / settings.height);
+    if (f.bricked) f.order = frame_order(*volume, f.frame, bricks, f.grid);
+  }
+
+  // The passes of `which` (bricks, in order; {0} unbricked) over the rows
+  // [row0, row1) (a multiple of kBandRows apart from the image's end).
+  void run_passes(Frame& f, const std::vector<int>& which, int row0, int row1) {
+    const int width = int(f.params.width), height = int(f.params.height);
+    cl::Buffer streamed;  // streaming: the current pass's brick (alive until enqueued)
+    for (int index : which) {
+      if (f.bricked) {
+        const Brick& b = bricks[std::size_t(index)];
+        RenderParams p = f.params;
+        p.brick_origin = {b.origin.x, b.origin.y, b.origin.z, 0};
+        p.brick_dims = {b.dims.x, b.dims.y, b.dims.z, 0};
+        const auto bound = [](bool open, int face, float infinity) {
+          return open ? infinity : float(face);
+        };
+        p.own_lo = {bound(b.open_lo.x, b.own_lo.x, -INFINITY),
+                    bound(b.open_lo.y, b.own_lo.y, -INFINITY),
+                    bound(b.open_lo.z, b.own_lo.z, -INFINITY), 0.0f};
+        p.own_hi = {bound(b.open_hi.x, b.own_hi.x, INFINITY),
+                    bound(b.open_hi.y, b.own_hi.y, INFINITY),
+                    bound(b.open_hi.z, b.own_hi.z, INFINITY), 0.0f};
+        // Streaming: the brick is uploaded for its pass; the queue holds it
+        // until the pass is done, and the next upload waits for that.
+        if (f.streaming) {
+          dev->queue.finish();  // the previous pass is done with its brick
+          streamed = upload_brick(b);
+        }
+        f.args->set("params", p)
+            .set("volume", f.streaming ? streamed : brick_buffer(std::size_t(index)));
+      }
+      // Tiles of pixels: all of them unbricked, else only those whose rays
+      // can meet the brick (the others' state stays as it is in `carry`).
+      int tx0 = 0, ty0 = row0 / f.tile.height;
+      int tx1 = (width + f.tile.width - 1) / f.tile.width;
+      int ty1 = (row1 + f.tile.height - 1) / f.tile.height;
+      if (f.bricked) {
+        const PixelRect px =
+            brick_rect(*volume, f.frame, bricks[std::size_t(index)], width, height);
+        if (px.x1 <= px.x0 || px.y1 <= px.y0) continue;
+        // In whole blocks of 8 x 8 tiles: PoCL picks the work-group size
+        // from the global size, and for sizes with no such factor took tiny
+        // groups, which made each pass cost nearly a whole frame.
+        constexpr int kBlock = 8;
+        tx0 = px.x0 / f.tile.width / kBlock * kBlock;
+        tx1 = std::min(tx1,
+                       ((px.x1 + f.tile.width - 1) / f.tile.width + kBlock - 1) / kBlock * kBlock);
+        ty0 = std::max(ty0, px.y0 / f.tile.height / kBlock * kBlock);
+        ty1 = std::min(
+            ty1, ((px.y1 + f.tile.height - 1) / f.tile.height + kBlock - 1) / kBlock * kBlock);
+        if (ty1 <= ty0) continue;
+      }
+      f.passes.emplace_back();
+      cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
+        return dev->queue.enqueueNDRangeKernel(
+            f.kernel, cl::NDRange(std::size_t(tx0), std::size_t(ty0)),
+            cl::NDRange(std::size_t(tx1 - tx0), std::size_t(ty1 - ty0)), cl::NullRange, nullptr,
+            &f.passes.back());
+      });
+    }
+  }
+
+  // The frame's kernel time and grid (samples: the caller's).
+  void finish_stats(const Frame& f) {
+    dev->queue.finish();
+    stats.kernel_ms = 0.0;
+    for (const cl::Event& e : f.passes) stats.kernel_ms += event_ms(e);
+    stats.bricks = f.grid;
+    stats.samples = 0;
+  }
+
   // The per-pixel values of the blend modes (max, min, average).
   void ensure_values() {
     if (value_buffer()) return;
@@ -403,232 +667,88 @@ void Renderer::set_transfer_function(const TransferFunction& tf) {
 
 const RenderStats& Renderer::last_stats() const { return impl_->stats; }
 
+const Volume* Renderer::volume() const { return impl_->volume ? &*impl_->volume : nullptr; }
+
 Image Renderer::render(const Camera& camera, const RenderSettings& settings,
                        const RenderTuning& tuning) {
   auto& r = *impl_;
-  if (!r.volume) throw Error("Renderer::render: no volume set");
-  if (!r.tf) set_transfer_function(TransferFunction::default_for_volume());
-  const detail::RenderParams params =
-      detail::make_render_params(*r.volume, *r.tf, camera, settings, tuning);
-  const std::size_t pixels = std::size_t(settings.width) * settings.height;
-  // Bricks: as asked, or as few as let each fit one device allocation
-  // (grids only: closed-form fields read no voxels).
-  glm::ivec3 grid(1);
-  const int ghost = detail::brick_ghost(*r.volume, settings);
-  const bool cpu = r.dev->info.type == DeviceType::CPU;
-  if (detail::field_option(*r.volume, settings) == CLR_FIELD_GRID) {
-    // On CPUs, z-slabs: the device reads them in place.
-    grid = detail::fitting_bricks(*r.volume, tuning.bricks, ghost, r.dev->info.max_alloc_bytes,
-                                  cpu && tuning.bricks == glm::ivec3(1));
-  } else if (r.volume->voxel_count() > detail::kMaxBrickVoxels) {
-    throw InputError("volume of " + std::to_string(r.volume->voxel_count()) +
-                     " voxels is too large for a closed-form field's grid (at most 2^31 - 1)");
-  }
-  const bool bricked = grid != glm::ivec3(1);
-  std::vector<detail::Allocation> volume_buffers;
-  bool streaming = false;  // the bricks pass through the device one at a time
-  if (bricked) {
-    const std::vector<detail::Brick> bricks = detail::split_bricks(r.volume->dims(), grid, ghost);
-    std::size_t total = 0, largest = 0;
-    for (const detail::Brick& b : bricks) {
-      const std::size_t bytes = detail::brick_bytes(b, r.volume->type());
-      if (bytes / voxel_size(r.volume->type()) > detail::kMaxBrickVoxels) {
-        throw InputError("bricks of " + std::to_string(bytes / voxel_size(r.volume->type())) +
-                         " voxels are too large (at most 2^31 - 1 each): ask for more bricks");
-      }
-      if (cpu && detail::is_slab(b, r.volume->dims())) continue;  // used in place
-      total += bytes;
-      largest = std::max(largest, bytes);
-      volume_buffers.push_back({"volume brick", bytes});
-    }
-    // Bricks the device's memory cannot hold all at once stream through it
-    // (out of core): each is uploaded for its pass and released after.
-    const std::size_t others =
-        kCarryPerPixel * pixels * sizeof(detail::Float4) + (std::size_t(64) << 20);
-    if (total + others > r.dev->info.global_mem_bytes) {
-      streaming = true;
-      volume_buffers = {{"volume brick", largest}};
-    }
-    volume_buffers.push_back({"brick carry", kCarryPerPixel * pixels * sizeof(detail::Float4)});
-  } else {
-    volume_buffers.push_back({"volume", r.volume->bytes().size()});
-  }
-  r.check_memory(settings, tuning, std::move(volume_buffers));
-  const bool preintegrated = settings.classification == Classification::Preintegrated;
-  std::optional<TransferFunction> effective;  // made only if a table is rebuilt
-  const auto get_effective = [&]() -> const TransferFunction& {
-    if (!effective) effective = detail::effective_transfer_function(*r.tf, *r.volume, settings);
-    return *effective;
-  };
-  r.ensure_tf_table(get_effective, settings, tuning);
-  r.ensure_isosurfaces(settings);
-  r.ensure_skip_flags(get_effective, settings, tuning);
-  r.stats.table_ms = 0.0;
-  r.stats.table_rebuilt = false;
-  if (preintegrated) {
-    const detail::PreintegrationKey key = r.table_key(settings);
-    if (!r.table.holds(key)) {
-      r.stats.table_ms = r.build_table(get_effective(), settings, key);
-      r.stats.table_rebuilt = true;
-    }
-  }
-  r.ensure_pixels(pixels);
-  const bool blend = settings.blend != Blend::Composite;
-  if (blend) r.ensure_values();
-
-  // The check costs about 15 % per segment on PoCL where nothing is empty
-  // (measured on the Coulomb scene), so it is compiled in only when at least
-  // a tenth of the macro-cells can be skipped.
-  // Blend max and min decide per ray as they go, so no fraction is known:
-  // always on (bench: see docs/api.md).
-  const bool extreme_skip = settings.blend == Blend::Max || settings.blend == Blend::Min;
-  const bool skipping = detail::uses_empty_space_skipping(*r.volume, settings, tuning) &&
-                        (extreme_skip || r.empty_fraction >= 0.1);
-  if (skipping && extreme_skip) r.ensure_cell_ranges();
-  const int lanes = detail::rays_per_item(tuning, r.dev->info.type == DeviceType::CPU);
-  const detail::Tile tile = detail::lane_tile(lanes);
-  if (bricked) {
-    if (streaming) {
-      r.release_bricks();
-      r.bricks = detail::split_bricks(r.volume->dims(), grid, ghost);
-    } else {
-      r.ensure_bricks(grid, ghost);
-    }
-    r.ensure_carry(pixels);
-  } else {
-    r.ensure_volume();
-  }
-  const cl::Program& program = r.dev->programs.get(
-      "raymarch.cl",
-      detail::raymarch_options(*r.volume, settings, tuning, skipping, lanes, bricked));
-  cl::Kernel kernel =
-      detail::cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
-  const std::vector<detail::Float4> lights = detail::world_lights(camera, *r.volume, settings);
-  cl::Buffer light_buffer =
-      detail::make_buffer(r.dev->context, lights.data(), lights.size() * sizeof(detail::Float4),
-                          "clCreateBuffer (lights)");
-  const std::vector<detail::Float4> clip = detail::clip_half_spaces(settings);
-  cl::Buffer clip_buffer =
-      clip.empty() ? r.dummy_buffer
-                   : detail::make_buffer(r.dev->context, clip.data(),
-                                         clip.size() * sizeof(detail::Float4),
-                                         "clCreateBuffer (clip planes)");
-  // By the names of kernels/raymarch.cl's signature; unused inputs get a
-  // one-element dummy.
-  detail::KernelArgs args(kernel);
-  args.set("params", params)
-      .set("volume", bricked ? r.dummy_buffer : r.volume_buffer)  // bricks: set per pass
-      .set("tf", r.tf_table.buffer)
-      .set("table", preintegrated ? r.table.buffer : r.dummy_buffer)
-      .set("iso", r.isosurfaces.buffer)
-      .set("iso_count", cl_int(r.iso_count))
-      .set("lights", light_buffer)
-      .set("skip", skipping && !extreme_skip ? r.skip.buffer : r.dummy_buffer)
-      .set("cell_range", skipping && extreme_skip ? r.cell_ranges : r.dummy_buffer)
-      .set("clip", clip_buffer)
-      .set("image", r.image_buffer)
-      .set("values", blend ? r.value_buffer : r.dummy_buffer)
-      .set("depths", r.depth_buffer)
-      .set("sample_counts", r.count_buffer)
-      .set("carry", bricked ? r.carry_buffer : r.dummy_buffer)
-      .check_complete();
-  // One pass, or one per brick in an order every ray meets them in.
-  std::vector<int> order = {0};
-  if (bricked) {
-    const glm::dvec3 inv(params.inv_spacing.x, params.inv_spacing.y, params.inv_spacing.z);
-    const glm::dvec3 eye(params.eye.x, params.eye.y, params.eye.z);
-    const glm::dvec3 origin(params.origin.x, params.origin.y, params.origin.z);
-    const glm::dvec3 forward(params.forward.x, params.forward.y, params.forward.z);
-    order = detail::visibility_order(r.bricks, grid,
-                                     params.projection == CLR_PROJECTION_PERSPECTIVE,
-                                     (eye - origin) * inv, forward * inv);
-  }
-  const RayFrame frame = make_ray_frame(camera, r.volume->box_min(), r.volume->box_max(),
-                                       double(settings.width) / settings.height);
-  if (bricked) {
+  detail::Frame f;  // not moved: its `args` refer to its kernel
+  r.prepare(f, camera, settings, tuning, nullptr);
+  if (f.bricked) {
     // Every ray's fresh state, and the outputs of a ray that meets no brick
     // (a miss): each pass then runs only over the pixels its brick can
     // reach. (A full first pass instead left one of PoCL's threads idle
     // where bricks split the screen into halves of unequal work.)
-    r.fill_brick_start(pixels, blend);
+    r.fill_brick_start(f.pixels, f.blend);
   }
-  std::vector<cl::Event> passes(order.size());
-  cl::Buffer streamed;  // streaming: the current pass's brick
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    if (bricked) {
-      const detail::Brick& b = r.bricks[std::size_t(order[k])];
-      detail::RenderParams p = params;
-      p.brick_origin = {b.origin.x, b.origin.y, b.origin.z, 0};
-      p.brick_dims = {b.dims.x, b.dims.y, b.dims.z, 0};
-      const auto bound = [](bool open, int face, float infinity) {
-        return open ? infinity : float(face);
-      };
-      p.own_lo = {bound(b.open_lo.x, b.own_lo.x, -INFINITY), bound(b.open_lo.y, b.own_lo.y, -INFINITY),
-                  bound(b.open_lo.z, b.own_lo.z, -INFINITY), 0.0f};
-      p.own_hi = {bound(b.open_hi.x, b.own_hi.x, INFINITY), bound(b.open_hi.y, b.own_hi.y, INFINITY),
-                  bound(b.open_hi.z, b.own_hi.z, INFINITY), 0.0f};
-      // Streaming: the brick is uploaded for its pass; the queue holds it
-      // until the pass is done, and the next upload waits for that.
-      if (streaming) {
-        r.dev->queue.finish();  // the previous pass is done with its brick
-        streamed = r.upload_brick(b);
-      }
-      args.set("params", p)
-          .set("volume", streaming ? streamed : r.brick_buffers[std::size_t(order[k])]);
-    }
-    // Tiles of pixels: all of them for the first pass (which starts every
-    // ray's state), later only those whose rays can meet the brick (the
-    // others' state stays as it is in `carry`).
-    int tx0 = 0, ty0 = 0;
-    int tx1 = (settings.width + tile.width - 1) / tile.width;
-    int ty1 = (settings.height + tile.height - 1) / tile.height;
-    if (bricked) {
-      const detail::Brick& b = r.bricks[std::size_t(order[k])];
-      const glm::dvec3 lo = r.volume->origin() + glm::dvec3(b.own_lo) * r.volume->spacing();
-      const glm::dvec3 hi = r.volume->origin() + glm::dvec3(b.own_hi) * r.volume->spacing();
-      const detail::PixelRect px =
-          detail::screen_rect(frame, lo, hi, settings.width, settings.height);
-      // In whole blocks of 8 x 8 tiles: PoCL picks the work-group size
-      // from the global size, and for sizes with no such factor took tiny
-      // groups, which made each pass cost nearly a whole frame.
-      constexpr int kBlock = 8;
-      tx0 = px.x0 / tile.width / kBlock * kBlock;
-      ty0 = px.y0 / tile.height / kBlock * kBlock;
-      tx1 = std::min(tx1, ((px.x1 + tile.width - 1) / tile.width + kBlock - 1) / kBlock * kBlock);
-      ty1 = std::min(ty1, ((px.y1 + tile.height - 1) / tile.height + kBlock - 1) / kBlock * kBlock);
-      if (px.x1 <= px.x0 || px.y1 <= px.y0) continue;
-    }
-    detail::cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
-      return r.dev->queue.enqueueNDRangeKernel(
-          kernel, cl::NDRange(std::size_t(tx0), std::size_t(ty0)),
-          cl::NDRange(std::size_t(tx1 - tx0), std::size_t(ty1 - ty0)), cl::NullRange, nullptr,
-          &passes[k]);
-    });
-  }
+  r.run_passes(f, f.order, 0, settings.height);
   Image image(settings.width, settings.height);
-  std::vector<cl_uint> counts(pixels);
+  std::vector<cl_uint> counts(f.pixels);
   detail::cl_call("clEnqueueReadBuffer (image)", [&] {
-    r.dev->queue.enqueueReadBuffer(r.image_buffer, CL_TRUE, 0, pixels * sizeof(detail::Float4),
+    r.dev->queue.enqueueReadBuffer(r.image_buffer, CL_TRUE, 0, f.pixels * sizeof(detail::Float4),
                                    image.rgba.data());
-    image.depth.resize(pixels);
-    r.dev->queue.enqueueReadBuffer(r.depth_buffer, CL_TRUE, 0, pixels * sizeof(cl_float),
+    image.depth.resize(f.pixels);
+    r.dev->queue.enqueueReadBuffer(r.depth_buffer, CL_TRUE, 0, f.pixels * sizeof(cl_float),
                                    image.depth.data());
-    if (blend) {
-      image.value.resize(pixels);
-      r.dev->queue.enqueueReadBuffer(r.value_buffer, CL_TRUE, 0, pixels * sizeof(cl_float),
+    if (f.blend) {
+      image.value.resize(f.pixels);
+      r.dev->queue.enqueueReadBuffer(r.value_buffer, CL_TRUE, 0, f.pixels * sizeof(cl_float),
                                      image.value.data());
     }
-    return r.dev->queue.enqueueReadBuffer(r.count_buffer, CL_TRUE, 0, pixels * sizeof(cl_uint),
+    return r.dev->queue.enqueueReadBuffer(r.count_buffer, CL_TRUE, 0, f.pixels * sizeof(cl_uint),
                                           counts.data());
   });
-  r.stats.kernel_ms = 0.0;
-  for (const cl::Event& e : passes) {
-    if (e()) r.stats.kernel_ms += detail::event_ms(e);  // passes with no pixels have none
-  }
-  r.stats.bricks = grid;
-  r.stats.samples = 0;
+  r.finish_stats(f);
   for (cl_uint c : counts) r.stats.samples += c;
   return image;
+}
+
+void Renderer::march(const Camera& camera, const RenderSettings& settings,
+                     const RenderTuning& tuning, const std::vector<int>& bricks,
+                     RayStates& states) {
+  auto& r = *impl_;
+  if (states.width != settings.width || states.y0 < 0 || states.y1 > settings.height ||
+      states.y0 > states.y1 ||
+      states.data.size() != std::size_t(states.width) * std::size_t(states.y1 - states.y0) *
+                                RayStates::kFloats) {
+    throw Error("Renderer::march: ray states of rows " + std::to_string(states.y0) + " to " +
+                std::to_string(states.y1) + " do not fit a " + std::to_string(settings.width) +
+                "x" + std::to_string(settings.height) + " image");
+  }
+  const auto samples_in = [&] {
+    std::uint64_t n = 0;
+    for (std::size_t p = 0; p < states.data.size(); p += RayStates::kFloats) {
+      std::uint32_t c;
+      std::memcpy(&c, &states.data[p + RayStates::kCount], sizeof(c));
+      n += c;
+    }
+    return n;
+  };
+  const std::uint64_t before = samples_in();
+  detail::Frame f;
+  r.prepare(f, camera, settings, tuning, &bricks);
+  // `bricks` in the frame's visibility order.
+  std::vector<int> mine;
+  for (int b : f.order) {
+    if (std::find(bricks.begin(), bricks.end(), b) != bricks.end()) mine.push_back(b);
+  }
+  const std::size_t offset = std::size_t(states.y0) * std::size_t(settings.width);
+  const std::size_t count = std::size_t(states.y1 - states.y0) * std::size_t(settings.width);
+  if (count > 0) {
+    detail::cl_call("clEnqueueWriteBuffer (ray states)", [&] {
+      return r.dev->queue.enqueueWriteBuffer(
+          r.carry_buffer, CL_FALSE, offset * RayStates::kFloats * sizeof(float),
+          count * RayStates::kFloats * sizeof(float), states.data.data());
+    });
+    r.run_passes(f, mine, states.y0, states.y1);
+    detail::cl_call("clEnqueueReadBuffer (ray states)", [&] {
+      return r.dev->queue.enqueueReadBuffer(
+          r.carry_buffer, CL_TRUE, offset * RayStates::kFloats * sizeof(float),
+          count * RayStates::kFloats * sizeof(float), states.data.data());
+    });
+  }
+  r.finish_stats(f);
+  r.stats.samples = samples_in() - before;
 }
 
 }  // namespace clrender

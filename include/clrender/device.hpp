@@ -65,9 +65,19 @@ class Device {
   const DeviceInfo& info() const;
   std::string description() const;  ///< "platform / device"
 
+  /// Device fission: `parts` sub-devices of this one with an equal share
+  /// of its compute units each (CL_DEVICE_PARTITION_EQUALLY), each with its
+  /// own context and queue, named "DEVICE (part k of parts)". They share
+  /// the parent's memory (info().global_mem_bytes is the parent's). Throws
+  /// DeviceError where the device cannot be split so (fewer compute units
+  /// than parts, no partitioning). Sort-last rendering over several
+  /// devices uses them on one CPU (include/clrender/sort_last.hpp).
+  std::vector<Device> split(int parts) const;
+
   detail::DeviceImpl& impl() { return *impl_; }
 
  private:
+  explicit Device(std::unique_ptr<detail::DeviceImpl> impl);
   std::unique_ptr<detail::DeviceImpl> impl_;
 };
 

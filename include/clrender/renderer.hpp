@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <glm/vec3.hpp>
 #include <memory>
+#include <vector>
 
 namespace clrender {
 
@@ -21,6 +22,19 @@ struct RenderStats {
   double table_ms = 0.0;       ///< pre-integration kernels' time, when rebuilt
   bool table_rebuilt = false;  ///< whether this render rebuilt its table
   glm::ivec3 bricks{1, 1, 1};  ///< the brick grid it was marched in (RenderTuning::bricks)
+};
+
+/// The state of a frame's rays between bricks, for rows [y0, y1) of a
+/// `width`-wide image (sort-last rendering: include/clrender/sort_last.hpp).
+/// Per pixel kFloats floats, as the ray-march kernel carries them between
+/// brick passes: colour and opacity (the image so far, premultiplied), the
+/// depth crossing, the blend value, the sample count and the outputs depth
+/// and value. fresh_ray_states() makes rays that have met nothing yet.
+struct RayStates {
+  static constexpr std::size_t kFloats = 16;
+  static constexpr std::size_t kCount = 10;  ///< the sample count's bits (a uint32)
+  int width = 0, y0 = 0, y1 = 0;
+  std::vector<float> data;
 };
 
 namespace detail {
@@ -43,12 +57,25 @@ class Renderer {
 
   void set_volume(const Volume& volume);
   void set_transfer_function(const TransferFunction& tf);
+  /// The volume set, or nullptr.
+  const Volume* volume() const;
 
   /// One image of the volume; `tuning` chooses how it is computed (code
   /// paths, lane width), not what it shows.
   Image render(const Camera& camera, const RenderSettings& settings,
                const RenderTuning& tuning = {});
   const RenderStats& last_stats() const;
+
+  /// Sort-last rendering (include/clrender/sort_last.hpp): marches the rays
+  /// of rows [states.y0, states.y1) through the bricks `bricks` (indices
+  /// into the grid tuning.bricks, x fastest) in visibility order, resuming
+  /// from `states` and leaving their state there. A ray that meets them
+  /// with its state as the bricks in front of them left it ends with the
+  /// state one render() of the whole grid gives it. The volume may be a
+  /// part (Volume::part) that stores these bricks. last_stats(): this
+  /// call's passes and samples.
+  void march(const Camera& camera, const RenderSettings& settings, const RenderTuning& tuning,
+             const std::vector<int>& bricks, RayStates& states);
 
  private:
   std::unique_ptr<detail::RendererImpl> impl_;

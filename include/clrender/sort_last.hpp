@@ -1,0 +1,77 @@
+#pragma once
+/// \file sort_last.hpp
+/// Sort-last rendering: a volume's bricks spread over several renderers
+/// (devices in one process, or MPI ranks, tools/clrender/mpi_render.cpp),
+/// with the image composited exactly in visibility order.
+///
+/// Every ray marches the bricks it meets front to back, as one renderer
+/// does with RenderTuning::bricks, and where the next brick is another
+/// renderer's, its state (RayStates: colour and opacity, the depth
+/// crossing, the blend value, the sample count) travels there. So the image
+/// is the one-renderer image: early ray termination and the opacity
+/// threshold of depth included, which compositing partial images (binary
+/// swap, radix-k) cannot give, because a brick's part of a ray depends on
+/// the opacity in front of it. Parallelism comes from a pipeline: the image
+/// is cut into bands of kBandRows rows, and renderers work on different
+/// bands at once (docs/scaling.md).
+
+#include <clrender/camera.hpp>
+#include <clrender/image.hpp>
+#include <clrender/renderer.hpp>
+#include <clrender/settings.hpp>
+#include <clrender/volume.hpp>
+#include <glm/vec3.hpp>
+#include <vector>
+
+namespace clrender {
+
+/// Rows of one band, the pipeline's unit of work: a multiple of every lane
+/// tile's height times 8 (the passes' blocks of tiles).
+constexpr int kBandRows = 32;
+
+/// A grid of `parts` bricks for a volume of `dims` voxels: `parts`
+/// factored into primes, each (largest first) splitting the axis whose
+/// bricks are longest. Throws InputError when the grid would have more
+/// bricks than cells on an axis.
+glm::ivec3 sort_last_grid(glm::ivec3 dims, int parts);
+
+/// Which bricks each band's rays can meet, and in which order.
+struct SortLastPlan {
+  glm::ivec3 grid{1};
+  int width = 0, height = 0;
+  std::vector<int> order;  ///< every brick of `grid` (x fastest), front to back
+  /// Per band: the bricks of `order` whose pixels reach into it, in order.
+  std::vector<std::vector<int>> band_bricks;
+
+  int bands() const { return int(band_bricks.size()); }
+  int band_y0(int band) const { return band * kBandRows; }
+  int band_y1(int band) const;
+};
+
+/// The plan of one frame over `grid` (a Renderer marching these bricks
+/// uses the same order and pixels).
+SortLastPlan plan_sort_last(const Volume& volume, const Camera& camera,
+                            const RenderSettings& settings, glm::ivec3 grid);
+
+/// The state of rays that have met nothing yet (a miss, if nothing follows).
+RayStates fresh_ray_states(int width, int y0, int y1);
+
+/// Puts the rows of `states` into `image` (rgba, depth; value where
+/// `image.value` is not empty). `image` must be `states.width` wide and
+/// hold the rows.
+void store_ray_states(const RayStates& states, Image& image);
+
+/// The sample count of every ray of `states`, summed.
+std::uint64_t ray_samples(const RayStates& states);
+
+/// One frame over several renderers, one thread each: brick b of
+/// `tuning.bricks` is marched by renderers[owner[b]], which must all hold
+/// the volume (set_volume) and the transfer function. Equals
+/// renderers[0]->render(camera, settings, tuning) up to float rounding
+/// (tests/kernel/test_sort_last.cpp). `stats`: the kernels' time and the
+/// samples, summed over the renderers.
+Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vector<int>& owner,
+                       const Camera& camera, const RenderSettings& settings,
+                       const RenderTuning& tuning, RenderStats* stats = nullptr);
+
+}  // namespace clrender
