@@ -4,6 +4,7 @@
 #include <cstring>
 #include <clrender/error.hpp>
 #include <clrender/renderer.hpp>
+#include <clrender/sort_last.hpp>
 #include <functional>
 #include <optional>
 #include <tuple>
@@ -642,6 +643,16 @@ struct RendererImpl {
 }  // namespace detail
 
 Renderer::Renderer(Device& device) : impl_(std::make_unique<detail::RendererImpl>(device.impl())) {}
+
+Renderer::Renderer(const std::vector<Device*>& devices) {
+  if (devices.empty() || std::find(devices.begin(), devices.end(), nullptr) != devices.end()) {
+    throw Error("Renderer: no device");
+  }
+  impl_ = std::make_unique<detail::RendererImpl>(devices[0]->impl());
+  for (std::size_t k = 1; k < devices.size(); ++k) {
+    others_.push_back(std::make_unique<Renderer>(*devices[k]));
+  }
+}
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
@@ -655,12 +666,14 @@ void Renderer::set_volume(const Volume& volume) {
   r.bricks.clear();
   r.brick_grid = glm::ivec3(0);
   r.volume = volume;
+  for (auto& o : others_) o->set_volume(volume);
   r.macro = detail::build_macro_grid(volume);
   r.skip.clear();
   r.cell_ranges = cl::Buffer();
 }
 
 void Renderer::set_transfer_function(const TransferFunction& tf) {
+  for (auto& o : others_) o->set_transfer_function(tf);
   impl_->tf = tf;
   ++impl_->tf_version;
 }
@@ -672,6 +685,7 @@ const Volume* Renderer::volume() const { return impl_->volume ? &*impl_->volume 
 Image Renderer::render(const Camera& camera, const RenderSettings& settings,
                        const RenderTuning& tuning) {
   auto& r = *impl_;
+  if (!others_.empty()) return render_on_devices(camera, settings, tuning);
   detail::Frame f;  // not moved: its `args` refer to its kernel
   r.prepare(f, camera, settings, tuning, nullptr);
   if (f.bricked) {
@@ -700,6 +714,26 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
   });
   r.finish_stats(f);
   for (cl_uint c : counts) r.stats.samples += c;
+  return image;
+}
+
+Image Renderer::render_on_devices(const Camera& camera, const RenderSettings& settings,
+                                  const RenderTuning& tuning) {
+  auto& r = *impl_;
+  if (!r.volume) throw Error("Renderer::render: no volume set");
+  if (!r.tf) set_transfer_function(TransferFunction::default_for_volume());
+  std::vector<Renderer*> renderers = {this};
+  for (auto& o : others_) renderers.push_back(o.get());
+  RenderTuning t = tuning;
+  if (t.bricks == glm::ivec3(1)) t.bricks = sort_last_grid(r.volume->dims(), int(renderers.size()));
+  const std::size_t bricks = std::size_t(t.bricks.x) * t.bricks.y * t.bricks.z;
+  std::vector<int> owner(bricks);
+  for (std::size_t b = 0; b < bricks; ++b) owner[b] = int(b * renderers.size() / bricks);
+  RenderStats stats;
+  Image image = render_sort_last(renderers, owner, camera, settings, t, &stats);
+  stats.table_ms = r.stats.table_ms;
+  stats.table_rebuilt = r.stats.table_rebuilt;
+  r.stats = stats;
   return image;
 }
 

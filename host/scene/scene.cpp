@@ -724,7 +724,9 @@ std::vector<KeyDef> key_table() {
         return background_text(*s.background);
       }));
   t.push_back(text_key(
-      "device", "OpenCL device name substring (env CLRENDER_DEVICE)",
+      "device",
+      "OpenCL device name substring (env CLRENDER_DEVICE); several, comma-separated, render "
+      "together (sort-last)",
       [](Scene& s, const std::string& v, const std::string&) { s.output.device = v; },
       [](const Scene& s) { return unless_empty(s.output.device); }));
   t.push_back(text_key(
@@ -735,6 +737,9 @@ std::vector<KeyDef> key_table() {
       "output", "output image (.png, .exr, .tif; with --turntable also .gif)",
       [](Scene& s, const std::string& v, const std::string&) { s.output.path = v; },
       [](const Scene& s) { return unless_empty(s.output.path); }));
+  t.push_back(int_key(
+      "sub-devices", "split each device into N sub-devices (device fission) and render on all",
+      [](auto& s) -> auto& { return s.output.sub_devices; }, true));
   t.push_back(int_key(
       "frames", "render N timed frames and print a JSON line",
       [](auto& s) -> auto& { return s.output.frames; }, true));
@@ -982,6 +987,35 @@ TransferFunction load_transfer_function(const Scene& scene, const Volume& volume
   std::vector<Isosurface> all = chosen ? chosen->isosurfaces() : std::vector<Isosurface>{};
   all.insert(all.end(), t.iso.begin(), t.iso.end());
   return chosen ? chosen->with_isosurfaces(all) : TransferFunction::isosurfaces_only(all);
+}
+
+std::vector<Device> open_devices(const Scene& scene) {
+  const SceneOutput& out = scene.output;
+  const std::optional<DeviceType> type =
+      out.device_type.empty() ? std::nullopt
+                              : std::optional(parse_device_type(out.device_type, "device-type"));
+  // "A,B": two names; "," two default choices.
+  std::vector<std::string> names(1);
+  for (char c : out.device) {
+    if (c == ',') {
+      names.emplace_back();
+    } else {
+      names.back() += c;
+    }
+  }
+  if (out.sub_devices < 0 || out.sub_devices > 64) {
+    throw InputError("sub-devices: " + std::to_string(out.sub_devices) + " is outside [0, 64]");
+  }
+  std::vector<Device> devices;
+  for (const std::string& n : names) {
+    Device d(DeviceSelector{n, type});
+    if (out.sub_devices <= 1) {
+      devices.push_back(std::move(d));
+      continue;
+    }
+    for (Device& part : d.split(out.sub_devices)) devices.push_back(std::move(part));
+  }
+  return devices;
 }
 
 SliceSettings slice_settings(const Scene& scene) {

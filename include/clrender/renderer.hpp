@@ -51,6 +51,12 @@ struct RendererImpl;
 class Renderer {
  public:
   explicit Renderer(Device& device);
+  /// Several devices: each render is sort-last (sort_last.hpp), the grid
+  /// RenderTuning::bricks (or, left at 1, 1, 1, sort_last_grid of one
+  /// brick a device) dealt out to the devices in runs of consecutive
+  /// bricks. The same image as one device, up to float rounding. One
+  /// device: as Renderer(Device&). The devices must outlive the Renderer.
+  explicit Renderer(const std::vector<Device*>& devices);
   ~Renderer();
   Renderer(Renderer&&) noexcept;
   Renderer& operator=(Renderer&&) noexcept;
@@ -78,7 +84,10 @@ class Renderer {
              const std::vector<int>& bricks, RayStates& states);
 
  private:
+  Image render_on_devices(const Camera& camera, const RenderSettings& settings,
+                          const RenderTuning& tuning);
   std::unique_ptr<detail::RendererImpl> impl_;
+  std::vector<std::unique_ptr<Renderer>> others_;  // devices 2.. (several devices)
 };
 
 /// The CPU reference: the same mathematics in double precision, written

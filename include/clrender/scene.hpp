@@ -12,6 +12,7 @@
 /// the gallery and the claims from scene files (read_scene).
 
 #include <clrender/camera.hpp>
+#include <clrender/device.hpp>
 #include <clrender/io.hpp>
 #include <clrender/settings.hpp>
 #include <clrender/slice.hpp>
@@ -70,7 +71,10 @@ struct SceneOutput {
   int turntable = 0;                        ///< frames of a turn about the up axis; 0 = one image
   double fps = 10.0;                        ///< of the turntable's GIF
   int frames = 0;                           ///< timed frames to render; 0 = none
-  std::string device, device_type;          ///< DeviceSelector
+  /// DeviceSelector names, comma-separated for several devices (sort-last,
+  /// one Renderer over them all), and the type; open_devices.
+  std::string device, device_type;
+  int sub_devices = 0;  ///< >1: split each device into this many (device fission)
 };
 
 struct Scene {
@@ -169,6 +173,12 @@ TransferFunction load_transfer_function(const Scene& scene, const Volume& volume
 /// The slice view's settings (its image size and field evaluation from the
 /// scene's settings).
 SliceSettings slice_settings(const Scene& scene);
+
+/// The devices the scene names: one per comma-separated name of
+/// `output.device` (an empty name: the default choice), of type
+/// `output.device_type`, each split into `output.sub_devices` sub-devices
+/// when that is above 1. Render on them all with Renderer(devices).
+std::vector<Device> open_devices(const Scene& scene);
 
 /// Frame `k` of an `n`-frame turntable: the camera turned by 360 k / n
 /// degrees about its up axis (an orbit camera's azimuth; an explicit eye

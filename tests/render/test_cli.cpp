@@ -692,6 +692,35 @@ TEST_F(Cli, BadBricksAndAGoodOne) {
   EXPECT_LE(worst, 1e-5);
 }
 
+// Several devices: a comma-separated --device list, or --sub-devices
+// (device fission), render sort-last and give the one-device image; bad
+// lists are one-line errors with no output.
+TEST_F(Cli, SeveralDevicesAndBadOnes) {
+  const std::string o = " -o " + out("x.png");
+  const std::string v = "--volume builtin:coulomb:24 --size 40x70 ";
+  expect_one_line_error(run_cli(v + "--device no-such-device,cpu" + o),
+                        "no OpenCL device matches name 'no-such-device'");
+  expect_one_line_error(run_cli(v + "--sub-devices 4096" + o), "outside [0, 64]");
+  expect_one_line_error(run_cli(v + "--sub-devices -2" + o), "is negative");
+  expect_one_line_error(run_cli(v + "--sub-devices 64" + o), "sub-devices");
+  EXPECT_FALSE(fs::exists(out("x.png")));
+  ASSERT_EQ(run_cli(v + "-o " + out("one.exr")).exit_code, 0);
+  const Stored one = read_stored(out("one.exr"));
+  ASSERT_FALSE(one.pixels.empty());
+  for (const std::string flags : {"--sub-devices 2", "--device ,", "--device , --bricks 2,3,1"}) {
+    const Result r = run_cli(v + flags + " -o " + out("many.exr"));
+    ASSERT_EQ(r.exit_code, 0) << flags << ": " << r.stderr_text;
+    const Stored many = read_stored(out("many.exr"));
+    ASSERT_EQ(one.pixels.size(), many.pixels.size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < one.pixels.size(); ++i) {
+      if (std::isinf(one.pixels[i]) && one.pixels[i] == many.pixels[i]) continue;  // no hit
+      worst = std::max(worst, double(std::fabs(one.pixels[i] - many.pixels[i])));
+    }
+    EXPECT_LE(worst, 1e-5) << flags;
+  }
+}
+
 // EXR gets the depth channel Z: the camera-space depth where the opacity
 // first reaches --depth-threshold, +inf where it never does; a crop box
 // and clipping planes make whole regions miss.

@@ -393,7 +393,7 @@ TEST_F(ServeServer, StreamNeedsTokenAndOwnOrigin) {
 // The render thread, deterministically: while it is busy, three jobs of one
 // requester leave only the last.
 TEST(ServeWorker, NewerJobSupersedesTheWaitingOne) {
-  RenderWorker worker(DeviceSelector{});
+  RenderWorker worker(open_devices(Scene{}));
   std::promise<void> release;
   std::shared_future<void> released = release.get_future().share();
   std::promise<void> busy;
@@ -428,7 +428,7 @@ TEST(ServeWorker, NewerJobSupersedesTheWaitingOne) {
 }
 
 TEST(ServeWorker, BadSceneIs400AndTheNextRenders) {
-  RenderWorker worker(DeviceSelector{});
+  RenderWorker worker(open_devices(Scene{}));
   const auto run = [&](const Scene& s) {
     std::promise<JobResult> p;
     Job j;

@@ -140,7 +140,8 @@ void list_devices_and_presets(const Command& c) {
   }
 }
 
-void print_timing(const Scene& scene, Renderer& renderer, const Device& device, Image& image) {
+void print_timing(const Scene& scene, Renderer& renderer, const std::string& devices,
+                  Image& image) {
   const RenderSettings& settings = scene.settings;
   std::vector<double> kernel_ms, wall_ms;
   for (int f = 0; f < scene.output.frames; ++f) {
@@ -158,7 +159,7 @@ void print_timing(const Scene& scene, Renderer& renderer, const Device& device, 
                       {"wall_ms_median", median(wall_ms)},
                       {"samples", samples},
                       {"msamples_per_s", double(samples) / (med * 1e3)},
-                      {"device", device.description()},
+                      {"device", devices},
                       {"width", settings.width},
                       {"height", settings.height},
                       {"integral", to_string(settings.integral)},
@@ -183,11 +184,14 @@ void render(const Scene& scene, const Command& c) {
                 metadata_for(scene));
     return;
   }
-  Device device(DeviceSelector{
-      out.device, out.device_type.empty()
-                      ? std::nullopt
-                      : std::optional(parse_device_type(out.device_type, "--device-type"))});
-  Renderer renderer(device);
+  std::vector<Device> devices = open_devices(scene);
+  std::vector<Device*> pointers;
+  std::string names;
+  for (Device& d : devices) {
+    pointers.push_back(&d);
+    names += (names.empty() ? "" : ", ") + d.description();
+  }
+  Renderer renderer(pointers);
   renderer.set_volume(volume);
   renderer.set_transfer_function(tf);
   if (out.turntable > 0) {
@@ -196,7 +200,7 @@ void render(const Scene& scene, const Command& c) {
   }
   Image image =
       renderer.render(scene.camera, scene.settings, scene.tuning);  // also warms the program cache
-  if (out.frames > 0) print_timing(scene, renderer, device, image);
+  if (out.frames > 0) print_timing(scene, renderer, names, image);
   if (write_output) write_image(out.path, image, scene.background, metadata_for(scene));
 }
 

@@ -105,8 +105,13 @@ std::string histogram_json(const Volume& volume, int bins) {
 }
 
 struct RenderWorker::Loaded {
-  explicit Loaded(const DeviceSelector& selector) : device(selector), renderer(device) {}
-  Device device;
+  explicit Loaded(std::vector<Device> d) : devices(std::move(d)), renderer(pointers(devices)) {}
+  static std::vector<Device*> pointers(std::vector<Device>& devices) {
+    std::vector<Device*> p;
+    for (Device& d : devices) p.push_back(&d);
+    return p;
+  }
+  std::vector<Device> devices;
   Renderer renderer;
   // The last two volumes (two tabs on two volumes do not reload on every
   // frame), the one uploaded to the renderer, and its transfer function.
@@ -158,9 +163,11 @@ struct RenderWorker::Loaded {
   }
 };
 
-RenderWorker::RenderWorker(const DeviceSelector& selector)
-    : loaded_(std::make_unique<Loaded>(selector)) {
-  device_description_ = loaded_->device.description();
+RenderWorker::RenderWorker(std::vector<Device> devices)
+    : loaded_(std::make_unique<Loaded>(std::move(devices))) {
+  for (const Device& d : loaded_->devices) {
+    device_description_ += (device_description_.empty() ? "" : ", ") + d.description();
+  }
   thread_ = std::thread([this] { loop(); });
 }
 

@@ -50,8 +50,9 @@ struct Job {
 
 class RenderWorker {
  public:
-  /// Opens the device (throws clrender::Error) and starts the thread.
-  explicit RenderWorker(const DeviceSelector& selector);
+  /// Takes the devices (open_devices; several render sort-last) and
+  /// starts the thread.
+  explicit RenderWorker(std::vector<Device> devices);
   ~RenderWorker();
   RenderWorker(const RenderWorker&) = delete;
   RenderWorker& operator=(const RenderWorker&) = delete;

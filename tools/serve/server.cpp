@@ -434,11 +434,7 @@ Server::Server(ServeOptions options) : impl_(std::make_unique<Impl>()) {
     p.allowed_hosts.push_back("[::1]:" + port);
   }
 
-  const SceneOutput& out = start.output;
-  m.worker = std::make_unique<RenderWorker>(DeviceSelector{
-      out.device, out.device_type.empty()
-                      ? std::nullopt
-                      : std::optional(parse_device_type(out.device_type, "--device-type"))});
+  m.worker = std::make_unique<RenderWorker>(open_devices(start));
   // The starting scene must render: a missing file fails here, not later.
   std::promise<JobResult> loaded;
   Job job;
