@@ -12,8 +12,14 @@
 namespace clrender::detail {
 
 int brick_ghost(const Volume& volume, const RenderSettings& settings) {
-  const glm::dvec3 inv = 1.0 / volume.spacing();
-  const double step_voxels = step_world(volume, settings) * std::max(inv.x, std::max(inv.y, inv.z));
+  return brick_ghost(volume.spacing(), settings);
+}
+
+int brick_ghost(glm::dvec3 spacing, const RenderSettings& settings) {
+  const glm::dvec3 inv = 1.0 / spacing;
+  // step_world: step_voxels times the finest spacing.
+  const double step = settings.step_voxels * std::min({spacing.x, spacing.y, spacing.z});
+  const double step_voxels = step * std::max(inv.x, std::max(inv.y, inv.z));
   return int(std::ceil(step_voxels)) + 2;
 }
 

@@ -24,6 +24,7 @@ struct Brick {
 /// `settings`: a segment starting in the brick ends up to one step
 /// further, its sample's cell reaches one voxel more, and one for rounding.
 int brick_ghost(const Volume& volume, const RenderSettings& settings);
+int brick_ghost(glm::dvec3 spacing, const RenderSettings& settings);
 
 /// The grid of bricks `grid` for a volume of `dims` voxels: along an axis
 /// of n voxels, brick b of B owns the cells floor(b (n-1) / B) up to

@@ -48,6 +48,21 @@ glm::ivec3 sort_last_grid(glm::ivec3 dims, int parts) {
   return grid;
 }
 
+VoxelBox sort_last_box(glm::ivec3 dims, glm::dvec3 spacing, const RenderSettings& settings,
+                       glm::ivec3 grid, int brick) {
+  const std::vector<detail::Brick> bricks =
+      detail::split_bricks(dims, grid, detail::brick_ghost(spacing, settings));
+  const detail::Brick& b = bricks.at(std::size_t(brick));
+  constexpr int K = BlockRanges::kBlock;
+  VoxelBox box;
+  for (int a = 0; a < 3; ++a) {
+    box.lo[a] = b.origin[a] / K * K;
+    const int last = std::min(dims[a] - 1, (b.origin[a] + b.dims[a] - 1 + K - 1) / K * K);
+    box.dims[a] = last - box.lo[a] + 1;
+  }
+  return box;
+}
+
 int SortLastPlan::band_y1(int band) const { return std::min(height, (band + 1) * kBandRows); }
 
 SortLastPlan plan_sort_last(const Volume& volume, const Camera& camera,

@@ -35,6 +35,12 @@ constexpr int kBandRows = 32;
 /// bricks than cells on an axis.
 glm::ivec3 sort_last_grid(glm::ivec3 dims, int parts);
 
+/// The voxels a renderer of brick `brick` (x fastest) of `grid` needs
+/// for a render with `settings`: the brick with its ghost layer, widened
+/// to whole blocks as Volume::part requires.
+VoxelBox sort_last_box(glm::ivec3 dims, glm::dvec3 spacing, const RenderSettings& settings,
+                       glm::ivec3 grid, int brick);
+
 /// Which bricks each band's rays can meet, and in which order.
 struct SortLastPlan {
   glm::ivec3 grid{1};

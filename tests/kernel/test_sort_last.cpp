@@ -193,15 +193,14 @@ TEST(SortLast, PartsOfTheVolumeMarchedInOrderGiveTheWholeImage) {
   const std::vector<detail::Brick> bricks =
       detail::split_bricks(volume.dims(), grid, detail::brick_ghost(volume, settings));
   std::vector<std::unique_ptr<Renderer>> parts;
-  constexpr int K = BlockRanges::kBlock;
   const std::size_t es = voxel_size(volume.type());
   for (const detail::Brick& b : bricks) {
     // The brick's voxels, widened to whole blocks, copied out.
-    VoxelBox box;
+    const VoxelBox box =
+        sort_last_box(volume.dims(), volume.spacing(), settings, grid, int(&b - bricks.data()));
     for (int a = 0; a < 3; ++a) {
-      box.lo[a] = b.origin[a] / K * K;
-      const int last = std::min(volume.dims()[a] - 1, (b.origin[a] + b.dims[a] - 1 + K - 1) / K * K);
-      box.dims[a] = last - box.lo[a] + 1;
+      EXPECT_LE(box.lo[a], b.origin[a]);
+      EXPECT_GE(box.lo[a] + box.dims[a], b.origin[a] + b.dims[a]);
     }
     const std::size_t bytes = std::size_t(box.dims.x) * box.dims.y * box.dims.z * es;
     std::shared_ptr<std::byte[]> data(new std::byte[bytes]);

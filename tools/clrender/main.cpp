@@ -30,6 +30,9 @@
 
 #include "server.hpp"
 #include "turntable.hpp"
+#ifdef CLRENDER_MPI
+#include "mpi_render.hpp"
+#endif
 
 using namespace clrender;
 
@@ -40,6 +43,9 @@ struct Command {
   std::string scene, save_scene;
   bool list_devices = false, list_presets = false, quiet = false;
   bool output_given = false;  // an image is written even with --frames
+#ifdef CLRENDER_MPI
+  cli::MpiSession* mpi = nullptr;  // started by mpirun: render over the ranks
+#endif
 };
 
 // One CLI11 option per key of the scene format, its value kept as text for
@@ -176,6 +182,18 @@ void render(const Scene& scene, const Command& c) {
   // Timing runs write an image only when asked to.
   const bool write_output = out.frames == 0 || c.output_given;
   if (write_output && out.turntable == 0) check_image_path(out.path);
+#ifdef CLRENDER_MPI
+  if (c.mpi && c.mpi->active()) {
+    if (out.slice || out.turntable > 0) {
+      throw InputError(std::string(out.slice ? "--slice" : "--turntable") +
+                       ": not with mpirun (one image, rendered over the ranks)");
+    }
+    cli::render_distributed(scene, *c.mpi, [&](const Image& image) {
+      if (write_output) write_image(out.path, image, scene.background, metadata_for(scene));
+    });
+    return;
+  }
+#endif
   const Volume volume = load_volume(scene);
   const TransferFunction tf = load_transfer_function(scene, volume);
   if (out.slice) {
@@ -278,10 +296,19 @@ int main(int argc, char** argv) {
   // The library's warnings (e.g. a rotated grid) on stderr, "PATH: warning: ...".
   set_log_callback([](const LogMessage& m) { std::cerr << to_string(m) << '\n'; });
   if (argc >= 2 && std::string(argv[1]) == "serve") return serve_main(argc - 1, argv + 1);
+#ifdef CLRENDER_MPI
+  cli::MpiSession mpi(&argc, &argv);  // MPI_Init under mpirun, else nothing
+#endif
   CLI::App app{
       "clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL\n"
       "`clrender serve [flags]` opens the viewer in a browser (clrender serve --help)"};
   Command c;
+#ifdef CLRENDER_MPI
+  c.mpi = &mpi;
+  const bool rank0 = mpi.rank() == 0;
+#else
+  const bool rank0 = true;
+#endif
   SceneFlags flags(app);
   app.add_option("--scene", c.scene,
                  "read a JSON scene file, or the scene an image records (flags given here "
@@ -322,7 +349,7 @@ int main(int argc, char** argv) {
     render(scene, c);
     // Every key, defaults included, so the file alone reproduces the render;
     // written after it, so a failed render leaves no scene either.
-    if (!c.save_scene.empty()) {
+    if (!c.save_scene.empty() && rank0) {
       try {
         write_scene(c.save_scene, scene);
       } catch (const InputError& e) {
