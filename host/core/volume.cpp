@@ -225,9 +225,19 @@ Volume Volume::part(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, Voxe
                     VoxelBox box, std::shared_ptr<const std::byte> data, std::size_t size) {
   // Checked as a whole volume of no voxels, then given its box.
   Volume v(dims, spacing, origin, type, nullptr, 0, NoMeasure{});
+  check_part_box(dims, box);
+  v.stored_ = box;
+  v.data_ = std::move(data);
+  v.size_ = size;
+  v.validate_and_measure();
+  return v;
+}
+
+void Volume::check_part_box(glm::ivec3 dims, VoxelBox box) {
   constexpr int K = BlockRanges::kBlock;
   for (int a = 0; a < 3; ++a) {
-    const int last = box.lo[a] + box.dims[a] - 1;
+    // In 64 bits: a box near INT_MAX must not wrap round into the grid.
+    const std::int64_t last = std::int64_t(box.lo[a]) + box.dims[a] - 1;
     if (box.lo[a] < 0 || box.dims[a] < 2 || last > dims[a] - 1 || box.lo[a] % K != 0 ||
         (last % K != 0 && last != dims[a] - 1)) {
       std::ostringstream m;
@@ -237,11 +247,6 @@ Volume Volume::part(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, Voxe
       throw InputError(m.str());
     }
   }
-  v.stored_ = box;
-  v.data_ = std::move(data);
-  v.size_ = size;
-  v.validate_and_measure();
-  return v;
 }
 
 Volume Volume::with_ranges(double value_min, double value_max,

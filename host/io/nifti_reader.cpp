@@ -162,6 +162,21 @@ RawPixdim check_nifti_header(const std::string& path) {
 // when a gzip stream ends early or is corrupt.
 void check_data_size(const std::string& path, const char* data_file, std::uint64_t offset,
                      std::uint64_t need) {
+  const auto truncated = [&](std::uint64_t total) {
+    std::ostringstream m;
+    m << "truncated data: " << (total > offset ? total - offset : 0) << " bytes after vox_offset "
+      << offset << " where the header needs " << need;
+    io::fail(path, m.str());
+  };
+  if (nifti_is_gzfile(data_file) == 0) {
+    // Uncompressed (niftilib reads it as such): its size says, without
+    // reading a box read's file through.
+    std::error_code ec;
+    const std::uint64_t total = std::filesystem::file_size(data_file, ec);
+    if (ec) io::fail(path, std::string("cannot read data file ") + data_file);
+    if (total < offset + need) truncated(total);
+    return;
+  }
   gzFile f = gzopen(data_file, "rb");
   if (!f) io::fail(path, std::string("cannot read data file ") + data_file);
   std::vector<char> buffer(1 << 16);
@@ -172,12 +187,7 @@ void check_data_size(const std::string& path, const char* data_file, std::uint64
   const std::string zlib_error = got < 0 ? gzerror(f, &code) : "";
   gzclose(f);
   if (got < 0) io::fail(path, "cannot read gzip data: " + zlib_error);
-  if (total < offset + need) {
-    std::ostringstream m;
-    m << "truncated data: " << (total > offset ? total - offset : 0) << " bytes after vox_offset "
-      << offset << " where the header needs " << need;
-    io::fail(path, m.str());
-  }
+  if (total < offset + need) truncated(total);
 }
 
 bool sample_type_for(int datatype, SampleType* out) {
@@ -251,14 +261,47 @@ io::GridPlacement placement_of(const std::string& path, const nifti_image& n, co
   return p;
 }
 
-}  // namespace
+// A NIfTI file's header, read by niftilib and checked as read_nifti
+// needs it, under niftilib's lock, which is held while this lives (or
+// until release()).
+class NiftiHeader {
+ public:
+  explicit NiftiHeader(const std::string& path);
+  NiftiHeader(const NiftiHeader&) = delete;
+  NiftiHeader& operator=(const NiftiHeader&) = delete;
 
-Volume read_nifti(const std::string& path, const ReadOptions& options) {
+  // Done with niftilib: frees the image and lets other threads in.
+  void release() {
+    n_.reset();
+    quiet_.reset();
+    lock_.unlock();
+  }
+  nifti_image& image() { return *n_; }
+
+  SampleType type = SampleType::UInt8;
+  double slope = 1.0, inter = 0.0;
+  VoxelType out_type = VoxelType::UInt8;
+  glm::ivec3 grid{0};
+  io::GridPlacement placement;
+  std::string field;
+  bool gz = false;
+  // Why the voxels cannot be read as they lie in the file, straight into
+  // voxel memory (io::read_voxel_file, whole or a box); empty: they can.
+  std::string not_direct;
+
+ private:
+  std::unique_lock<std::mutex> lock_;
+  std::optional<QuietNifti> quiet_;
+  std::unique_ptr<nifti_image, NiftiDeleter> n_;
+};
+
+NiftiHeader::NiftiHeader(const std::string& path) {
   io::check_readable_file(path);
   const RawPixdim raw_pixdim = check_nifti_header(path);
-  std::unique_lock<std::mutex> lock(nifti_mutex());
-  std::optional<QuietNifti> quiet(std::in_place);
-  std::unique_ptr<nifti_image, NiftiDeleter> n(nifti_image_read(path.c_str(), 0));
+  lock_ = std::unique_lock<std::mutex>(nifti_mutex());
+  quiet_.emplace();
+  n_.reset(nifti_image_read(path.c_str(), 0));
+  nifti_image* n = n_.get();
   if (!n) io::fail(path, "cannot read: niftilib rejects the header");
 
   if (n->ndim < 3) {
@@ -271,60 +314,92 @@ Volume read_nifti(const std::string& path, const ReadOptions& options) {
       io::fail(path, m.str());
     }
   }
-  SampleType type;
   if (!sample_type_for(n->datatype, &type)) {
     io::fail(path, std::string("datatype ") + nifti_datatype_string(n->datatype) +
                        " is not supported (need a real scalar type)");
   }
   // scl_slope 0 means no scaling; niftilib already turned non-finite values to 0.
-  double slope = n->scl_slope, inter = n->scl_inter;
+  slope = n->scl_slope;
+  inter = n->scl_inter;
   if (slope == 0.0) {
     slope = 1.0;
     inter = 0.0;
   }
   const bool scaled = slope != 1.0 || inter != 0.0;
-  const VoxelType out_type = scaled ? VoxelType::Float32 : io::stored_type(type);
+  out_type = scaled ? VoxelType::Float32 : io::stored_type(type);
   const std::uint64_t dims[3] = {std::uint64_t(std::max<std::int64_t>(n->nx, 0)),
                                  std::uint64_t(std::max<std::int64_t>(n->ny, 0)),
                                  std::uint64_t(std::max<std::int64_t>(n->nz, 0))};
   io::check_volume_size(path, dims, io::sample_size(type), voxel_size(out_type),
                         nifti_datatype_string(n->datatype));
-  std::string field;
-  const io::GridPlacement placement = placement_of(path, *n, raw_pixdim, &field);
-
+  placement = placement_of(path, *n, raw_pixdim, &field);
+  grid = glm::ivec3(int(n->nx), int(n->ny), int(n->nz));
   const std::uint64_t need = dims[0] * dims[1] * dims[2] * io::sample_size(type);
-  const bool gz = n->iname && nifti_is_gzfile(n->iname) != 0;
+  gz = n->iname && nifti_is_gzfile(n->iname) != 0;
   if (n->iname)
     check_data_size(path, n->iname, std::uint64_t(std::max<std::int64_t>(n->iname_offset, 0)),
                     need);
-  const bool as_is = type == SampleType::UInt8 || type == SampleType::Int16 ||
-                     type == SampleType::UInt16 || type == SampleType::Float32;
-  if (!gz && !scaled && as_is && n->iname && n->iname_offset >= 0) {
-    // Uncompressed, stored as it is: read once, straight into voxel memory
-    // (io::read_voxels), not through niftilib's buffer and a copy.
-    const std::string file = n->iname;
-    const std::uint64_t offset = std::uint64_t(n->iname_offset);
-    // niftilib: byteorder 2 is MSB_FIRST (a macro of its private part).
-    const ByteOrder order = n->byteorder == 2 ? ByteOrder::Big : ByteOrder::Little;
-    const glm::ivec3 grid(int(n->nx), int(n->ny), int(n->nz));
-    const std::size_t count = dims[0] * dims[1] * dims[2];
-    n.reset();
-    quiet.reset();
-    lock.unlock();
-    io::Voxels data = io::read_voxels(path, file, offset, count, type, order);
-    return io::place_volume(path, field, grid, placement, out_type, std::move(data), options.log);
+  if (gz) {
+    not_direct = "gzip-compressed";
+  } else if (scaled) {
+    not_direct = "scl_slope and scl_inter scale it";
+  } else if (!io::kept_as_stored(type)) {
+    not_direct =
+        std::string("datatype ") + nifti_datatype_string(n->datatype) + " is converted to float32";
+  } else if (!n->iname || n->iname_offset < 0) {
+    not_direct = "niftilib gives no data file and offset";
   }
-  if (nifti_image_load(n.get()) != 0 || !n->data) {
-    io::fail(path, gz ? "cannot read gzip data: truncated or corrupt"
-                      : "cannot read data: truncated or unreadable");
-  }
-  const std::size_t count = dims[0] * dims[1] * dims[2];
-  std::vector<std::byte> data = io::convert_samples(n->data, count, type, slope, inter);
-  const glm::ivec3 grid(int(n->nx), int(n->ny), int(n->nz));
-  n.reset();
-  quiet.reset();
-  lock.unlock();
-  return io::place_volume(path, field, grid, placement, out_type, std::move(data), options.log);
 }
+
+// The file's voxels as they lie (header.not_direct empty); releases the
+// header's lock.
+io::VoxelFile direct_voxel_file(const std::string& path, NiftiHeader& h) {
+  io::VoxelFile f;
+  f.file = h.image().iname;
+  f.offset = std::uint64_t(h.image().iname_offset);
+  // niftilib: byteorder 2 is MSB_FIRST (a macro of its private part).
+  f.order = h.image().byteorder == 2 ? ByteOrder::Big : ByteOrder::Little;
+  f.dims = h.grid;
+  f.type = h.type;
+  f.placement = h.placement;
+  f.field = h.field;
+  h.release();
+  f.fd = io::open_data_file(path, f.file);
+  return f;
+}
+
+}  // namespace
+
+Volume read_nifti(const std::string& path, const ReadOptions& options) {
+  NiftiHeader h(path);
+  if (h.not_direct.empty()) {
+    // Uncompressed, stored as it is: read once, straight into voxel memory,
+    // not through niftilib's buffer and a copy.
+    return io::read_voxel_file(path, direct_voxel_file(path, h), options.log);
+  }
+  nifti_image* n = &h.image();
+  if (nifti_image_load(n) != 0 || !n->data) {
+    io::fail(path, h.gz ? "cannot read gzip data: truncated or corrupt"
+                        : "cannot read data: truncated or unreadable");
+  }
+  const std::size_t count = std::size_t(h.grid.x) * std::size_t(h.grid.y) * std::size_t(h.grid.z);
+  std::vector<std::byte> data = io::convert_samples(n->data, count, h.type, h.slope, h.inter);
+  h.release();
+  return io::place_volume(path, h.field, h.grid, h.placement, h.out_type, std::move(data),
+                          options.log);
+}
+
+namespace io {
+
+std::optional<VoxelFile> nifti_voxel_file(const std::string& path, std::string* why_not) {
+  NiftiHeader h(path);
+  if (!h.not_direct.empty()) {
+    *why_not = h.not_direct;
+    return std::nullopt;
+  }
+  return direct_voxel_file(path, h);
+}
+
+}  // namespace io
 
 }  // namespace clrender

@@ -1,4 +1,5 @@
 // NRRD volumes through teem's nrrd library.
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <teem/nrrd.h>
 
@@ -438,66 +439,114 @@ class QuietTeem {
   int saved_;
 };
 
-// The voxels of `path` as layout->voxel_type, read under the teem lock;
-// warnings are collected in `warnings`, for read_nrrd to say.
-io::Voxels load_voxels(const std::string& path, Layout* layout_out,
-                                   std::vector<std::string>* warnings) {
-  const std::lock_guard<std::mutex> lock(teem_mutex());
-  std::optional<QuietTeem> quiet(std::in_place);
-
-  // Pass 1: the header only, so sizes are checked before anything is
-  // allocated. For detached headers teem also checks the data file opens.
-  Layout& layout = *layout_out;
+// What pass 1 (the header alone) finds.
+struct Header {
+  Layout layout;
   std::string encoding = "the";  // for messages: "cannot read gzip data: ..."
-  {
-    NrrdPtr header = new_nrrd();
-    IoStatePtr nio(nrrdIoStateNew());
-    if (!nio) throw InputError(path + ": out of memory");
-    nrrdIoStateSet(nio.get(), nrrdIoStateSkipData, AIR_TRUE);
-    // Leaves the (single) data file open at the start of its data, for
-    // check_data_file_regular, check_gzip_magic and check_data_size.
-    nrrdIoStateSet(nio.get(), nrrdIoStateKeepNrrdDataFileOpen, AIR_TRUE);
-    if (nrrdLoad(header.get(), path.c_str(), nio.get())) {
-      // On some failures after the header was parsed (e.g. kinds that
-      // disagree with sizes) teem closes the file dataFile still names (the
-      // header itself, for attached data); closing it again was a double
-      // free (found by tests/fuzz/fuzz_nrrd). Forget it: at worst one
-      // descriptor of a detached data file stays open per failed read.
-      nio->dataFile = nullptr;
-      fail(path, "cannot read: " + take_teem_error());
-    }
-    // teem also reads PNM, VTK and plain text; this reader promises NRRD only.
-    if (nio->format != nrrdFormatNRRD) {
-      fail(path, std::string("not a NRRD file (teem sees format '") +
-                     (nio->format ? nio->format->name : "unknown") + "')");
-    }
-    if (nio->encoding && nio->encoding != nrrdEncodingUnknown) encoding = nio->encoding->name;
-    layout = check_header(path, header.get(), warnings,
-                          /*spacings_given=*/nio->seen[nrrdField_spacings] != 0);
-    check_data_file_regular(path, nio.get());
-    check_gzip_magic(path, nio.get());
-    check_data_size(path, header.get(), nio.get(), warnings);
-    // Raw data in one file, of a type stored as it is: read once, straight
-    // into voxel memory (io::read_voxels), from where teem left the file.
-    if (const std::optional<SampleType> type = sample_type_of(layout);
-        nio->encoding == nrrdEncodingRaw && nio->dataFile && nio->byteSkip >= 0 && type &&
-        (io::sample_size(*type) == 1 || nio->endian == airEndianLittle ||
-         nio->endian == airEndianBig)) {
-      const long pos = std::ftell(nio->dataFile);
-      if (pos >= 0) {
-        const std::size_t count =
-            std::size_t(layout.dims.x) * std::size_t(layout.dims.y) * std::size_t(layout.dims.z);
-        return io::read_voxels(path, path, fileno(nio->dataFile), std::uint64_t(pos), count, *type,
-                               nio->endian == airEndianBig ? ByteOrder::Big : ByteOrder::Little);
-      }
-    }
-  }
+  // Raw data in one file, of a type stored as it is: where the voxels lie
+  // (with a descriptor of its own, valid once teem's is closed), to be read
+  // straight into voxel memory, whole or a box (io::read_voxel_file).
+  std::optional<io::VoxelFile> file;
+  std::string not_direct;  // why not, where `file` is empty
+};
 
-  // Pass 2: the data. teem decodes, checks the byte count against the header
-  // (raw and gzip alike) and swaps to native byte order.
+// Pass 1, under the teem lock: the header only, so sizes are checked before
+// anything is allocated. For detached headers teem also checks the data
+// file opens. Warnings are collected in `warnings`.
+Header read_header(const std::string& path, std::vector<std::string>* warnings) {
+  const std::lock_guard<std::mutex> lock(teem_mutex());
+  const QuietTeem quiet;
+  Header h;
+  NrrdPtr header = new_nrrd();
+  IoStatePtr nio(nrrdIoStateNew());
+  if (!nio) throw InputError(path + ": out of memory");
+  nrrdIoStateSet(nio.get(), nrrdIoStateSkipData, AIR_TRUE);
+  // Leaves the (single) data file open at the start of its data, for
+  // check_data_file_regular, check_gzip_magic and check_data_size.
+  nrrdIoStateSet(nio.get(), nrrdIoStateKeepNrrdDataFileOpen, AIR_TRUE);
+  if (nrrdLoad(header.get(), path.c_str(), nio.get())) {
+    // On some failures after the header was parsed (e.g. kinds that
+    // disagree with sizes) teem closes the file dataFile still names (the
+    // header itself, for attached data); closing it again was a double
+    // free (found by tests/fuzz/fuzz_nrrd). Forget it: at worst one
+    // descriptor of a detached data file stays open per failed read.
+    nio->dataFile = nullptr;
+    fail(path, "cannot read: " + take_teem_error());
+  }
+  // teem also reads PNM, VTK and plain text; this reader promises NRRD only.
+  if (nio->format != nrrdFormatNRRD) {
+    fail(path, std::string("not a NRRD file (teem sees format '") +
+                   (nio->format ? nio->format->name : "unknown") + "')");
+  }
+  if (nio->encoding && nio->encoding != nrrdEncodingUnknown) h.encoding = nio->encoding->name;
+  h.layout = check_header(path, header.get(), warnings,
+                          /*spacings_given=*/nio->seen[nrrdField_spacings] != 0);
+  check_data_file_regular(path, nio.get());
+  check_gzip_magic(path, nio.get());
+  check_data_size(path, header.get(), nio.get(), warnings);
+  const std::optional<SampleType> type = sample_type_of(h.layout);
+  const long pos = nio->dataFile ? std::ftell(nio->dataFile) : -1;
+  if (nio->encoding != nrrdEncodingRaw) {
+    h.not_direct = h.encoding + " encoding";
+  } else if (!nio->dataFile) {
+    h.not_direct = "several data files";
+  } else if (nio->byteSkip < 0) {
+    h.not_direct = "byte skip -1 (data counted back from the end)";
+  } else if (!type) {
+    h.not_direct = std::string("type ") + airEnumStr(nrrdType, h.layout.teem_type) +
+                   " is converted to float32";
+  } else if (io::sample_size(*type) > 1 && nio->endian != airEndianLittle &&
+             nio->endian != airEndianBig) {
+    h.not_direct = "no byte order";
+  } else if (pos < 0) {
+    h.not_direct = "the data's offset is unknown";
+  } else {
+    io::VoxelFile f;
+    f.file = path;
+    f.fd = io::FileHandle(::fcntl(fileno(nio->dataFile), F_DUPFD_CLOEXEC, 0));
+    if (f.fd.get() < 0) fail(path, std::string("cannot read data: ") + std::strerror(errno));
+    f.offset = std::uint64_t(pos);
+    f.dims = h.layout.dims;
+    f.type = *type;
+    f.order = nio->endian == airEndianBig ? ByteOrder::Big : ByteOrder::Little;
+    f.placement = h.layout.placement;
+    f.field = "space directions";
+    h.file = std::move(f);
+  }
+  return h;
+}
+
+// The header of `path` after every check, with its warnings said to `log`
+// (also when it fails, as they were when they went straight to stderr),
+// once the teem lock is released, so a Log's callback never runs under it.
+Header nrrd_header(const std::string& path, Log* log) {
+  io::check_readable_file(path);
+  check_nrrd_magic(path);
+  check_named_data_files(path);
+  std::vector<std::string> warnings;
+  const auto say = [&] {
+    for (const std::string& text : warnings) detail::warn(log, path, text);
+  };
+  try {
+    Header h = read_header(path, &warnings);
+    say();
+    return h;
+  } catch (...) {
+    say();
+    throw;
+  }
+}
+
+// Pass 2, under the teem lock: the voxels as layout.voxel_type, through
+// teem, which decodes, checks the byte count against the header (raw and
+// gzip alike) and swaps to native byte order.
+io::Voxels load_voxels(const std::string& path, const Header& h) {
+  const std::lock_guard<std::mutex> lock(teem_mutex());
+  const QuietTeem quiet;
+  const Layout& layout = h.layout;
   NrrdPtr full = new_nrrd();
   if (nrrdLoad(full.get(), path.c_str(), nullptr)) {
-    fail(path, "cannot read " + encoding + " data: " + take_teem_error());
+    fail(path, "cannot read " + h.encoding + " data: " + take_teem_error());
   }
   // The file could have changed between the passes; never trust pass 1 blindly.
   const Layout again = check_header(path, full.get(), nullptr, false);
@@ -532,28 +581,21 @@ io::Voxels load_voxels(const std::string& path, Layout* layout_out,
 }  // namespace
 
 Volume read_nrrd(const std::string& path, const ReadOptions& options) {
-  io::check_readable_file(path);
-  check_nrrd_magic(path);
-  check_named_data_files(path);
-  // Warnings are said once the teem lock is released (so a Log's callback
-  // never runs under it), and also when the read then fails, as they were
-  // when they went straight to stderr.
-  std::vector<std::string> warnings;
-  const auto say = [&] {
-    for (const std::string& text : warnings) detail::warn(options.log, path, text);
-  };
-  Layout layout;
-  io::Voxels data;
-  try {
-    data = load_voxels(path, &layout, &warnings);
-  } catch (...) {
-    say();
-    throw;
-  }
-  say();
+  const Header h = nrrd_header(path, options.log);
+  if (h.file) return io::read_voxel_file(path, *h.file, options.log);
   // The Volume's own checks need no teem state.
-  return io::place_volume(path, "space directions", layout.dims, layout.placement,
-                          layout.voxel_type, std::move(data), options.log);
+  return io::place_volume(path, "space directions", h.layout.dims, h.layout.placement,
+                          h.layout.voxel_type, load_voxels(path, h), options.log);
 }
+
+namespace io {
+
+std::optional<VoxelFile> nrrd_voxel_file(const std::string& path, Log* log, std::string* why_not) {
+  Header h = nrrd_header(path, log);
+  if (!h.file) *why_not = h.not_direct;
+  return std::move(h.file);
+}
+
+}  // namespace io
 
 }  // namespace clrender

@@ -44,7 +44,11 @@ const char* to_string(SampleType type) {
   return "?";
 }
 
-Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOptions& options) {
+namespace {
+
+// The layout checked against the file (whose size must be exactly the
+// layout's), as the description whole and box reads share.
+io::VoxelFile raw_voxel_file(const std::string& path, const RawLayout& layout) {
   io::check_readable_file(path);
   const std::uint64_t dims[3] = {std::uint64_t(std::max(layout.dims.x, 0)),
                                  std::uint64_t(std::max(layout.dims.y, 0)),
@@ -59,8 +63,7 @@ Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOpti
       io::fail(path, m.str());
     }
   }
-  const std::uint64_t count = dims[0] * dims[1] * dims[2];
-  const std::uint64_t need = count * es;
+  const std::uint64_t need = dims[0] * dims[1] * dims[2] * es;
   std::error_code ec;
   const std::uint64_t have = std::filesystem::file_size(path, ec);
   if (ec) io::fail(path, "cannot read: " + ec.message());
@@ -70,14 +73,33 @@ Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOpti
       << to_string(layout.type) << " needs exactly " << need;
     io::fail(path, m.str());
   }
-  io::Voxels data =
-      io::read_voxels(path, path, 0, std::size_t(count), layout.type, layout.byte_order);
-  io::GridPlacement placement;
-  placement.axes =
+  io::VoxelFile f;
+  f.file = path;
+  f.fd = io::open_data_file(path, path);
+  f.dims = layout.dims;
+  f.type = layout.type;
+  f.order = layout.byte_order;
+  f.placement.axes =
       glm::dmat3(layout.spacing.x, 0, 0, 0, layout.spacing.y, 0, 0, 0, layout.spacing.z);
-  placement.origin = layout.origin;
-  return io::place_volume(path, "raw spacing", layout.dims, placement, io::stored_type(layout.type),
-                          std::move(data), options.log);
+  f.placement.origin = layout.origin;
+  f.field = "raw spacing";
+  return f;
+}
+
+}  // namespace
+
+Volume read_raw(const std::string& path, const RawLayout& layout, const ReadOptions& options) {
+  return io::read_voxel_file(path, raw_voxel_file(path, layout), options.log);
+}
+
+VolumeGrid read_raw_grid(const std::string& path, const RawLayout& layout,
+                         const ReadOptions& options) {
+  return io::voxel_file_grid(path, raw_voxel_file(path, layout), options.log);
+}
+
+Volume read_raw_part(const std::string& path, const RawLayout& layout, VoxelBox box,
+                     const ReadOptions& options) {
+  return io::read_voxel_file_part(path, raw_voxel_file(path, layout), box, options.log);
 }
 
 }  // namespace clrender

@@ -9,6 +9,7 @@
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,9 @@ std::size_t sample_size(SampleType type);
 // The voxel type a sample type is stored as: uint8, int16, uint16 and float32
 // as they are, everything else float32.
 VoxelType stored_type(SampleType type);
+
+// Whether a sample type is stored as it is (uint8, int16, uint16, float32).
+bool kept_as_stored(SampleType type);
 
 // Converts `count` native-endian samples to the stored type; with
 // `slope`/`inter` other than 1/0 the result is float32 of slope * v + inter.
@@ -97,25 +101,71 @@ struct Voxels {
 // `path` when the memory cannot be had.
 std::shared_ptr<std::byte> allocate_voxels(const std::string& path, std::size_t bytes);
 
-// The voxel data of an uncompressed file read once, straight into voxel
-// memory: exactly `count` samples of `type` in `order` at `offset` of the
-// open descriptor `fd` (the file `file`, named in errors beside `path`
-// where it differs), swapped to native order in place and converted to
-// the stored type (stored_type) only where that differs. The caller has
-// checked the sizes. This is the loading path of raw, NRRD raw and
-// uncompressed NIfTI: one read, no zero-filling, no copy.
-Voxels read_voxels(const std::string& path, const std::string& file, int fd, std::uint64_t offset,
-                   std::size_t count, SampleType type, ByteOrder order);
-// The same, opening `file` itself.
-Voxels read_voxels(const std::string& path, const std::string& file, std::uint64_t offset,
-                   std::size_t count, SampleType type, ByteOrder order);
-
 // A grid in world space: voxel (i, j, k) sits at origin + axes * (i, j, k);
 // column a of `axes` is voxel axis a's step.
 struct GridPlacement {
   glm::dmat3 axes{1.0};
   glm::dvec3 origin{0.0};
 };
+
+// An open file, closed with its owner.
+class FileHandle {
+ public:
+  FileHandle() = default;
+  explicit FileHandle(int fd) : fd_(fd) {}
+  FileHandle(FileHandle&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  FileHandle& operator=(FileHandle&& o) noexcept;
+  FileHandle(const FileHandle&) = delete;
+  FileHandle& operator=(const FileHandle&) = delete;
+  ~FileHandle();
+  int get() const { return fd_; }
+
+ private:
+  int fd_ = -1;
+};
+
+// Where the voxels of an uncompressed file lie and how its grid is placed:
+// what the headers of raw, NRRD (raw encoding, one data file) and NIfTI
+// files yield, so that whole reads and box reads take one description of
+// the data. The file holds dims.x * dims.y * dims.z samples of `type` in
+// `order` from `offset`, x fastest; the caller has checked that they are
+// all there.
+struct VoxelFile {
+  std::string file;  // the data file (named in errors beside the path where it differs)
+  FileHandle fd;     // open on it
+  std::uint64_t offset = 0;
+  glm::ivec3 dims{0};  // in file order
+  SampleType type = SampleType::UInt8;
+  ByteOrder order = ByteOrder::Little;
+  GridPlacement placement;
+  std::string field;  // names the placement in messages (place_volume)
+};
+
+// `file` opened for reading; errors name `path` and `file` where it differs.
+FileHandle open_data_file(const std::string& path, const std::string& file);
+
+// The grid read_voxel_file gives: the file's placed into world axes
+// (place_volume, which warns into `log`), of the stored type (stored_type).
+VolumeGrid voxel_file_grid(const std::string& path, const VoxelFile& f, Log* log);
+
+// The whole volume: one read straight into voxel memory (no zero-filling,
+// no copy), swapped to native order in place and converted to the stored
+// type only where that differs, then placed (place_volume).
+Volume read_voxel_file(const std::string& path, const VoxelFile& f, Log* log);
+
+// The voxels of `box` (voxel indices of voxel_file_grid's grid, in world
+// axes) as a Volume::part equal voxel for voxel to read_voxel_file's: the
+// box is mapped back into the file's axes (a permuted or flipped grid's
+// box is a box of the file too) and read with one pread per contiguous run
+// of the file, nothing outside it.
+Volume read_voxel_file_part(const std::string& path, const VoxelFile& f, VoxelBox box, Log* log);
+
+// The VoxelFile of a NIfTI or NRRD file read_nifti or read_nrrd reads so
+// (uncompressed, one data file, a type stored as it is, unscaled), after
+// every check of its header the whole read makes; std::nullopt and the
+// reason in `why_not` for the rest. NRRD's warnings go to `log`.
+std::optional<VoxelFile> nifti_voxel_file(const std::string& path, std::string* why_not);
+std::optional<VoxelFile> nrrd_voxel_file(const std::string& path, Log* log, std::string* why_not);
 
 // Builds the Volume. When every axis is parallel to a distinct world axis,
 // voxels are permuted and flipped so the Volume's x, y, z are the world's

@@ -802,16 +802,19 @@ std::string lower_extension(const std::string& path) {
   return ext;
 }
 
+void check_spacing_scale(double k) {
+  if (!(std::isfinite(k) && k > 0.0)) {
+    throw InputError("spacing-scale: " + format_number(k) + " must be finite and > 0");
+  }
+}
+
 }  // namespace
 
 void Scene::validate() const {
   settings.validate();
   tuning.validate();
   camera.validate();
-  if (!(std::isfinite(volume.spacing_scale) && volume.spacing_scale > 0.0)) {
-    throw InputError("spacing-scale: " + format_number(volume.spacing_scale) +
-                     " must be finite and > 0");
-  }
+  check_spacing_scale(volume.spacing_scale);
   if (output.slice) slice_settings(*this).validate();
 }
 
@@ -940,28 +943,76 @@ void write_scene(const std::string& path, const Scene& scene) {
   }
 }
 
+namespace {
+
+// The raw layout of a source with raw_dims.
+RawLayout raw_layout_of(const VolumeSource& v) {
+  RawLayout layout;
+  layout.dims = *v.raw_dims;
+  layout.type = v.raw_type;
+  layout.byte_order = v.raw_byte_order;
+  if (v.raw_spacing) layout.spacing = *v.raw_spacing;
+  return layout;
+}
+
+// Throws unless the source names raw-spacing only with raw-dims.
+void check_raw_keys(const VolumeSource& v) {
+  if (!v.raw_dims && v.raw_spacing) throw InputError("raw-spacing needs raw-dims");
+}
+
+ReadOptions read_options_of(const VolumeSource& v) {
+  ReadOptions options;
+  options.series = v.series;
+  return options;
+}
+
+}  // namespace
+
 Volume load_volume(const Scene& scene) {
   const VolumeSource& v = scene.volume;
+  check_raw_keys(v);
   Volume volume = [&] {
-    if (!v.raw_dims) {
-      if (v.raw_spacing) throw InputError("raw-spacing needs raw-dims");
-      if (!is_builtin(v.spec)) {
-        ReadOptions options;
-        options.series = v.series;
-        return read_volume(v.spec, options);
-      }
-      const auto [field, n] = parse_builtin(v.spec, "volume");
-      return Volume::from_field(field, n);
-    }
-    RawLayout layout;
-    layout.dims = *v.raw_dims;
-    layout.type = v.raw_type;
-    layout.byte_order = v.raw_byte_order;
-    if (v.raw_spacing) layout.spacing = *v.raw_spacing;
-    return read_raw(v.spec, layout);
+    if (v.raw_dims) return read_raw(v.spec, raw_layout_of(v));
+    if (!is_builtin(v.spec)) return read_volume(v.spec, read_options_of(v));
+    const auto [field, n] = parse_builtin(v.spec, "volume");
+    return Volume::from_field(field, n);
   }();
   if (v.spacing_scale != 1.0) volume = volume.scaled(v.spacing_scale);
   return volume;
+}
+
+std::optional<VolumeGrid> volume_grid(const Scene& scene) {
+  const VolumeSource& v = scene.volume;
+  check_raw_keys(v);
+  // Warnings come with load_volume_part's read, not twice.
+  Log quiet;
+  ReadOptions options = read_options_of(v);
+  options.log = &quiet;
+  std::optional<VolumeGrid> grid;
+  if (v.raw_dims) {
+    grid = read_raw_grid(v.spec, raw_layout_of(v), options);
+  } else if (!is_builtin(v.spec)) {
+    grid = read_volume_grid(v.spec, options);
+  }
+  if (grid && v.spacing_scale != 1.0) {
+    // As Volume::scaled, which load_volume_part applies.
+    check_spacing_scale(v.spacing_scale);
+    grid->spacing *= v.spacing_scale;
+    grid->origin *= v.spacing_scale;
+  }
+  return grid;
+}
+
+Volume load_volume_part(const Scene& scene, VoxelBox box) {
+  const VolumeSource& v = scene.volume;
+  check_raw_keys(v);
+  if (!v.raw_dims && is_builtin(v.spec)) {
+    throw InputError(v.spec + ": a built-in field has no file to read a box of; load the whole");
+  }
+  Volume part = v.raw_dims ? read_raw_part(v.spec, raw_layout_of(v), box)
+                           : read_volume_part(v.spec, box, read_options_of(v));
+  if (v.spacing_scale != 1.0) part = part.scaled(v.spacing_scale);
+  return part;
 }
 
 TransferFunction load_transfer_function(const Scene& scene, const Volume& volume) {

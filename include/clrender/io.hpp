@@ -101,6 +101,47 @@ Volume read_metaimage(const std::string& path, const ReadOptions& options = {});
 /// converted to float32 (exact up to 2^24).
 Volume read_nrrd(const std::string& path, const ReadOptions& options = {});
 
+/// A volume's grid without its voxels.
+struct VolumeGrid {
+  glm::ivec3 dims{0};
+  glm::dvec3 spacing{1.0}, origin{0.0};
+  VoxelType type = VoxelType::UInt8;
+};
+
+/// Box reads, for sort-last rendering where each process holds a part of
+/// a volume (Volume::part) and reads only its bytes.
+///
+/// The grid read_volume(path) gives (dims, spacing and origin in world
+/// axes, after any permutation and flip; the stored type), from the header
+/// alone, where the file's format lets a box of it be read on its own:
+/// NRRD with raw encoding and one data file (attached or detached, any
+/// byte or line skip but -1), of a type kept as stored (uint8, int16,
+/// uint16, float32); uncompressed NIfTI-1 and NIfTI-2 of those types
+/// without scl_slope scaling. std::nullopt for the rest (gzip and other
+/// encodings, types converted by teem or niftilib, scaled NIfTI,
+/// MetaImage, DICOM): read the whole. Throws InputError for a file
+/// read_volume refuses by its header (the data is not read), or whose data
+/// is shorter than its header says. Warnings (of the header) go where
+/// read_volume's would.
+std::optional<VolumeGrid> read_volume_grid(const std::string& path,
+                                           const ReadOptions& options = {});
+
+/// The voxels of `box` (indices of read_volume_grid's grid; Volume::part's
+/// alignment) of the volume read_volume(path) gives, as a Volume::part: the
+/// same geometry, type and voxels, read with one offset read (pread) per
+/// contiguous run of the box in the file. Throws InputError (one line
+/// naming the file) where read_volume_grid gives std::nullopt, for a box
+/// Volume::part refuses, and for faults of the file.
+Volume read_volume_part(const std::string& path, VoxelBox box, const ReadOptions& options = {});
+
+/// read_volume_grid and read_volume_part for a headerless raw file, which
+/// always allow it (every sample type; converted types per voxel as
+/// read_raw does).
+VolumeGrid read_raw_grid(const std::string& path, const RawLayout& layout,
+                         const ReadOptions& options = {});
+Volume read_raw_part(const std::string& path, const RawLayout& layout, VoxelBox box,
+                     const ReadOptions& options = {});
+
 /// Transfer function from a JSON file, recognised by content: clrender's own
 /// format or a ParaView colour-map preset (one object, or a list of them;
 /// `FILE.json#Name` picks one by Name). Both in

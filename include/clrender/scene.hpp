@@ -159,6 +159,26 @@ void write_scene(const std::string& path, const Scene& scene);
 /// then spacing_scale.
 Volume load_volume(const Scene& scene);
 
+/// The grid load_volume(scene) gives (dims, spacing and origin after
+/// spacing_scale, the stored type), from the file's header alone, where
+/// the format lets a box of it be read on its own (load_volume_part): raw
+/// files, NRRD with raw encoding in one data file and uncompressed NIfTI
+/// of the types kept as stored, unscaled (read_volume_grid);
+/// std::nullopt where it does not (built-in fields, gzip and other
+/// encodings, converted or scaled types, MetaImage, DICOM): a caller must
+/// then load the whole. Throws InputError for a file whose header
+/// load_volume refuses. Warnings are left to load_volume_part.
+std::optional<VolumeGrid> volume_grid(const Scene& scene);
+
+/// The voxels of `box` (indices of volume_grid's grid, aligned as
+/// Volume::part demands) of the volume load_volume(scene) gives, as a
+/// Volume::part equal to it voxel for voxel, with the same geometry and
+/// type: read with offset reads (pread) of only the box's bytes, one per
+/// contiguous run of the file. Throws InputError (one line naming the file
+/// and the fault, e.g. a file shorter than its header says) and for scenes
+/// volume_grid refuses.
+Volume load_volume_part(const Scene& scene, VoxelBox box);
+
 /// The scene's transfer function with its `iso` added. Without a path,
 /// inline JSON or preset: the built-in fields get the look of the paper's
 /// figures (Coulomb: Figure 1(c)), other volumes

@@ -87,6 +87,11 @@ class Volume {
   static Volume part(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin, VoxelType type,
                      VoxelBox box, std::shared_ptr<const std::byte> data, std::size_t size);
 
+  /// Throws InputError (naming the axis and the rule) unless `box` is one
+  /// that part() accepts in a grid of `dims`: a reader checks a box so
+  /// before it reads a byte.
+  static void check_part_box(glm::ivec3 dims, VoxelBox box);
+
   /// The same voxels with the value range and block ranges of the whole
   /// volume (a part's, gathered from every part: the element-wise min of
   /// the parts' lo and max of their hi). `blocks` must have this volume's
