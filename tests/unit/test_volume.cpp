@@ -1,11 +1,16 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/volume.hpp>
 #include <cmath>
-#include <glm/common.hpp>
 #include <cstring>
+#include <glm/common.hpp>
 #include <limits>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 using namespace clrender;
 
@@ -185,4 +190,121 @@ TEST(Volume, RefusesNonFiniteVoxelsOfALargeVolumeNamingTheFirst) {
               std::string::npos)
         << e.what();
   }
+}
+
+// --- Volume::part ----------------------------------------------------------
+
+namespace {
+
+// The box `box` of `whole` as a Volume::part (its voxels copied out).
+Volume part_of(const Volume& whole, VoxelBox box) {
+  const std::size_t es = voxel_size(whole.type());
+  const std::size_t size = std::size_t(box.dims.x) * box.dims.y * box.dims.z * es;
+  std::shared_ptr<std::byte> data(new std::byte[size], std::default_delete<std::byte[]>());
+  std::byte* to = data.get();
+  const glm::ivec3 n = whole.dims();
+  for (int k = box.lo.z; k < box.lo.z + box.dims.z; ++k)
+    for (int j = box.lo.y; j < box.lo.y + box.dims.y; ++j, to += box.dims.x * es) {
+      const std::size_t from = ((std::size_t(k) * n.y + j) * n.x + box.lo.x) * es;
+      std::memcpy(to, whole.bytes().data() + from, box.dims.x * es);
+    }
+  return Volume::part(whole.dims(), whole.spacing(), whole.origin(), whole.type(), box,
+                      std::move(data), size);
+}
+
+// An axis of n voxels cut at multiples of the block: the stretches share
+// their face voxels, as neighbouring parts of a split volume do.
+std::vector<std::pair<int, int>> cuts(int n, int every) {
+  std::vector<std::pair<int, int>> out;
+  for (int lo = 0; lo < n - 1; lo += every)
+    out.push_back({lo, std::min(lo + every, n - 1) - lo + 1});
+  return out;
+}
+
+}  // namespace
+
+TEST(VolumePart, RefusesMisalignedBoxesSayingTheRule) {
+  const Volume whole = noisy_volume<std::uint16_t>({26, 18, 10}, VoxelType::UInt16, 7, 0, 60000);
+  const std::pair<VoxelBox, std::string> bad[] = {
+      {{{4, 0, 0}, {9, 9, 9}}, "axis 0 holds voxels 4 to 12 of 26"},    // lo not a multiple
+      {{{0, 0, 0}, {9, 10, 9}}, "axis 1 holds voxels 0 to 9 of 18"},    // last not a multiple
+      {{{0, 0, 8}, {9, 9, 3}}, "axis 2 holds voxels 8 to 10 of 10"},    // past the grid
+      {{{0, 16, 0}, {9, 1, 9}}, "axis 1 holds voxels 16 to 16 of 18"},  // one voxel
+      {{{-8, 0, 0}, {9, 9, 9}}, "axis 0 holds voxels -8 to 0 of 26"},   // before the grid
+  };
+  for (const auto& [box, what] : bad) {
+    try {
+      (void)Volume::part(whole.dims(), whole.spacing(), whole.origin(), whole.type(), box, nullptr,
+                         0);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const InputError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("volume part: " + what), std::string::npos) << msg;
+      EXPECT_NE(msg.find("from a multiple of 8 to a multiple of 8 or the last voxel"),
+                std::string::npos)
+          << msg;
+    }
+    EXPECT_THROW(Volume::check_part_box(whole.dims(), box), InputError) << what;
+  }
+  // The far faces' thin boxes and the whole grid are aligned.
+  EXPECT_NO_THROW(Volume::check_part_box(whole.dims(), {{24, 16, 8}, {2, 2, 2}}));
+  EXPECT_NO_THROW(Volume::check_part_box(whole.dims(), {glm::ivec3(0), whole.dims()}));
+}
+
+// Each part's blocks sit at the whole's blocks it covers, with the whole's
+// ranges there, and are empty elsewhere; the element-wise min of the
+// parts' lo and max of their hi is the whole's block ranges, which
+// with_ranges then gives every part.
+TEST(VolumePart, BlockRangesArePlacedAtTheWholesBlocksAndMergeToTheWholes) {
+  constexpr int K = BlockRanges::kBlock;
+  const Volume whole = noisy_volume<float>({34, 18, 11}, VoxelType::Float32, 8, -50, 50);
+  const BlockRanges& wb = whole.block_ranges();
+  const std::size_t count = wb.lo.size();
+  auto merged = std::make_shared<BlockRanges>();
+  merged->dims = wb.dims;
+  merged->lo.assign(count, INFINITY);
+  merged->hi.assign(count, -INFINITY);
+  double lo = INFINITY, hi = -INFINITY;
+  std::vector<Volume> parts;
+  for (const auto& x : cuts(whole.dims().x, 16))
+    for (const auto& y : cuts(whole.dims().y, 8))
+      for (const auto& z : cuts(whole.dims().z, 8)) {
+        const VoxelBox box{{x.first, y.first, z.first}, {x.second, y.second, z.second}};
+        const Volume p = part_of(whole, box);
+        ASSERT_TRUE(p.is_part());
+        const BlockRanges& pb = p.block_ranges();
+        ASSERT_EQ(pb.dims, wb.dims);
+        const glm::ivec3 b0 = box.lo / K, b1 = (box.lo + box.dims - 2) / K;  // blocks held
+        for (int bz = 0; bz < wb.dims.z; ++bz)
+          for (int by = 0; by < wb.dims.y; ++by)
+            for (int bx = 0; bx < wb.dims.x; ++bx) {
+              const std::size_t c = (std::size_t(bz) * wb.dims.y + by) * wb.dims.x + bx;
+              const bool held =
+                  bx >= b0.x && bx <= b1.x && by >= b0.y && by <= b1.y && bz >= b0.z && bz <= b1.z;
+              if (held) {
+                ASSERT_EQ(pb.lo[c], wb.lo[c]) << bx << "," << by << "," << bz;
+                ASSERT_EQ(pb.hi[c], wb.hi[c]) << bx << "," << by << "," << bz;
+              } else {
+                ASSERT_EQ(pb.lo[c], INFINITY);
+                ASSERT_EQ(pb.hi[c], -INFINITY);
+              }
+              merged->lo[c] = std::min(merged->lo[c], pb.lo[c]);
+              merged->hi[c] = std::max(merged->hi[c], pb.hi[c]);
+            }
+        lo = std::min(lo, p.value_min());
+        hi = std::max(hi, p.value_max());
+        parts.push_back(p);
+      }
+  ASSERT_EQ(parts.size(), 3u * 3 * 2);
+  EXPECT_EQ(merged->lo, wb.lo);
+  EXPECT_EQ(merged->hi, wb.hi);
+  EXPECT_EQ(lo, whole.value_min());
+  EXPECT_EQ(hi, whole.value_max());
+  const Volume ranged = parts.front().with_ranges(lo, hi, merged);
+  EXPECT_EQ(ranged.block_ranges().lo, wb.lo);
+  EXPECT_EQ(ranged.value_max(), whole.value_max());
+  EXPECT_EQ(ranged.voxel(0, 0, 0), whole.voxel(0, 0, 0));
+  auto other = std::make_shared<BlockRanges>(*merged);
+  other->dims.x += 1;
+  EXPECT_THROW((void)parts.front().with_ranges(lo, hi, other), Error);
 }

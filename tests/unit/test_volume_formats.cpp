@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "nifti_test_util.hpp"
 #include "volume_test_util.hpp"
 
 using clrender::ByteOrder;
@@ -28,10 +29,12 @@ using clrender::Volume;
 using clrender::VoxelType;
 using clrender::test::bytes_of;
 using clrender::test::expect_input_error;
+using clrender::test::NiftiPtr;
 using clrender::test::read_file;
 using clrender::test::read_with_log;
 using clrender::test::TempDir;
 using clrender::test::write_file;
+using clrender::test::write_nifti;
 
 namespace {
 
@@ -75,11 +78,6 @@ void expect_permuted_and_flipped(const Volume& v) {
 
 // --- NIfTI, written through niftilib ---------------------------------------
 
-struct NiftiFree {
-  void operator()(nifti_image* n) const { nifti_image_free(n); }
-};
-using NiftiPtr = std::unique_ptr<nifti_image, NiftiFree>;
-
 template <typename T>
 NiftiPtr new_nifti(int datatype, const std::vector<T>& values,
                    glm::vec3 pixdim = {0.5f, 1.f, 2.f}) {
@@ -97,39 +95,6 @@ NiftiPtr new_nifti(int datatype, const std::vector<T>& values,
 void set_sform(nifti_image* n, const std::array<std::array<double, 4>, 3>& rows) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) n->sto_xyz.m[r][c] = rows[r][c];
-}
-
-// A single-file NIfTI-1 (version 1), written by niftilib, or NIfTI-2
-// (version 2): the header is niftilib's own conversion of the image
-// (nifti_convert_nim2n2hdr), written here with the full signature and the
-// data after it, since niftilib 3.0 writes NIfTI-2 only for images that do
-// not fit NIfTI-1. A ".gz" name is gzipped through zlib.
-void write_nifti(nifti_image* n, const std::string& path, int version = 1) {
-  if (version == 1) {
-    ASSERT_EQ(nifti_set_filenames(n, path.c_str(), 0, 1), 0);
-    nifti_image_write(n);
-    ASSERT_TRUE(std::filesystem::exists(path)) << path;
-    return;
-  }
-  nifti_2_header h;
-  n->nifti_type = NIFTI_FTYPE_NIFTI2_1;
-  n->iname_offset = 544;  // the header, then 4 bytes: no extensions
-  ASSERT_EQ(nifti_convert_nim2n2hdr(n, &h), 0);
-  n->nifti_type = NIFTI_FTYPE_NIFTI1_1;
-  ASSERT_EQ(h.sizeof_hdr, 540);
-  ASSERT_EQ(h.vox_offset, 544);
-  std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);
-  std::string bytes(reinterpret_cast<const char*>(&h), sizeof h);
-  bytes += std::string(4, '\0');
-  bytes.append(static_cast<const char*>(n->data), std::size_t(n->nvox) * std::size_t(n->nbyper));
-  if (path.size() > 3 && path.substr(path.size() - 3) == ".gz") {
-    gzFile f = gzopen(path.c_str(), "wb");
-    ASSERT_TRUE(f) << path;
-    ASSERT_EQ(gzwrite(f, bytes.data(), unsigned(bytes.size())), int(bytes.size()));
-    ASSERT_EQ(gzclose(f), Z_OK);
-  } else {
-    write_file(path, bytes);
-  }
 }
 
 // Overwrites bytes of a written (uncompressed) file.
@@ -226,15 +191,7 @@ TEST(Nifti, FollowsTheQformQuaternionWhenThereIsNoSform) {
   TempDir dir;
   const std::string path = dir.file("qform.nii");
   NiftiPtr n = new_nifti(DT_INT16, pattern_values<std::int16_t>(), {0.5f, 1.f, 2.f});
-  // 180 degrees about z (b = c = 0, d = 1): x and y flip; qfac -1 flips z too.
-  n->qform_code = NIFTI_XFORM_SCANNER_ANAT;
-  n->quatern_b = 0.f;
-  n->quatern_c = 0.f;
-  n->quatern_d = 1.f;
-  n->qfac = -1.f;
-  n->qoffset_x = 10.f;
-  n->qoffset_y = 20.f;
-  n->qoffset_z = 30.f;
+  clrender::test::set_flipping_qform(n.get());
   write_nifti(n.get(), path);
   const Volume v = clrender::read_nifti(path);
   ASSERT_EQ(v.dims(), glm::ivec3(kNx, kNy, kNz));
