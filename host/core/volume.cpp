@@ -250,7 +250,8 @@ void Volume::check_part_box(glm::ivec3 dims, VoxelBox box) {
 }
 
 Volume Volume::with_ranges(double value_min, double value_max,
-                           std::shared_ptr<const BlockRanges> blocks) const {
+                           std::shared_ptr<const BlockRanges> blocks,
+                           std::optional<ProceduralField> field) const {
   if (!blocks || blocks->dims != blocks_->dims ||
       blocks->lo.size() != blocks_->lo.size() || blocks->hi.size() != blocks_->hi.size()) {
     throw Error("Volume::with_ranges: block ranges of another grid");
@@ -259,6 +260,7 @@ Volume Volume::with_ranges(double value_min, double value_max,
   v.value_min_ = value_min;
   v.value_max_ = value_max;
   v.blocks_ = std::move(blocks);
+  if (field) v.field_ = field;
   return v;
 }
 

@@ -96,8 +96,9 @@ class Volume {
   /// volume (a part's, gathered from every part: the element-wise min of
   /// the parts' lo and max of their hi). `blocks` must have this volume's
   /// block grid.
-  Volume with_ranges(double value_min, double value_max,
-                     std::shared_ptr<const BlockRanges> blocks) const;
+  /// `field`: the procedural field the whole was sampled from, if any.
+  Volume with_ranges(double value_min, double value_max, std::shared_ptr<const BlockRanges> blocks,
+                     std::optional<ProceduralField> field = std::nullopt) const;
 
   /// Convenience: a float32 volume from values (x fastest).
   static Volume from_floats(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin,

@@ -24,14 +24,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// TEMPORARY until box reads land (volume_grid, load_volume_part).
-struct VolumeGrid {
-  glm::ivec3 dims{0};
-  glm::dvec3 spacing{1.0}, origin{0.0};
-  VoxelType type = VoxelType::UInt8;
-};
-std::optional<VolumeGrid> volume_grid(const Scene&) { return std::nullopt; }
-Volume load_volume_part(const Scene&, VoxelBox) { throw Error("no box reads yet"); }
 
 // The ranks mpirun (OpenMPI) or a PMI launcher (MPICH, Slurm) started.
 int launched_ranks() {
@@ -224,6 +216,10 @@ void render_distributed(const Scene& scene, MpiSession& session,
   MPI_Bcast(geometry_d, 6, MPI_DOUBLE, 0, MPI_COMM_WORLD);
   int scatter = whole ? 1 : 0;
   MPI_Bcast(&scatter, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  // A built-in field's grid keeps naming its field (its default transfer
+  // function depends on it).
+  int field = whole && whole->field() ? int(whole->field()->kind) : -1;
+  MPI_Bcast(&field, 1, MPI_INT, 0, MPI_COMM_WORLD);
   const VolumeGrid g{{geometry_i[0], geometry_i[1], geometry_i[2]},
                      {geometry_d[0], geometry_d[1], geometry_d[2]},
                      {geometry_d[3], geometry_d[4], geometry_d[5]},
@@ -280,7 +276,9 @@ void render_distributed(const Scene& scene, MpiSession& session,
   double lo = part->value_min(), hi = part->value_max();
   MPI_Allreduce(MPI_IN_PLACE, &lo, 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
   MPI_Allreduce(MPI_IN_PLACE, &hi, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-  const Volume volume = part->with_ranges(lo, hi, blocks);
+  const Volume volume = part->with_ranges(
+      lo, hi, blocks,
+      field < 0 ? std::nullopt : std::optional(ProceduralField{FieldKind(field)}));
   part.reset();
 
   // One device a rank, the first the scene names.
