@@ -76,6 +76,16 @@ if(CLRENDER_SYSTEM_PYTHON)
                    $<TARGET_FILE:clrender_cli> ${CMAKE_CURRENT_BINARY_DIR}/viewer_screenshot.png)
   set_tests_properties(browser.ViewerInHeadlessChromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+# mpirun -np N clrender (tests/mpi): a real mpirun, oversubscribed, as root
+# in CI; the system Python's numpy and OpenImageIO read the images.
+if(CLRENDER_HAVE_MPI AND CLRENDER_SYSTEM_PYTHON)
+  add_test(NAME mpi.test_mpi
+           COMMAND ${CLRENDER_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
+                   --rootdir=${CMAKE_CURRENT_SOURCE_DIR}/mpi
+                   ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi.py)
+  set_tests_properties(mpi.test_mpi PROPERTIES TIMEOUT 900 ENVIRONMENT
+                       "CLRENDER_CLI=$<TARGET_FILE:clrender_cli>;MPIRUN=${MPIEXEC_EXECUTABLE}")
+endif()
 # The Python module's tests (tests/python), when the module is built.
 if(TARGET clrender_python)
   add_subdirectory(python)

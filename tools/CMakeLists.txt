@@ -13,7 +13,9 @@ if(MPI_C_FOUND)
   # The C API only (OpenMPI and MPICH otherwise pull in their old C++ bindings).
   target_compile_definitions(clrender_cli PRIVATE CLRENDER_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
   message(STATUS "clrender: MPI found (${MPI_C_LIBRARIES}): mpirun renders over ranks")
+  set(CLRENDER_HAVE_MPI ON CACHE INTERNAL "the command renders over MPI ranks (tests/mpi)")
 else()
+  set(CLRENDER_HAVE_MPI OFF CACHE INTERNAL "the command renders over MPI ranks (tests/mpi)")
   message(STATUS "clrender: no MPI: the command renders on one process")
 endif()
 
