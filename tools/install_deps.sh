@@ -12,6 +12,8 @@
 # The viewer (`clrender serve`) uses header-only Boost.Beast and Asio
 # (libboost-dev); its browser test drives Debian's chromium through
 # chromium-driver and python3-selenium (it skips without them).
+# `mpirun -np N clrender` (sort-last over MPI ranks, docs/scaling.md) and
+# its tests (tests/mpi) use OpenMPI: libopenmpi-dev and openmpi-bin.
 set -euo pipefail
 
 PACKAGES=(
@@ -26,6 +28,7 @@ PACKAGES=(
   clang-14 libclang-rt-14-dev
   python3-dev pybind11-dev python3-numpy python3-pytest python3-openimageio
   libboost-dev chromium chromium-driver python3-selenium
+  libopenmpi-dev openmpi-bin
 )
 
 missing=()

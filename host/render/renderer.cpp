@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -562,9 +563,10 @@ struct RendererImpl {
     if (f.bricked) f.order = frame_order(*volume, f.frame, bricks, f.grid);
   }
 
-  // The passes of `which` (bricks, in order; {0} unbricked) over the rows
-  // [row0, row1) (a multiple of kBandRows apart from the image's end).
-  void run_passes(Frame& f, const std::vector<int>& which, int row0, int row1) {
+  // The passes of `which` (bricks, in order; {0} unbricked) over the
+  // pixels [x0, x1) x [y0, y1) (whole blocks of 8 x 8 lane tiles but at the
+  // image's far edges: sort_last.hpp's pieces).
+  void run_passes(Frame& f, const std::vector<int>& which, int x0, int y0, int x1, int y1) {
     const int width = int(f.params.width), height = int(f.params.height);
     cl::Buffer streamed;  // streaming: the current pass's brick (alive until enqueued)
     for (int index : which) {
@@ -593,9 +595,9 @@ struct RendererImpl {
       }
       // Tiles of pixels: all of them unbricked, else only those whose rays
       // can meet the brick (the others' state stays as it is in `carry`).
-      int tx0 = 0, ty0 = row0 / f.tile.height;
-      int tx1 = (width + f.tile.width - 1) / f.tile.width;
-      int ty1 = (row1 + f.tile.height - 1) / f.tile.height;
+      int tx0 = x0 / f.tile.width, ty0 = y0 / f.tile.height;
+      int tx1 = (x1 + f.tile.width - 1) / f.tile.width;
+      int ty1 = (y1 + f.tile.height - 1) / f.tile.height;
       if (f.bricked) {
         const PixelRect px =
             brick_rect(*volume, f.frame, bricks[std::size_t(index)], width, height);
@@ -604,13 +606,13 @@ struct RendererImpl {
         // from the global size, and for sizes with no such factor took tiny
         // groups, which made each pass cost nearly a whole frame.
         constexpr int kBlock = 8;
-        tx0 = px.x0 / f.tile.width / kBlock * kBlock;
+        tx0 = std::max(tx0, px.x0 / f.tile.width / kBlock * kBlock);
         tx1 = std::min(tx1,
                        ((px.x1 + f.tile.width - 1) / f.tile.width + kBlock - 1) / kBlock * kBlock);
         ty0 = std::max(ty0, px.y0 / f.tile.height / kBlock * kBlock);
         ty1 = std::min(
             ty1, ((px.y1 + f.tile.height - 1) / f.tile.height + kBlock - 1) / kBlock * kBlock);
-        if (ty1 <= ty0) continue;
+        if (tx1 <= tx0 || ty1 <= ty0) continue;
       }
       f.passes.emplace_back();
       cl_call("clEnqueueNDRangeKernel (raymarch)", [&] {
@@ -695,7 +697,7 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
     // where bricks split the screen into halves of unequal work.)
     r.fill_brick_start(f.pixels, f.blend);
   }
-  r.run_passes(f, f.order, 0, settings.height);
+  r.run_passes(f, f.order, 0, 0, settings.width, settings.height);
   Image image(settings.width, settings.height);
   std::vector<cl_uint> counts(f.pixels);
   detail::cl_call("clEnqueueReadBuffer (image)", [&] {
@@ -741,12 +743,13 @@ void Renderer::march(const Camera& camera, const RenderSettings& settings,
                      const RenderTuning& tuning, const std::vector<int>& bricks,
                      RayStates& states) {
   auto& r = *impl_;
-  if (states.width != settings.width || states.y0 < 0 || states.y1 > settings.height ||
-      states.y0 > states.y1 ||
-      states.data.size() != std::size_t(states.width) * std::size_t(states.y1 - states.y0) *
-                                RayStates::kFloats) {
-    throw Error("Renderer::march: ray states of rows " + std::to_string(states.y0) + " to " +
-                std::to_string(states.y1) + " do not fit a " + std::to_string(settings.width) +
+  const int columns = states.x1 - states.x0, rows = states.y1 - states.y0;
+  if (states.width != settings.width || states.x0 < 0 || states.y0 < 0 ||
+      states.x1 > settings.width || states.y1 > settings.height || columns < 0 || rows < 0 ||
+      states.data.size() != std::size_t(columns) * std::size_t(rows) * RayStates::kFloats) {
+    throw Error("Renderer::march: ray states of pixels [" + std::to_string(states.x0) + ", " +
+                std::to_string(states.x1) + ") x [" + std::to_string(states.y0) + ", " +
+                std::to_string(states.y1) + ") do not fit a " + std::to_string(settings.width) +
                 "x" + std::to_string(settings.height) + " image");
   }
   const auto samples_in = [&] {
@@ -766,19 +769,22 @@ void Renderer::march(const Camera& camera, const RenderSettings& settings,
   for (int b : f.order) {
     if (std::find(bricks.begin(), bricks.end(), b) != bricks.end()) mine.push_back(b);
   }
-  const std::size_t offset = std::size_t(states.y0) * std::size_t(settings.width);
-  const std::size_t count = std::size_t(states.y1 - states.y0) * std::size_t(settings.width);
-  if (count > 0) {
-    detail::cl_call("clEnqueueWriteBuffer (ray states)", [&] {
-      return r.dev->queue.enqueueWriteBuffer(
-          r.carry_buffer, CL_FALSE, offset * RayStates::kFloats * sizeof(float),
-          count * RayStates::kFloats * sizeof(float), states.data.data());
+  if (columns > 0 && rows > 0) {
+    // The piece's rows of the carry buffer (laid out as the image).
+    constexpr std::size_t kPixel = RayStates::kFloats * sizeof(float);
+    const std::array<std::size_t, 3> at = {std::size_t(states.x0) * kPixel,
+                                           std::size_t(states.y0), 0};
+    const std::array<std::size_t, 3> region = {std::size_t(columns) * kPixel, std::size_t(rows),
+                                               1};
+    const std::size_t pitch = std::size_t(settings.width) * kPixel;
+    detail::cl_call("clEnqueueWriteBufferRect (ray states)", [&] {
+      return r.dev->queue.enqueueWriteBufferRect(r.carry_buffer, CL_FALSE, at, {0, 0, 0}, region,
+                                                 pitch, 0, region[0], 0, states.data.data());
     });
-    r.run_passes(f, mine, states.y0, states.y1);
-    detail::cl_call("clEnqueueReadBuffer (ray states)", [&] {
-      return r.dev->queue.enqueueReadBuffer(
-          r.carry_buffer, CL_TRUE, offset * RayStates::kFloats * sizeof(float),
-          count * RayStates::kFloats * sizeof(float), states.data.data());
+    r.run_passes(f, mine, states.x0, states.y0, states.x1, states.y1);
+    detail::cl_call("clEnqueueReadBufferRect (ray states)", [&] {
+      return r.dev->queue.enqueueReadBufferRect(r.carry_buffer, CL_TRUE, at, {0, 0, 0}, region,
+                                                pitch, 0, region[0], 0, states.data.data());
     });
   }
   r.finish_stats(f);

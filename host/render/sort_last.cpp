@@ -63,8 +63,6 @@ VoxelBox sort_last_box(glm::ivec3 dims, glm::dvec3 spacing, const RenderSettings
   return box;
 }
 
-int SortLastPlan::band_y1(int band) const { return std::min(height, (band + 1) * kBandRows); }
-
 SortLastPlan plan_sort_last(const Volume& volume, const Camera& camera,
                             const RenderSettings& settings, glm::ivec3 grid) {
   SortLastPlan plan;
@@ -76,26 +74,39 @@ SortLastPlan plan_sort_last(const Volume& volume, const Camera& camera,
   const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(),
                                         double(settings.width) / settings.height);
   plan.order = detail::frame_order(volume, frame, bricks, grid);
-  plan.band_bricks.resize(std::size_t((settings.height + kBandRows - 1) / kBandRows));
+  std::vector<detail::PixelRect> rects;
   for (int b : plan.order) {
-    const detail::PixelRect px =
-        detail::brick_rect(volume, frame, bricks[std::size_t(b)], settings.width, settings.height);
-    if (px.x1 <= px.x0 || px.y1 <= px.y0) continue;
-    for (int j = 0; j < plan.bands(); ++j) {
-      if (px.y0 < plan.band_y1(j) && px.y1 > plan.band_y0(j)) {
-        plan.band_bricks[std::size_t(j)].push_back(b);
+    rects.push_back(detail::brick_rect(volume, frame, bricks[std::size_t(b)], settings.width,
+                                       settings.height));
+  }
+  for (int y = 0; y < settings.height; y += kPieceRows) {
+    for (int x = 0; x < settings.width; x += kPieceColumns) {
+      SortLastPlan::Piece p;
+      p.x0 = x;
+      p.y0 = y;
+      p.x1 = std::min(settings.width, x + kPieceColumns);
+      p.y1 = std::min(settings.height, y + kPieceRows);
+      for (std::size_t k = 0; k < plan.order.size(); ++k) {
+        const detail::PixelRect& r = rects[k];
+        if (r.x0 < p.x1 && r.x1 > p.x0 && r.y0 < p.y1 && r.y1 > p.y0) {
+          p.bricks.push_back(plan.order[k]);
+        }
       }
+      plan.pieces.push_back(std::move(p));
     }
   }
   return plan;
 }
 
-RayStates fresh_ray_states(int width, int y0, int y1) {
+RayStates fresh_ray_states(int width, const SortLastPlan::Piece& piece) {
   RayStates s;
   s.width = width;
-  s.y0 = y0;
-  s.y1 = y1;
-  const std::size_t pixels = std::size_t(width) * std::size_t(std::max(0, y1 - y0));
+  s.x0 = piece.x0;
+  s.y0 = piece.y0;
+  s.x1 = piece.x1;
+  s.y1 = piece.y1;
+  const std::size_t pixels =
+      std::size_t(std::max(0, piece.x1 - piece.x0)) * std::size_t(std::max(0, piece.y1 - piece.y0));
   s.data.assign(pixels * RayStates::kFloats, 0.0f);
   for (std::size_t p = 0; p < pixels; ++p) {
     float* q = &s.data[p * RayStates::kFloats];
@@ -107,16 +118,17 @@ RayStates fresh_ray_states(int width, int y0, int y1) {
 }
 
 void store_ray_states(const RayStates& states, Image& image) {
-  if (image.width != states.width || states.y1 > image.height) {
-    throw Error("store_ray_states: rows do not fit the image");
+  if (image.width != states.width || states.y1 > image.height || states.x1 > image.width) {
+    throw Error("store_ray_states: the pixels do not fit the image");
   }
   const std::size_t n = std::size_t(image.width) * image.height;
   if (image.depth.size() != n) image.depth.assign(n, INFINITY);
+  const int columns = states.x1 - states.x0;
   for (int y = states.y0; y < states.y1; ++y) {
-    for (int x = 0; x < states.width; ++x) {
+    for (int x = states.x0; x < states.x1; ++x) {
       const std::size_t p = std::size_t(y) * image.width + x;
-      const float* q =
-          &states.data[(std::size_t(y - states.y0) * states.width + x) * RayStates::kFloats];
+      const float* q = &states.data[(std::size_t(y - states.y0) * columns + (x - states.x0)) *
+                                    RayStates::kFloats];
       std::memcpy(&image.rgba[4 * p], q, 4 * sizeof(float));
       image.depth[p] = q[13];
       if (!image.value.empty()) image.value[p] = q[12];
@@ -152,24 +164,25 @@ Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vecto
   const Volume* volume = renderers[0]->volume();
   if (!volume) throw Error("render_sort_last: no volume set");
   const SortLastPlan plan = plan_sort_last(*volume, camera, settings, grid);
-  std::vector<RayStates> bands;
-  for (int j = 0; j < plan.bands(); ++j) {
-    bands.push_back(fresh_ray_states(settings.width, plan.band_y0(j), plan.band_y1(j)));
+  std::vector<RayStates> pieces;
+  for (const SortLastPlan::Piece& p : plan.pieces) {
+    pieces.push_back(fresh_ray_states(settings.width, p));
   }
-  // A band's chain: its bricks in order, cut into runs of one owner; run r
-  // of band j waits until `done[j]` runs are. Each renderer takes its runs
-  // in order of (band, run), so the earliest unfinished run can always go.
+  // A piece's chain: its bricks in order, cut into runs of one owner; run
+  // r of piece j waits until `done[j]` runs are. Each renderer takes its
+  // runs in order of (piece, run), so the earliest unfinished run can
+  // always go.
   struct Run {
-    int band, index;
+    int piece, index;
     std::vector<int> bricks;
   };
   std::vector<std::vector<Run>> runs(renderers.size());
-  for (int j = 0; j < plan.bands(); ++j) {
+  for (std::size_t j = 0; j < plan.pieces.size(); ++j) {
     int index = 0, last = -1;
-    for (int b : plan.band_bricks[std::size_t(j)]) {
+    for (int b : plan.pieces[j].bricks) {
       const int o = owner[std::size_t(b)];
       if (o != last) {
-        runs[std::size_t(o)].push_back({j, index++, {}});
+        runs[std::size_t(o)].push_back({int(j), index++, {}});
         last = o;
       }
       runs[std::size_t(o)].back().bricks.push_back(b);
@@ -177,7 +190,7 @@ Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vecto
   }
   std::mutex mutex;
   std::condition_variable changed;
-  std::vector<int> done(std::size_t(plan.bands()), 0);
+  std::vector<int> done(plan.pieces.size(), 0);
   std::exception_ptr failure;
   std::vector<RenderStats> each(renderers.size());
   const auto work = [&](std::size_t k) {
@@ -185,15 +198,15 @@ Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vecto
       for (Run& run : runs[k]) {
         {
           std::unique_lock<std::mutex> lock(mutex);
-          changed.wait(lock, [&] { return failure || done[std::size_t(run.band)] == run.index; });
+          changed.wait(lock, [&] { return failure || done[std::size_t(run.piece)] == run.index; });
           if (failure) return;
         }
-        renderers[k]->march(camera, settings, tuning, run.bricks, bands[std::size_t(run.band)]);
+        renderers[k]->march(camera, settings, tuning, run.bricks, pieces[std::size_t(run.piece)]);
         each[k].kernel_ms += renderers[k]->last_stats().kernel_ms;
         each[k].samples += renderers[k]->last_stats().samples;
         {
           const std::lock_guard<std::mutex> lock(mutex);
-          ++done[std::size_t(run.band)];
+          ++done[std::size_t(run.piece)];
         }
         changed.notify_all();
       }
@@ -212,7 +225,7 @@ Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vecto
   if (failure) std::rethrow_exception(failure);
   Image image(settings.width, settings.height);
   if (settings.blend != Blend::Composite) image.value.assign(image.rgba.size() / 4, NAN);
-  for (const RayStates& s : bands) store_ray_states(s, image);
+  for (const RayStates& s : pieces) store_ray_states(s, image);
   if (stats) {
     *stats = RenderStats();
     stats->bricks = grid;

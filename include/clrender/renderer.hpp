@@ -24,8 +24,9 @@ struct RenderStats {
   glm::ivec3 bricks{1, 1, 1};  ///< the brick grid it was marched in (RenderTuning::bricks)
 };
 
-/// The state of a frame's rays between bricks, for rows [y0, y1) of a
-/// `width`-wide image (sort-last rendering: include/clrender/sort_last.hpp).
+/// The state of a frame's rays between bricks, for the pixels [x0, x1) x
+/// [y0, y1) of a `width`-wide image, row by row (sort-last rendering:
+/// include/clrender/sort_last.hpp).
 /// Per pixel kFloats floats, as the ray-march kernel carries them between
 /// brick passes: colour and opacity (the image so far, premultiplied), the
 /// depth crossing, the blend value, the sample count and the outputs depth
@@ -33,7 +34,7 @@ struct RenderStats {
 struct RayStates {
   static constexpr std::size_t kFloats = 16;
   static constexpr std::size_t kCount = 10;  ///< the sample count's bits (a uint32)
-  int width = 0, y0 = 0, y1 = 0;
+  int width = 0, x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   std::vector<float> data;
 };
 
@@ -73,7 +74,9 @@ class Renderer {
   const RenderStats& last_stats() const;
 
   /// Sort-last rendering (include/clrender/sort_last.hpp): marches the rays
-  /// of rows [states.y0, states.y1) through the bricks `bricks` (indices
+  /// of the pixels of `states` (a piece of a SortLastPlan: its corners on
+  /// whole blocks of 8 x 8 lane tiles, 32 pixels, but at the image's far
+  /// edges) through the bricks `bricks` (indices
   /// into the grid tuning.bricks, x fastest) in visibility order, resuming
   /// from `states` and leaving their state there. A ray that meets them
   /// with its state as the bricks in front of them left it ends with the

@@ -12,8 +12,9 @@
 /// threshold of depth included, which compositing partial images (binary
 /// swap, radix-k) cannot give, because a brick's part of a ray depends on
 /// the opacity in front of it. Parallelism comes from a pipeline: the image
-/// is cut into bands of kBandRows rows, and renderers work on different
-/// bands at once (docs/scaling.md).
+/// is cut into pieces of kPieceRows x kPieceColumns pixels, each passed
+/// from brick to brick on its own, so renderers work on different pieces
+/// at once (docs/scaling.md).
 
 #include <clrender/camera.hpp>
 #include <clrender/image.hpp>
@@ -25,9 +26,9 @@
 
 namespace clrender {
 
-/// Rows of one band, the pipeline's unit of work: a multiple of every lane
-/// tile's height times 8 (the passes' blocks of tiles).
-constexpr int kBandRows = 32;
+/// Pixels of one piece, the pipeline's unit of work: multiples of every
+/// lane tile's size times 8 (the passes' blocks of tiles).
+constexpr int kPieceRows = 32, kPieceColumns = 128;
 
 /// A grid of `parts` bricks for a volume of `dims` voxels: `parts`
 /// factored into primes, each (largest first) splitting the axis whose
@@ -41,17 +42,16 @@ glm::ivec3 sort_last_grid(glm::ivec3 dims, int parts);
 VoxelBox sort_last_box(glm::ivec3 dims, glm::dvec3 spacing, const RenderSettings& settings,
                        glm::ivec3 grid, int brick);
 
-/// Which bricks each band's rays can meet, and in which order.
+/// Which bricks each piece's rays can meet, and in which order.
 struct SortLastPlan {
+  struct Piece {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< pixels [x0, x1) x [y0, y1)
+    std::vector<int> bricks;  ///< those of `order` whose pixels reach into it, in order
+  };
   glm::ivec3 grid{1};
   int width = 0, height = 0;
-  std::vector<int> order;  ///< every brick of `grid` (x fastest), front to back
-  /// Per band: the bricks of `order` whose pixels reach into it, in order.
-  std::vector<std::vector<int>> band_bricks;
-
-  int bands() const { return int(band_bricks.size()); }
-  int band_y0(int band) const { return band * kBandRows; }
-  int band_y1(int band) const;
+  std::vector<int> order;     ///< every brick of `grid` (x fastest), front to back
+  std::vector<Piece> pieces;  ///< row by row, left to right
 };
 
 /// The plan of one frame over `grid` (a Renderer marching these bricks
@@ -59,12 +59,13 @@ struct SortLastPlan {
 SortLastPlan plan_sort_last(const Volume& volume, const Camera& camera,
                             const RenderSettings& settings, glm::ivec3 grid);
 
-/// The state of rays that have met nothing yet (a miss, if nothing follows).
-RayStates fresh_ray_states(int width, int y0, int y1);
+/// The state of the rays of `piece` of a `width`-wide image that have met
+/// nothing yet (a miss, if nothing follows).
+RayStates fresh_ray_states(int width, const SortLastPlan::Piece& piece);
 
-/// Puts the rows of `states` into `image` (rgba, depth; value where
+/// Puts the pixels of `states` into `image` (rgba, depth; value where
 /// `image.value` is not empty). `image` must be `states.width` wide and
-/// hold the rows.
+/// hold them.
 void store_ray_states(const RayStates& states, Image& image);
 
 /// The sample count of every ray of `states`, summed.

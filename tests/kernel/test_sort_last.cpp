@@ -1,6 +1,6 @@
 // Sort-last rendering (include/clrender/sort_last.hpp): bricks spread over
 // several renderers, every ray's state carried from renderer to renderer
-// in visibility order, band by band. The image must be the one-renderer
+// in visibility order, piece by piece. The image must be the one-renderer
 // image: equal to the same grid marched by one renderer (the same floats,
 // so up to nothing but rounding), and within 1e-5 of the unbricked render,
 // which test_bricks.cpp and the reference tests validate. Several devices
@@ -64,30 +64,55 @@ TEST(SortLast, GridSplitsTheLongestAxesFirst) {
   EXPECT_THROW(sort_last_grid(dims, 0), InputError);
 }
 
-// Each band lists exactly the bricks whose rays reach into it, front to
-// back: every pixel whose ray meets a brick is in a band that lists it.
-TEST(SortLast, PlanListsEveryBrickABandsRaysMeet) {
+// Pieces tile the image row by row, and each lists, in visibility order,
+// exactly the bricks whose rays reach into it: the brute force over every
+// pixel's ray agrees (a brick a pixel's ray meets is listed; a listed brick
+// is met by some ray of the piece, up to the two-pixel margin).
+TEST(SortLast, PlanListsEveryBrickAPiecesRaysMeet) {
   const Volume volume = coulomb_uint16({0.025, 0.025, 0.025});
   RenderSettings settings;
-  settings.width = 70;
+  settings.width = 300;
   settings.height = 100;
   const glm::ivec3 grid(3, 2, 2);
   const Camera camera = view_camera(Projection::Perspective, 30.0, 20.0);
   const SortLastPlan plan = plan_sort_last(volume, camera, settings, grid);
-  ASSERT_EQ(plan.bands(), 4);
-  EXPECT_EQ(plan.band_y1(3), 100);
+  ASSERT_EQ(plan.pieces.size(), 3u * 4u);  // 128 + 128 + 44 columns, 32 + 32 + 32 + 4 rows
+  EXPECT_EQ(plan.pieces.back().x1, 300);
+  EXPECT_EQ(plan.pieces.back().y1, 100);
   ASSERT_EQ(plan.order.size(), 12u);
-  // Every band's rays cross the middle of the volume.
-  for (int j = 0; j < plan.bands(); ++j) {
-    const std::vector<int>& bricks = plan.band_bricks[std::size_t(j)];
-    EXPECT_FALSE(bricks.empty()) << "band " << j;
+  const std::vector<detail::Brick> bricks = detail::split_bricks(volume.dims(), grid, 0);
+  const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(), 3.0);
+  std::size_t listed = 0;
+  for (const SortLastPlan::Piece& p : plan.pieces) {
     // In the order of plan.order.
     std::size_t at = 0;
-    for (int b : bricks) {
+    for (int b : p.bricks) {
       while (at < plan.order.size() && plan.order[at] != b) ++at;
-      EXPECT_LT(at, plan.order.size()) << "band " << j << " lists brick " << b << " out of order";
+      EXPECT_LT(at, plan.order.size()) << "brick " << b << " out of order";
+    }
+    listed += p.bricks.size();
+    // Every brick a ray of the piece meets (its owned box, in world units).
+    for (int y = p.y0; y < p.y1; y += 3) {
+      for (int x = p.x0; x < p.x1; x += 3) {
+        glm::dvec3 o, d;
+        frame.ray(x, y, settings.width, settings.height, o, d);
+        for (std::size_t b = 0; b < bricks.size(); ++b) {
+          const glm::dvec3 lo = volume.origin() + glm::dvec3(bricks[b].own_lo) * volume.spacing();
+          const glm::dvec3 hi = volume.origin() + glm::dvec3(bricks[b].own_hi) * volume.spacing();
+          double t0 = 0.0, t1 = INFINITY;
+          for (int a = 0; a < 3; ++a) {
+            const double u = (lo[a] - o[a]) / d[a], v = (hi[a] - o[a]) / d[a];
+            t0 = std::max(t0, std::min(u, v));
+            t1 = std::min(t1, std::max(u, v));
+          }
+          if (t0 > t1) continue;
+          EXPECT_NE(std::find(p.bricks.begin(), p.bricks.end(), int(b)), p.bricks.end())
+              << "pixel " << x << "," << y << " meets brick " << b;
+        }
+      }
     }
   }
+  EXPECT_LT(listed, plan.pieces.size() * 12u) << "some pieces skip some bricks";
 }
 
 struct SortLastCase {
@@ -99,7 +124,7 @@ struct SortLastCase {
 class SortLastRender : public ::testing::TestWithParam<SortLastCase> {};
 
 // Two sub-devices and the whole device (three renderers), bricks dealt out
-// one each and interleaved (every band crosses renderers several times).
+// one each and interleaved (every piece crosses renderers several times).
 TEST_P(SortLastRender, EqualsOneRenderer) {
   if (sub_devices().size() < 2) GTEST_SKIP() << "the device has fewer than 2 compute units";
   const SortLastCase c = GetParam();
@@ -111,8 +136,8 @@ TEST_P(SortLastRender, EqualsOneRenderer) {
   const Volume volume = coulomb_uint16(glm::dvec3(1.0, 1.3, 0.8) / 40.0);
   const TransferFunction tf = transfer_function(volume, mode.isosurfaces, mode.dense);
   RenderSettings settings;
-  settings.width = 56;
-  settings.height = 72;  // bands of 32, 32 and 8 rows
+  settings.width = 136;   // pieces of 128 and 8 columns
+  settings.height = 72;  // and of 32, 32 and 8 rows
   mode.settings(settings);
   const Camera camera = view_camera(c.projection, c.azimuth, c.elevation);
 
@@ -171,7 +196,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 // What one MPI rank does, in one process: each renderer holds only a part
 // of the volume (its bricks and ghost layers, block-aligned), given the
-// whole's value and block ranges, and marches the bands in visibility
+// whole's value and block ranges, and marches the pieces in visibility
 // order, the state passed on by hand.
 TEST(SortLast, PartsOfTheVolumeMarchedInOrderGiveTheWholeImage) {
   const Volume volume = coulomb_uint16({0.025, 0.03, 0.02});
@@ -230,19 +255,19 @@ TEST(SortLast, PartsOfTheVolumeMarchedInOrderGiveTheWholeImage) {
   }
   const SortLastPlan plan = plan_sort_last(volume, camera, settings, grid);
   Image image(settings.width, settings.height);
-  for (int j = 0; j < plan.bands(); ++j) {
-    RayStates states = fresh_ray_states(settings.width, plan.band_y0(j), plan.band_y1(j));
-    for (int b : plan.band_bricks[std::size_t(j)]) {
+  for (const SortLastPlan::Piece& piece : plan.pieces) {
+    RayStates states = fresh_ray_states(settings.width, piece);
+    for (int b : piece.bricks) {
       parts[std::size_t(b)]->march(camera, settings, tuning, {b}, states);
     }
     store_ray_states(states, image);
   }
   expect_same_image(whole, image, kTolerance, "parts");
   // A part asked for a brick it does not hold.
-  RayStates states = fresh_ray_states(settings.width, 0, kBandRows);
+  RayStates states = fresh_ray_states(settings.width, plan.pieces[0]);
   EXPECT_THROW(parts[0]->march(camera, settings, tuning, {3}, states), Error);
   // States that are not rows of the image.
-  RayStates wrong = fresh_ray_states(settings.width + 1, 0, kBandRows);
+  RayStates wrong = fresh_ray_states(settings.width + 1, plan.pieces[0]);
   EXPECT_THROW(parts[0]->march(camera, settings, tuning, {0}, wrong), Error);
 }
 

@@ -296,10 +296,10 @@ void render_distributed(const Scene& scene, MpiSession& session,
     plan = plan_sort_last(volume, scene.camera, settings, grid);
   });
 
-  // One frame: each band's rays go from brick to brick (rank to rank) in
-  // visibility order, and from the last to rank 0. Tags: the band (to the
-  // next brick), bands + band (to rank 0).
-  const int bands = plan.bands();
+  // One frame: each piece's rays go from brick to brick (rank to rank) in
+  // visibility order, and from the last to rank 0. Tags: the piece (to the
+  // next brick), pieces + piece (to rank 0).
+  const int pieces = int(plan.pieces.size());
   const std::string fault = fault_for(rank);
   struct Timing {
     double march_ms = 0.0, wait_ms = 0.0;
@@ -309,19 +309,20 @@ void render_distributed(const Scene& scene, MpiSession& session,
     Timing t;
     if (fault == "die") std::_Exit(3);
     std::vector<RayStates> sent;  // kept until their sends complete
-    sent.reserve(std::size_t(bands));
+    sent.reserve(std::size_t(pieces));
     std::vector<MPI_Request> sends;
-    for (int j = 0; j < bands; ++j) {
-      const std::vector<int>& chain = plan.band_bricks[std::size_t(j)];
+    for (int j = 0; j < pieces; ++j) {
+      const SortLastPlan::Piece& piece = plan.pieces[std::size_t(j)];
+      const std::vector<int>& chain = piece.bricks;
       const auto at = std::find(chain.begin(), chain.end(), rank);
       if (at == chain.end()) continue;
-      RayStates s = fresh_ray_states(settings.width, plan.band_y0(j), plan.band_y1(j));
+      RayStates s = fresh_ray_states(settings.width, piece);
       if (at != chain.begin()) {
         const Clock::time_point w = Clock::now();
         MPI_Request r;
         MPI_Irecv(s.data.data(), int(s.data.size()), MPI_FLOAT, *(at - 1), j, MPI_COMM_WORLD, &r);
         wait_bounded(r, rank,
-                     "the rays of band " + std::to_string(j) + " from rank " +
+                     "the rays of piece " + std::to_string(j) + " from rank " +
                          std::to_string(*(at - 1)));
         t.wait_ms += std::chrono::duration<double, std::milli>(Clock::now() - w).count();
       }
@@ -343,23 +344,24 @@ void render_distributed(const Scene& scene, MpiSession& session,
       sent.push_back(std::move(s));
       sends.emplace_back();
       MPI_Isend(sent.back().data.data(), int(sent.back().data.size()), MPI_FLOAT, to,
-                last ? bands + j : j, MPI_COMM_WORLD, &sends.back());
+                last ? pieces + j : j, MPI_COMM_WORLD, &sends.back());
       t.bytes_sent += sent.back().data.size() * sizeof(float);
     }
     if (rank == 0) {
-      // Every band's final rays: from its chain's last rank, or none met
+      // Every piece's final rays: from its chain's last rank, or none met
       // any brick (misses).
-      for (int j = 0; j < bands; ++j) {
-        const std::vector<int>& chain = plan.band_bricks[std::size_t(j)];
+      for (int j = 0; j < pieces; ++j) {
+        const SortLastPlan::Piece& piece = plan.pieces[std::size_t(j)];
+        const std::vector<int>& chain = piece.bricks;
         if (!chain.empty() && chain.back() == 0) continue;  // stored above
-        RayStates s = fresh_ray_states(settings.width, plan.band_y0(j), plan.band_y1(j));
+        RayStates s = fresh_ray_states(settings.width, piece);
         if (!chain.empty()) {
           const Clock::time_point w = Clock::now();
           MPI_Request r;
-          MPI_Irecv(s.data.data(), int(s.data.size()), MPI_FLOAT, chain.back(), bands + j,
+          MPI_Irecv(s.data.data(), int(s.data.size()), MPI_FLOAT, chain.back(), pieces + j,
                     MPI_COMM_WORLD, &r);
           wait_bounded(r, rank,
-                       "the finished rays of band " + std::to_string(j) + " from rank " +
+                       "the finished rays of piece " + std::to_string(j) + " from rank " +
                            std::to_string(chain.back()));
           t.wait_ms += std::chrono::duration<double, std::milli>(Clock::now() - w).count();
         }
@@ -408,7 +410,7 @@ void render_distributed(const Scene& scene, MpiSession& session,
           {"samples", samples},
           {"msamples_per_s", double(samples) / (wall_med * 1e3)},
           {"bytes_sent_per_frame", bytes},
-          {"bands", bands},
+          {"pieces", pieces},
           {"width", settings.width},
           {"height", settings.height},
           {"volume_bytes",

@@ -4,8 +4,8 @@
 // (or of --bricks, which must then have N bricks) with its ghost layer,
 // read from the file with offset reads where the format allows it (else
 // rank 0 reads the volume and sends every rank its box), and marches it;
-// the rays' state travels from rank to rank in visibility order, band by
-// band (include/clrender/sort_last.hpp), so the image is the one-rank
+// the rays' state travels from rank to rank in visibility order, piece by
+// piece (include/clrender/sort_last.hpp), so the image is the one-rank
 // image. Rank 0 writes it.
 #include <clrender/image.hpp>
 #include <clrender/scene.hpp>
