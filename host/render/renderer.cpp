@@ -142,6 +142,9 @@ struct RendererImpl {
   cl::Buffer image_buffer, count_buffer, depth_buffer, value_buffer;
   std::size_t pixel_capacity = 0;
   RenderStats stats;
+  // Sort-last: the frame begin_march set up, and its bricks.
+  std::unique_ptr<Frame> marching;
+  std::vector<int> marching_bricks;
 
   explicit RendererImpl(DeviceImpl& d) : dev(&d) {
     const Float4 zero{};
@@ -667,6 +670,7 @@ void Renderer::set_volume(const Volume& volume) {
   r.brick_buffers.clear();
   r.bricks.clear();
   r.brick_grid = glm::ivec3(0);
+  r.marching.reset();
   r.volume = volume;
   for (auto& o : others_) o->set_volume(volume);
   r.macro = detail::build_macro_grid(volume);
@@ -675,6 +679,7 @@ void Renderer::set_volume(const Volume& volume) {
 }
 
 void Renderer::set_transfer_function(const TransferFunction& tf) {
+  impl_->marching.reset();
   for (auto& o : others_) o->set_transfer_function(tf);
   impl_->tf = tf;
   ++impl_->tf_version;
@@ -688,7 +693,8 @@ Image Renderer::render(const Camera& camera, const RenderSettings& settings,
                        const RenderTuning& tuning) {
   auto& r = *impl_;
   if (!others_.empty()) return render_on_devices(camera, settings, tuning);
-  detail::Frame f;  // not moved: its `args` refer to its kernel
+  r.marching.reset();  // its arguments may name buffers this render replaces
+  detail::Frame f;     // not moved: its `args` refer to its kernel
   r.prepare(f, camera, settings, tuning, nullptr);
   if (f.bricked) {
     // Every ray's fresh state, and the outputs of a ray that meets no brick
@@ -739,36 +745,44 @@ Image Renderer::render_on_devices(const Camera& camera, const RenderSettings& se
   return image;
 }
 
-void Renderer::march(const Camera& camera, const RenderSettings& settings,
-                     const RenderTuning& tuning, const std::vector<int>& bricks,
-                     RayStates& states) {
+void Renderer::begin_march(const Camera& camera, const RenderSettings& settings,
+                           const RenderTuning& tuning, const std::vector<int>& bricks) {
   auto& r = *impl_;
+  r.marching.reset();
+  auto f = std::make_unique<detail::Frame>();
+  r.prepare(*f, camera, settings, tuning, &bricks);
+  r.marching = std::move(f);
+  r.marching_bricks = bricks;
+}
+
+void Renderer::march(RayStates& states, const std::vector<int>& bricks) {
+  auto& r = *impl_;
+  if (!r.marching) throw Error("Renderer::march: no frame begun (begin_march)");
+  detail::Frame& f = *r.marching;
+  const int width = int(f.params.width), height = int(f.params.height);
   const int columns = states.x1 - states.x0, rows = states.y1 - states.y0;
-  if (states.width != settings.width || states.x0 < 0 || states.y0 < 0 ||
-      states.x1 > settings.width || states.y1 > settings.height || columns < 0 || rows < 0 ||
+  if (states.width != width || states.x0 < 0 || states.y0 < 0 || states.x1 > width ||
+      states.y1 > height || columns < 0 || rows < 0 ||
       states.data.size() != std::size_t(columns) * std::size_t(rows) * RayStates::kFloats) {
     throw Error("Renderer::march: ray states of pixels [" + std::to_string(states.x0) + ", " +
                 std::to_string(states.x1) + ") x [" + std::to_string(states.y0) + ", " +
-                std::to_string(states.y1) + ") do not fit a " + std::to_string(settings.width) +
-                "x" + std::to_string(settings.height) + " image");
+                std::to_string(states.y1) + ") do not fit a " + std::to_string(width) + "x" +
+                std::to_string(height) + " image");
   }
-  const auto samples_in = [&] {
-    std::uint64_t n = 0;
-    for (std::size_t p = 0; p < states.data.size(); p += RayStates::kFloats) {
-      std::uint32_t c;
-      std::memcpy(&c, &states.data[p + RayStates::kCount], sizeof(c));
-      n += c;
+  const std::vector<int>& wanted = bricks.empty() ? r.marching_bricks : bricks;
+  for (int b : wanted) {
+    if (std::find(r.marching_bricks.begin(), r.marching_bricks.end(), b) ==
+        r.marching_bricks.end()) {
+      throw Error("Renderer::march: brick " + std::to_string(b) + " is not one begin_march set up");
     }
-    return n;
-  };
-  const std::uint64_t before = samples_in();
-  detail::Frame f;
-  r.prepare(f, camera, settings, tuning, &bricks);
-  // `bricks` in the frame's visibility order.
+  }
+  // `wanted` in the frame's visibility order.
   std::vector<int> mine;
   for (int b : f.order) {
-    if (std::find(bricks.begin(), bricks.end(), b) != bricks.end()) mine.push_back(b);
+    if (std::find(wanted.begin(), wanted.end(), b) != wanted.end()) mine.push_back(b);
   }
+  const std::uint64_t before = ray_samples(states);
+  f.passes.clear();
   if (columns > 0 && rows > 0) {
     // The piece's rows of the carry buffer (laid out as the image).
     constexpr std::size_t kPixel = RayStates::kFloats * sizeof(float);
@@ -776,7 +790,7 @@ void Renderer::march(const Camera& camera, const RenderSettings& settings,
                                            std::size_t(states.y0), 0};
     const std::array<std::size_t, 3> region = {std::size_t(columns) * kPixel, std::size_t(rows),
                                                1};
-    const std::size_t pitch = std::size_t(settings.width) * kPixel;
+    const std::size_t pitch = std::size_t(width) * kPixel;
     detail::cl_call("clEnqueueWriteBufferRect (ray states)", [&] {
       return r.dev->queue.enqueueWriteBufferRect(r.carry_buffer, CL_FALSE, at, {0, 0, 0}, region,
                                                  pitch, 0, region[0], 0, states.data.data());
@@ -788,7 +802,9 @@ void Renderer::march(const Camera& camera, const RenderSettings& settings,
     });
   }
   r.finish_stats(f);
-  r.stats.samples = samples_in() - before;
+  r.stats.table_ms = 0.0;
+  r.stats.table_rebuilt = false;
+  r.stats.samples = ray_samples(states) - before;
 }
 
 }  // namespace clrender

@@ -195,13 +195,18 @@ Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vecto
   std::vector<RenderStats> each(renderers.size());
   const auto work = [&](std::size_t k) {
     try {
+      std::vector<int> owned;
+      for (std::size_t b = 0; b < owner.size(); ++b) {
+        if (owner[b] == int(k)) owned.push_back(int(b));
+      }
+      if (!runs[k].empty()) renderers[k]->begin_march(camera, settings, tuning, owned);
       for (Run& run : runs[k]) {
         {
           std::unique_lock<std::mutex> lock(mutex);
           changed.wait(lock, [&] { return failure || done[std::size_t(run.piece)] == run.index; });
           if (failure) return;
         }
-        renderers[k]->march(camera, settings, tuning, run.bricks, pieces[std::size_t(run.piece)]);
+        renderers[k]->march(pieces[std::size_t(run.piece)], run.bricks);
         each[k].kernel_ms += renderers[k]->last_stats().kernel_ms;
         each[k].samples += renderers[k]->last_stats().samples;
         {

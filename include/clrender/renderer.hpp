@@ -73,18 +73,23 @@ class Renderer {
                const RenderTuning& tuning = {});
   const RenderStats& last_stats() const;
 
-  /// Sort-last rendering (include/clrender/sort_last.hpp): marches the rays
-  /// of the pixels of `states` (a piece of a SortLastPlan: its corners on
-  /// whole blocks of 8 x 8 lane tiles, 32 pixels, but at the image's far
-  /// edges) through the bricks `bricks` (indices
-  /// into the grid tuning.bricks, x fastest) in visibility order, resuming
-  /// from `states` and leaving their state there. A ray that meets them
-  /// with its state as the bricks in front of them left it ends with the
-  /// state one render() of the whole grid gives it. The volume may be a
-  /// part (Volume::part) that stores these bricks. last_stats(): this
-  /// call's passes and samples.
-  void march(const Camera& camera, const RenderSettings& settings, const RenderTuning& tuning,
-             const std::vector<int>& bricks, RayStates& states);
+  /// Sort-last rendering (include/clrender/sort_last.hpp), step one of a
+  /// frame: sets up marching `bricks` (indices into the grid
+  /// tuning.bricks, x fastest) for this camera and these settings (tables,
+  /// kernel, uploads). The volume may be a part (Volume::part) that stores
+  /// these bricks. Lasts until the next begin_march, render, set_volume or
+  /// set_transfer_function.
+  void begin_march(const Camera& camera, const RenderSettings& settings,
+                   const RenderTuning& tuning, const std::vector<int>& bricks);
+  /// Step two, once per piece: marches the rays of the pixels of `states`
+  /// (a SortLastPlan piece: its corners on whole blocks of 8 x 8 lane
+  /// tiles, 32 pixels, but at the image's far edges) through `bricks` (of
+  /// those begun; empty: all of them) in visibility order, resuming from
+  /// `states` and leaving their state there. A ray that meets them with
+  /// its state as the bricks in front of them left it ends with the state
+  /// one render() of the whole grid gives it. last_stats(): this call's
+  /// passes and samples.
+  void march(RayStates& states, const std::vector<int>& bricks = {});
 
  private:
   Image render_on_devices(const Camera& camera, const RenderSettings& settings,

@@ -255,20 +255,26 @@ TEST(SortLast, PartsOfTheVolumeMarchedInOrderGiveTheWholeImage) {
   }
   const SortLastPlan plan = plan_sort_last(volume, camera, settings, grid);
   Image image(settings.width, settings.height);
+  for (std::size_t b = 0; b < parts.size(); ++b) {
+    parts[b]->begin_march(camera, settings, tuning, {int(b)});
+  }
   for (const SortLastPlan::Piece& piece : plan.pieces) {
     RayStates states = fresh_ray_states(settings.width, piece);
-    for (int b : piece.bricks) {
-      parts[std::size_t(b)]->march(camera, settings, tuning, {b}, states);
-    }
+    for (int b : piece.bricks) parts[std::size_t(b)]->march(states);
     store_ray_states(states, image);
   }
   expect_same_image(whole, image, kTolerance, "parts");
   // A part asked for a brick it does not hold.
   RayStates states = fresh_ray_states(settings.width, plan.pieces[0]);
-  EXPECT_THROW(parts[0]->march(camera, settings, tuning, {3}, states), Error);
+  EXPECT_THROW(parts[0]->march(states, {3}), Error);
+  EXPECT_THROW(parts[0]->begin_march(camera, settings, tuning, {3}), Error);
   // States that are not rows of the image.
   RayStates wrong = fresh_ray_states(settings.width + 1, plan.pieces[0]);
-  EXPECT_THROW(parts[0]->march(camera, settings, tuning, {0}, wrong), Error);
+  parts[0]->begin_march(camera, settings, tuning, {0});
+  EXPECT_THROW(parts[0]->march(wrong), Error);
+  // A render ends the frame begun.
+  EXPECT_THROW(parts[0]->render(camera, settings), Error);
+  EXPECT_THROW(parts[0]->march(states), Error);
 }
 
 TEST(SortLast, BadOwnersAreRefused) {

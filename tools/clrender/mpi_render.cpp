@@ -87,7 +87,7 @@ void agree(int rank, int size, const std::function<void()>& phase) {
 }
 
 // Waits for `request`, at most timeout_s(); past it, every rank ends.
-// Sleeps between polls (from 1 us up to 1 ms): ranks oversubscribing the
+// Sleeps between polls (from 1 us up to 0.1 ms): ranks oversubscribing the
 // cores must not spin while others render.
 void wait_bounded(MPI_Request& request, int rank, const std::string& what) {
   const double limit = timeout_s();
@@ -104,7 +104,7 @@ void wait_bounded(MPI_Request& request, int rank, const std::string& what) {
       abort_all(rank, m.str());
     }
     std::this_thread::sleep_for(std::chrono::microseconds(pause_us));
-    pause_us = std::min(1000, pause_us * 2);
+    pause_us = std::min(100, pause_us * 2);
   }
 }
 
@@ -308,6 +308,11 @@ void render_distributed(const Scene& scene, MpiSession& session,
   const auto frame = [&](Image* image) {
     Timing t;
     if (fault == "die") std::_Exit(3);
+    try {
+      renderer->begin_march(scene.camera, settings, tuning, {rank});
+    } catch (const std::exception& e) {
+      abort_all(rank, e.what());
+    }
     std::vector<RayStates> sent;  // kept until their sends complete
     sent.reserve(std::size_t(pieces));
     std::vector<MPI_Request> sends;
@@ -328,7 +333,7 @@ void render_distributed(const Scene& scene, MpiSession& session,
       }
       const Clock::time_point m = Clock::now();
       try {
-        renderer->march(scene.camera, settings, tuning, {rank}, s);
+        renderer->march(s);
       } catch (const std::exception& e) {
         abort_all(rank, e.what());
       }
