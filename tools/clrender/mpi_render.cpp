@@ -313,24 +313,54 @@ void render_distributed(const Scene& scene, MpiSession& session,
     } catch (const std::exception& e) {
       abort_all(rank, e.what());
     }
+    // Every receive of the frame is posted first, so that each message
+    // moves whenever both ranks are in MPI (a rank marching makes no MPI
+    // calls: a receive posted late held its sender's data back).
+    struct Incoming {
+      int piece, from;
+      RayStates states;
+      MPI_Request request = MPI_REQUEST_NULL;
+    };
+    std::vector<Incoming> incoming;
+    std::vector<int> incoming_of(std::size_t(pieces), -1);
+    for (int j = 0; j < pieces; ++j) {
+      const SortLastPlan::Piece& piece = plan.pieces[std::size_t(j)];
+      const std::vector<int>& chain = piece.bricks;
+      const auto at = std::find(chain.begin(), chain.end(), rank);
+      int from = -1, tag = j;
+      if (at != chain.end() && at != chain.begin()) {
+        from = *(at - 1);
+      } else if (rank == 0 && !chain.empty() && chain.back() != 0) {
+        from = chain.back();  // the finished rays
+        tag = pieces + j;
+      }
+      if (from < 0) continue;
+      incoming_of[std::size_t(j)] = int(incoming.size());
+      incoming.push_back({j, from, fresh_ray_states(settings.width, piece)});
+      Incoming& in = incoming.back();
+      MPI_Irecv(in.states.data.data(), int(in.states.data.size()), MPI_FLOAT, from, tag,
+                MPI_COMM_WORLD, &in.request);
+    }
+    const auto receive = [&](int j) -> RayStates& {
+      Incoming& in = incoming[std::size_t(incoming_of[std::size_t(j)])];
+      const Clock::time_point w = Clock::now();
+      wait_bounded(in.request, rank,
+                   "the rays of piece " + std::to_string(j) + " from rank " +
+                       std::to_string(in.from));
+      t.wait_ms += std::chrono::duration<double, std::milli>(Clock::now() - w).count();
+      return in.states;
+    };
     std::vector<RayStates> sent;  // kept until their sends complete
     sent.reserve(std::size_t(pieces));
     std::vector<MPI_Request> sends;
+    sends.reserve(std::size_t(pieces));
     for (int j = 0; j < pieces; ++j) {
       const SortLastPlan::Piece& piece = plan.pieces[std::size_t(j)];
       const std::vector<int>& chain = piece.bricks;
       const auto at = std::find(chain.begin(), chain.end(), rank);
       if (at == chain.end()) continue;
-      RayStates s = fresh_ray_states(settings.width, piece);
-      if (at != chain.begin()) {
-        const Clock::time_point w = Clock::now();
-        MPI_Request r;
-        MPI_Irecv(s.data.data(), int(s.data.size()), MPI_FLOAT, *(at - 1), j, MPI_COMM_WORLD, &r);
-        wait_bounded(r, rank,
-                     "the rays of piece " + std::to_string(j) + " from rank " +
-                         std::to_string(*(at - 1)));
-        t.wait_ms += std::chrono::duration<double, std::milli>(Clock::now() - w).count();
-      }
+      RayStates s = at == chain.begin() ? fresh_ray_states(settings.width, piece)
+                                        : std::move(receive(j));
       const Clock::time_point m = Clock::now();
       try {
         renderer->march(s);
@@ -341,36 +371,30 @@ void render_distributed(const Scene& scene, MpiSession& session,
       t.samples += renderer->last_stats().samples;
       if (fault == "stall") continue;
       const bool last = at + 1 == chain.end();
-      const int to = last ? 0 : *(at + 1);
       if (last && rank == 0) {
         store_ray_states(s, *image);
         continue;
       }
       sent.push_back(std::move(s));
       sends.emplace_back();
-      MPI_Isend(sent.back().data.data(), int(sent.back().data.size()), MPI_FLOAT, to,
-                last ? pieces + j : j, MPI_COMM_WORLD, &sends.back());
+      MPI_Isend(sent.back().data.data(), int(sent.back().data.size()), MPI_FLOAT,
+                last ? 0 : *(at + 1), last ? pieces + j : j, MPI_COMM_WORLD, &sends.back());
       t.bytes_sent += sent.back().data.size() * sizeof(float);
+      // Moves what was sent (and received) while this rank was marching.
+      int ignored = 0;
+      MPI_Testall(int(sends.size()), sends.data(), &ignored, MPI_STATUSES_IGNORE);
     }
     if (rank == 0) {
       // Every piece's final rays: from its chain's last rank, or none met
       // any brick (misses).
       for (int j = 0; j < pieces; ++j) {
-        const SortLastPlan::Piece& piece = plan.pieces[std::size_t(j)];
-        const std::vector<int>& chain = piece.bricks;
+        const std::vector<int>& chain = plan.pieces[std::size_t(j)].bricks;
         if (!chain.empty() && chain.back() == 0) continue;  // stored above
-        RayStates s = fresh_ray_states(settings.width, piece);
-        if (!chain.empty()) {
-          const Clock::time_point w = Clock::now();
-          MPI_Request r;
-          MPI_Irecv(s.data.data(), int(s.data.size()), MPI_FLOAT, chain.back(), pieces + j,
-                    MPI_COMM_WORLD, &r);
-          wait_bounded(r, rank,
-                       "the finished rays of piece " + std::to_string(j) + " from rank " +
-                           std::to_string(chain.back()));
-          t.wait_ms += std::chrono::duration<double, std::milli>(Clock::now() - w).count();
+        if (chain.empty()) {
+          store_ray_states(fresh_ray_states(settings.width, plan.pieces[std::size_t(j)]), *image);
+        } else {
+          store_ray_states(receive(j), *image);
         }
-        store_ray_states(s, *image);
       }
     }
     for (MPI_Request& r : sends) wait_bounded(r, rank, "a send of rays");
