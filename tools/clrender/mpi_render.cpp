@@ -322,27 +322,27 @@ void render_distributed(const Scene& scene, MpiSession& session,
       MPI_Request request = MPI_REQUEST_NULL;
     };
     std::vector<Incoming> incoming;
-    std::vector<int> incoming_of(std::size_t(pieces), -1);
-    for (int j = 0; j < pieces; ++j) {
-      const SortLastPlan::Piece& piece = plan.pieces[std::size_t(j)];
-      const std::vector<int>& chain = piece.bricks;
-      const auto at = std::find(chain.begin(), chain.end(), rank);
-      int from = -1, tag = j;
-      if (at != chain.end() && at != chain.begin()) {
-        from = *(at - 1);
-      } else if (rank == 0 && !chain.empty() && chain.back() != 0) {
-        from = chain.back();  // the finished rays
-        tag = pieces + j;
-      }
-      if (from < 0) continue;
-      incoming_of[std::size_t(j)] = int(incoming.size());
-      incoming.push_back({j, from, fresh_ray_states(settings.width, piece)});
+    incoming.reserve(2 * std::size_t(pieces));
+    // Per piece: the incoming rays from the brick in front of this rank's,
+    // and (rank 0) the finished rays from the chain's last rank.
+    std::vector<int> from_front(std::size_t(pieces), -1), finished(std::size_t(pieces), -1);
+    const auto post = [&](int j, int from, int tag, std::vector<int>& index) {
+      index[std::size_t(j)] = int(incoming.size());
+      incoming.push_back({j, from, fresh_ray_states(settings.width, plan.pieces[std::size_t(j)])});
       Incoming& in = incoming.back();
       MPI_Irecv(in.states.data.data(), int(in.states.data.size()), MPI_FLOAT, from, tag,
                 MPI_COMM_WORLD, &in.request);
+    };
+    for (int j = 0; j < pieces; ++j) {
+      const std::vector<int>& chain = plan.pieces[std::size_t(j)].bricks;
+      const auto at = std::find(chain.begin(), chain.end(), rank);
+      if (at != chain.end() && at != chain.begin()) post(j, *(at - 1), j, from_front);
+      if (rank == 0 && !chain.empty() && chain.back() != 0) {
+        post(j, chain.back(), pieces + j, finished);
+      }
     }
-    const auto receive = [&](int j) -> RayStates& {
-      Incoming& in = incoming[std::size_t(incoming_of[std::size_t(j)])];
+    const auto receive = [&](int j, const std::vector<int>& index) -> RayStates& {
+      Incoming& in = incoming[std::size_t(index[std::size_t(j)])];
       const Clock::time_point w = Clock::now();
       wait_bounded(in.request, rank,
                    "the rays of piece " + std::to_string(j) + " from rank " +
@@ -360,7 +360,7 @@ void render_distributed(const Scene& scene, MpiSession& session,
       const auto at = std::find(chain.begin(), chain.end(), rank);
       if (at == chain.end()) continue;
       RayStates s = at == chain.begin() ? fresh_ray_states(settings.width, piece)
-                                        : std::move(receive(j));
+                                        : std::move(receive(j, from_front));
       const Clock::time_point m = Clock::now();
       try {
         renderer->march(s);
@@ -393,7 +393,7 @@ void render_distributed(const Scene& scene, MpiSession& session,
         if (chain.empty()) {
           store_ray_states(fresh_ray_states(settings.width, plan.pieces[std::size_t(j)]), *image);
         } else {
-          store_ray_states(receive(j), *image);
+          store_ray_states(receive(j, finished), *image);
         }
       }
     }
