@@ -290,6 +290,25 @@ struct RendererImpl {
     }
   }
 
+  // The bricks of `grid`; of a part of a volume (Volume::part), those it
+  // holds are stored as the part's whole box (its voxels as they are: in
+  // place on a CPU, else one copy), which holds their ghost layers.
+  std::vector<Brick> stored_bricks(glm::ivec3 grid, int ghost) const {
+    std::vector<Brick> all = split_bricks(volume->dims(), grid, ghost);
+    if (!volume->is_part()) return all;
+    const VoxelBox box = volume->stored();
+    for (Brick& b : all) {
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) {
+        inside &= b.origin[a] >= box.lo[a] && b.origin[a] + b.dims[a] <= box.lo[a] + box.dims[a];
+      }
+      if (!inside) continue;
+      b.origin = box.lo;
+      b.dims = box.dims;
+    }
+    return all;
+  }
+
   // Throws unless a part of a volume (Volume::part) stores brick `b`.
   void check_stored(const Brick& b) const {
     const VoxelBox box = volume->stored();
@@ -351,7 +370,7 @@ struct RendererImpl {
   void ensure_bricks(glm::ivec3 grid, int ghost) {
     if (brick_grid == grid && brick_ghost == ghost && !brick_buffers.empty()) return;
     release_bricks();
-    bricks = split_bricks(volume->dims(), grid, ghost);
+    bricks = stored_bricks(grid, ghost);
     brick_buffers.resize(bricks.size());
     brick_grid = grid;
     brick_ghost = ghost;
@@ -456,7 +475,7 @@ struct RendererImpl {
     }
     std::vector<Allocation> volume_buffers;
     if (f.bricked) {
-      const std::vector<Brick> all = split_bricks(volume->dims(), f.grid, ghost);
+      const std::vector<Brick> all = stored_bricks(f.grid, ghost);
       std::size_t total = 0, largest = 0;
       for (std::size_t i = 0; i < all.size(); ++i) {
         const Brick& b = all[i];
@@ -521,7 +540,7 @@ struct RendererImpl {
     if (f.bricked) {
       if (f.streaming) {
         release_bricks();
-        bricks = split_bricks(volume->dims(), f.grid, ghost);
+        bricks = stored_bricks(f.grid, ghost);
       } else {
         ensure_bricks(f.grid, ghost);
       }

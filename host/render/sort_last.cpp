@@ -30,8 +30,10 @@ glm::ivec3 sort_last_grid(glm::ivec3 dims, int parts) {
   std::sort(primes.rbegin(), primes.rend());
   glm::ivec3 grid(1);
   for (int p : primes) {
-    int axis = 0;
-    for (int a = 1; a < 3; ++a) {
+    // Ties go to z, then y: z-slabs are contiguous in memory (a CPU
+    // device marches them in place).
+    int axis = 2;
+    for (int a = 1; a >= 0; --a) {
       if (double(dims[a] - 1) / grid[a] > double(dims[axis] - 1) / grid[axis]) axis = a;
     }
     grid[axis] *= p;

@@ -32,7 +32,8 @@ constexpr int kPieceRows = 32, kPieceColumns = 128;
 
 /// A grid of `parts` bricks for a volume of `dims` voxels: `parts`
 /// factored into primes, each (largest first) splitting the axis whose
-/// bricks are longest. Throws InputError when the grid would have more
+/// bricks are longest (ties: z, then y; z-slabs are contiguous in memory,
+/// which a CPU device marches in place). Throws InputError when the grid would have more
 /// bricks than cells on an axis.
 glm::ivec3 sort_last_grid(glm::ivec3 dims, int parts);
 

@@ -60,6 +60,8 @@ TEST(SortLast, GridSplitsTheLongestAxesFirst) {
   EXPECT_EQ(sort_last_grid(dims, 6), glm::ivec3(3, 2, 1));
   EXPECT_EQ(sort_last_grid(dims, 8), glm::ivec3(2, 2, 2));
   EXPECT_EQ(sort_last_grid(glm::ivec3(9, 9, 200), 4), glm::ivec3(1, 1, 4));
+  EXPECT_EQ(sort_last_grid(glm::ivec3(65), 2), glm::ivec3(1, 1, 2)) << "ties: z first";
+  EXPECT_EQ(sort_last_grid(glm::ivec3(65), 4), glm::ivec3(1, 2, 2));
   EXPECT_THROW(sort_last_grid(glm::ivec3(3, 3, 3), 5), InputError);
   EXPECT_THROW(sort_last_grid(dims, 0), InputError);
 }
