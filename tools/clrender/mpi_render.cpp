@@ -149,6 +149,34 @@ Volume part_from(const VolumeGrid& g, VoxelBox box, std::vector<std::byte> bytes
                       std::shared_ptr<const std::byte>(block, block->data()), block->size());
 }
 
+// The finished rays go to rank 0 as what the image keeps of them: RGBA,
+// depth and the blend value, 6 floats a pixel instead of the state's 16.
+constexpr std::size_t kFinished = 6;
+
+std::vector<float> finished_pixels(const RayStates& s) {
+  const std::size_t pixels = s.data.size() / RayStates::kFloats;
+  std::vector<float> out(pixels * kFinished);
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const float* q = &s.data[p * RayStates::kFloats];
+    float* o = &out[p * kFinished];
+    o[0] = q[0], o[1] = q[1], o[2] = q[2], o[3] = q[3], o[4] = q[13], o[5] = q[12];
+  }
+  return out;
+}
+
+void store_finished(const std::vector<float>& f, const SortLastPlan::Piece& piece, Image& image) {
+  const int columns = piece.x1 - piece.x0;
+  for (int y = piece.y0; y < piece.y1; ++y) {
+    for (int x = piece.x0; x < piece.x1; ++x) {
+      const std::size_t p = std::size_t(y) * image.width + x;
+      const float* o = &f[(std::size_t(y - piece.y0) * columns + (x - piece.x0)) * kFinished];
+      std::copy(o, o + 4, &image.rgba[4 * p]);
+      image.depth[p] = o[4];
+      if (!image.value.empty()) image.value[p] = o[5];
+    }
+  }
+}
+
 double peak_resident_mb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -330,6 +358,9 @@ void render_distributed(const Scene& scene, MpiSession& session,
       index[std::size_t(j)] = int(incoming.size());
       incoming.push_back({j, from, fresh_ray_states(settings.width, plan.pieces[std::size_t(j)])});
       Incoming& in = incoming.back();
+      if (&index == &finished) {
+        in.states.data.resize(in.states.data.size() / RayStates::kFloats * kFinished);
+      }
       MPI_Irecv(in.states.data.data(), int(in.states.data.size()), MPI_FLOAT, from, tag,
                 MPI_COMM_WORLD, &in.request);
     };
@@ -375,6 +406,7 @@ void render_distributed(const Scene& scene, MpiSession& session,
         store_ray_states(s, *image);
         continue;
       }
+      if (last) s.data = finished_pixels(s);
       sent.push_back(std::move(s));
       sends.emplace_back();
       MPI_Isend(sent.back().data.data(), int(sent.back().data.size()), MPI_FLOAT,
@@ -393,7 +425,7 @@ void render_distributed(const Scene& scene, MpiSession& session,
         if (chain.empty()) {
           store_ray_states(fresh_ray_states(settings.width, plan.pieces[std::size_t(j)]), *image);
         } else {
-          store_ray_states(receive(j, finished), *image);
+          store_finished(receive(j, finished).data, plan.pieces[std::size_t(j)], *image);
         }
       }
     }
