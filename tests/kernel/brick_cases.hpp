@@ -118,6 +118,16 @@ inline Image render(Renderer& renderer, const Camera& camera, const RenderSettin
 }
 
 // Largest difference of two float channels, infinities and NaNs matching.
+// An orbit camera on the test volume (zoomed in a little).
+inline Camera view_camera(Projection projection, double azimuth, double elevation) {
+  Camera camera;
+  camera.projection = projection;
+  camera.azimuth_deg = azimuth;
+  camera.elevation_deg = elevation;
+  camera.zoom = projection == Projection::Orthographic ? 1.3 : 1.1;
+  return camera;
+}
+
 inline double channel_difference(const std::vector<float>& a, const std::vector<float>& b) {
   if (a.size() != b.size()) return INFINITY;
   double worst = 0.0;

@@ -53,11 +53,7 @@ TEST_P(BrickedRender, EqualsTheUnbrickedRender) {
     Renderer renderer(test::shared_device());
     renderer.set_volume(volume);
     renderer.set_transfer_function(transfer_function(volume, mode.isosurfaces, mode.dense));
-    Camera camera;
-    camera.projection = view.projection;
-    camera.azimuth_deg = view.azimuth;
-    camera.elevation_deg = view.elevation;
-    camera.zoom = view.projection == Projection::Orthographic ? 1.3 : 1.1;
+    const Camera camera = view_camera(view.projection, view.azimuth, view.elevation);
     RenderSettings settings;
     settings.width = 48;
     settings.height = 40;

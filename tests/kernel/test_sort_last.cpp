@@ -30,15 +30,6 @@ std::vector<Device>& sub_devices() {
   return devices;
 }
 
-Camera view_camera(Projection projection, double azimuth, double elevation) {
-  Camera camera;
-  camera.projection = projection;
-  camera.azimuth_deg = azimuth;
-  camera.elevation_deg = elevation;
-  camera.zoom = projection == Projection::Orthographic ? 1.3 : 1.1;
-  return camera;
-}
-
 void expect_same_image(const Image& expected, const Image& got, double tolerance,
                        const std::string& what) {
   const test::Difference d = test::compare(expected, got, tolerance);

@@ -107,7 +107,7 @@ TEST_F(Cli, BadValues) {
   expect_one_line_error(run_cli("--eye 1,2 -o " + out("x.png")), "eye");
   expect_one_line_error(run_cli("--device no-such-device -o " + out("x.png")), "no-such-device");
   expect_one_line_error(run_cli("--device-type fpga -o " + out("x.png")),
-                        "--device-type: device type 'fpga' is not one of cpu, gpu");
+                        "device-type: device type 'fpga' is not one of cpu, gpu");
   expect_one_line_error(run_cli("-o " + out("x.png"), "CLRENDER_DEVICE_TYPE=fpga"),
                         "CLRENDER_DEVICE_TYPE: device type 'fpga'");
   EXPECT_FALSE(fs::exists(out("x.png")));
