@@ -60,32 +60,6 @@ std::string fault_for(int rank) {
   std::_Exit(1);
 }
 
-// Runs `phase` on every rank; where any rank throws, every rank throws the
-// error of the first that did (by rank), named "rank K: ..." but for 0.
-void agree(int rank, int size, const std::function<void()>& phase) {
-  std::string error;
-  int input = 0;
-  try {
-    phase();
-  } catch (const InputError& e) {
-    error = *e.what() ? e.what() : "input error";
-    input = 1;
-  } catch (const std::exception& e) {
-    error = *e.what() ? e.what() : "error";
-  }
-  const int mine = error.empty() ? size : rank;
-  int first = size;
-  MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-  if (first == size) return;
-  int header[2] = {int(error.size()), input};
-  MPI_Bcast(header, 2, MPI_INT, first, MPI_COMM_WORLD);
-  error.resize(std::size_t(header[0]));
-  MPI_Bcast(error.data(), header[0], MPI_CHAR, first, MPI_COMM_WORLD);
-  const std::string message = first == 0 ? error : "rank " + std::to_string(first) + ": " + error;
-  if (header[1]) throw InputError(message);
-  throw Error(message);
-}
-
 // Waits for `request`, at most timeout_s(); past it, every rank ends.
 // Sleeps between polls (from 1 us up to 0.1 ms): ranks oversubscribing the
 // cores must not spin while others render.
@@ -106,6 +80,52 @@ void wait_bounded(MPI_Request& request, int rank, const std::string& what) {
     std::this_thread::sleep_for(std::chrono::microseconds(pause_us));
     pause_us = std::min(100, pause_us * 2);
   }
+}
+
+// Collectives with bounded waits (a rank that hangs before one must not
+// hang the others).
+void allreduce(const void* in, void* out, int count, MPI_Datatype type, MPI_Op op, int rank) {
+  MPI_Request r;
+  MPI_Iallreduce(in, out, count, type, op, MPI_COMM_WORLD, &r);
+  wait_bounded(r, rank, "a reduction over the ranks");
+}
+
+void broadcast(void* data, int count, MPI_Datatype type, int root, int rank) {
+  MPI_Request r;
+  MPI_Ibcast(data, count, type, root, MPI_COMM_WORLD, &r);
+  wait_bounded(r, rank, "a broadcast from rank " + std::to_string(root));
+}
+
+void barrier(int rank) {
+  MPI_Request r;
+  MPI_Ibarrier(MPI_COMM_WORLD, &r);
+  wait_bounded(r, rank, "the other ranks");
+}
+
+// Runs `phase` on every rank; where any rank throws, every rank throws the
+// error of the first that did (by rank), named "rank K: ..." but for 0.
+void agree(int rank, int size, const std::function<void()>& phase) {
+  std::string error;
+  int input = 0;
+  try {
+    phase();
+  } catch (const InputError& e) {
+    error = *e.what() ? e.what() : "input error";
+    input = 1;
+  } catch (const std::exception& e) {
+    error = *e.what() ? e.what() : "error";
+  }
+  const int mine = error.empty() ? size : rank;
+  int first = size;
+  allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, rank);
+  if (first == size) return;
+  int header[2] = {int(error.size()), input};
+  broadcast(header, 2, MPI_INT, first, rank);
+  error.resize(std::size_t(header[0]));
+  broadcast(error.data(), header[0], MPI_CHAR, first, rank);
+  const std::string message = first == 0 ? error : "rank " + std::to_string(first) + ": " + error;
+  if (header[1]) throw InputError(message);
+  throw Error(message);
 }
 
 // Large messages in pieces of at most 1 GiB (MPI counts are ints).
@@ -240,14 +260,14 @@ void render_distributed(const Scene& scene, MpiSession& session,
       geometry_d[3 + a] = grid_info->origin[a];
     }
   }
-  MPI_Bcast(geometry_i, 4, MPI_INT, 0, MPI_COMM_WORLD);
-  MPI_Bcast(geometry_d, 6, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  broadcast(geometry_i, 4, MPI_INT, 0, rank);
+  broadcast(geometry_d, 6, MPI_DOUBLE, 0, rank);
   int scatter = whole ? 1 : 0;
-  MPI_Bcast(&scatter, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  broadcast(&scatter, 1, MPI_INT, 0, rank);
   // A built-in field's grid keeps naming its field (its default transfer
   // function depends on it).
   int field = whole && whole->field() ? int(whole->field()->kind) : -1;
-  MPI_Bcast(&field, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  broadcast(&field, 1, MPI_INT, 0, rank);
   const VolumeGrid g{{geometry_i[0], geometry_i[1], geometry_i[2]},
                      {geometry_d[0], geometry_d[1], geometry_d[2]},
                      {geometry_d[3], geometry_d[4], geometry_d[5]},
@@ -297,13 +317,12 @@ void render_distributed(const Scene& scene, MpiSession& session,
   blocks->dims = mine.dims;
   blocks->lo.resize(mine.lo.size());
   blocks->hi.resize(mine.hi.size());
-  MPI_Allreduce(mine.lo.data(), blocks->lo.data(), int(mine.lo.size()), MPI_FLOAT, MPI_MIN,
-                MPI_COMM_WORLD);
-  MPI_Allreduce(mine.hi.data(), blocks->hi.data(), int(mine.hi.size()), MPI_FLOAT, MPI_MAX,
-                MPI_COMM_WORLD);
-  double lo = part->value_min(), hi = part->value_max();
-  MPI_Allreduce(MPI_IN_PLACE, &lo, 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-  MPI_Allreduce(MPI_IN_PLACE, &hi, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  allreduce(mine.lo.data(), blocks->lo.data(), int(mine.lo.size()), MPI_FLOAT, MPI_MIN, rank);
+  allreduce(mine.hi.data(), blocks->hi.data(), int(mine.hi.size()), MPI_FLOAT, MPI_MAX, rank);
+  const double range[2] = {-part->value_min(), part->value_max()};  // -min: one reduction
+  double whole_range[2];
+  allreduce(range, whole_range, 2, MPI_DOUBLE, MPI_MAX, rank);
+  const double lo = -whole_range[0], hi = whole_range[1];
   const Volume volume = part->with_ranges(
       lo, hi, blocks,
       field < 0 ? std::nullopt : std::optional(ProceduralField{FieldKind(field)}));
@@ -436,29 +455,31 @@ void render_distributed(const Scene& scene, MpiSession& session,
   Image image(settings.width, settings.height);
   if (settings.blend != Blend::Composite) image.value.assign(image.rgba.size() / 4, NAN);
   image.depth.assign(image.rgba.size() / 4, INFINITY);
-  MPI_Barrier(MPI_COMM_WORLD);
+  barrier(rank);
   frame(&image);  // also builds the programs
   if (scene.output.frames > 0) {
     std::vector<double> wall, march_max, wait_max;
     std::uint64_t samples = 0, bytes = 0;
     for (int f = 0; f < scene.output.frames; ++f) {
-      MPI_Barrier(MPI_COMM_WORLD);
+      barrier(rank);
       const Clock::time_point t0 = Clock::now();
       const Timing t = frame(&image);
       double values[2] = {t.march_ms, t.wait_ms}, maxima[2];
-      MPI_Allreduce(values, maxima, 2, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+      allreduce(values, maxima, 2, MPI_DOUBLE, MPI_MAX, rank);
       wall.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       march_max.push_back(maxima[0]);
       wait_max.push_back(maxima[1]);
       unsigned long long mine_counts[2] = {t.samples, t.bytes_sent}, sums[2];
-      MPI_Allreduce(mine_counts, sums, 2, MPI_UNSIGNED_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+      allreduce(mine_counts, sums, 2, MPI_UNSIGNED_LONG_LONG, MPI_SUM, rank);
       samples = sums[0];
       bytes = sums[1];
     }
     // Every rank's peak memory, against its share of the volume.
     const double mb = peak_resident_mb();
     std::vector<double> peaks(static_cast<std::size_t>(size));
-    MPI_Gather(&mb, 1, MPI_DOUBLE, peaks.data(), 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    MPI_Request gathered;
+    MPI_Igather(&mb, 1, MPI_DOUBLE, peaks.data(), 1, MPI_DOUBLE, 0, MPI_COMM_WORLD, &gathered);
+    wait_bounded(gathered, rank, "the ranks' memory");
     if (rank == 0) {
       const double wall_med = median(wall);
       nlohmann::json j = {
