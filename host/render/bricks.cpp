@@ -67,8 +67,6 @@ std::size_t largest_brick_bytes(const std::vector<Brick>& bricks, VoxelType type
   return most;
 }
 
-bool is_slab(const Brick& b, glm::ivec3 dims) { return b.dims.x == dims.x && b.dims.y == dims.y; }
-
 glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
                           unsigned long long max_bytes, bool slabs) {
   const glm::ivec3 n = volume.dims();

@@ -44,10 +44,6 @@ constexpr std::size_t kMaxBrickVoxels = (std::size_t(1) << 31) - 1;
 glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
                           unsigned long long max_bytes, bool slabs);
 
-/// Whether brick `b` of a volume of `dims` is a contiguous slab of its
-/// memory (it spans the whole of x and y).
-bool is_slab(const Brick& b, glm::ivec3 dims);
-
 /// Bytes of brick `b`'s stored voxels.
 std::size_t brick_bytes(const Brick& b, VoxelType type);
 
