@@ -338,6 +338,11 @@ class SceneRenderer {
 
   std::string device() const {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (!own_devices_.empty()) {
+      std::string names;
+      for (const Device& d : own_devices_) names += (names.empty() ? "" : ", ") + d.description();
+      return names;
+    }
     return device_ ? device_->description() : "";
   }
 
@@ -382,11 +387,23 @@ class SceneRenderer {
   }
 
   void upload(const Scene& scene) {
-    const std::string dkey = scene.output.device + '\n' + scene.output.device_type;
+    const SceneOutput& out = scene.output;
+    const std::string dkey =
+        out.device + '\n' + out.device_type + '\n' + std::to_string(out.sub_devices);
     if (!renderer_ || dkey != device_key_) {
       renderer_.reset();
-      device_ = shared_device(scene.output.device, scene.output.device_type);
-      renderer_.emplace(*device_);
+      own_devices_.clear();
+      device_.reset();
+      if (out.device.find(',') != std::string::npos || out.sub_devices > 1) {
+        // Several devices (a list, or device fission): this renderer's own.
+        own_devices_ = open_devices(scene);
+        std::vector<Device*> pointers;
+        for (Device& d : own_devices_) pointers.push_back(&d);
+        renderer_.emplace(pointers);
+      } else {
+        device_ = shared_device(out.device, out.device_type);
+        renderer_.emplace(*device_);
+      }
       device_key_ = dkey;
       uploaded_ = tf_set_ = false;
     }
@@ -421,6 +438,7 @@ class SceneRenderer {
   std::optional<TransferFunction> tf_;
   std::string tf_key_;
   std::shared_ptr<Device> device_;  // declared before renderer_: outlives it
+  std::vector<Device> own_devices_;  // several devices (open_devices), the same
   std::optional<Renderer> renderer_;
   std::string device_key_;
   bool uploaded_ = false, tf_set_ = false;

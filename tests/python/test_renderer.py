@@ -87,3 +87,15 @@ def test_the_device_and_the_volume():
     assert r.stats["device"]
     v = r.volume
     assert isinstance(v, clrender.Volume) and v.shape == (24, 24, 24) and v.field == "sphere"
+
+
+def test_several_devices_give_the_one_device_image():
+    """Device fission (sub_devices) and a device list render sort-last
+    (docs/scaling.md) and give the one-device image."""
+    one = clrender.Renderer("builtin:coulomb:32", size=(40, 72), azimuth=30)
+    expected = one.render()
+    for keys in ({"sub_devices": 2}, {"device": ","}):
+        r = clrender.Renderer("builtin:coulomb:32", size=(40, 72), azimuth=30, **keys)
+        got = r.render()
+        assert ", " in r.stats["device"], keys
+        assert np.abs(np.asarray(got, np.float64) - np.asarray(expected, np.float64)).max() <= 1e-5, keys
