@@ -249,6 +249,27 @@ void Volume::check_part_box(glm::ivec3 dims, VoxelBox box) {
   }
 }
 
+Volume Volume::crop(VoxelBox box) const {
+  if (is_part()) throw Error("Volume::crop: a part of a volume (crop the whole)");
+  check_part_box(dims_, box);
+  const std::size_t es = voxel_size(type_);
+  auto bytes = std::make_shared<std::vector<std::byte>>(std::size_t(box.dims.x) * box.dims.y *
+                                                        box.dims.z * es);
+  std::byte* to = bytes->data();
+  const std::size_t row = std::size_t(box.dims.x) * es;
+  for (int z = 0; z < box.dims.z; ++z) {
+    for (int y = 0; y < box.dims.y; ++y, to += row) {
+      const std::size_t from =
+          ((std::size_t(box.lo.z + z) * dims_.y + std::size_t(box.lo.y + y)) * dims_.x + box.lo.x) *
+          es;
+      std::memcpy(to, data_.get() + from, row);
+    }
+  }
+  const std::size_t size = bytes->size();
+  return part(dims_, spacing_, origin_, type_, box,
+              std::shared_ptr<const std::byte>(bytes, bytes->data()), size);
+}
+
 Volume Volume::with_ranges(double value_min, double value_max,
                            std::shared_ptr<const BlockRanges> blocks,
                            std::optional<ProceduralField> field) const {

@@ -386,17 +386,16 @@ struct RendererImpl {
     brick_grid = glm::ivec3(0);
   }
 
-  // The state a ray starts with (raymarch.cl's, per pixel: acc 0, crossing
-  // 0, value 0, depth +inf, count 0) and a miss's outputs.
+  // The state a ray starts with (fresh_ray_states' pixel: what the kernel
+  // starts a ray with, and a miss's outputs).
   void fill_brick_start(std::size_t pixels, bool blend) {
     struct alignas(16) Start {
-      Float4 acc, crossing, rest, outputs;
+      Float4 state[kCarryPerPixel];
     };
-    static_assert(sizeof(Start) == kCarryPerPixel * sizeof(Float4));
     static_assert(sizeof(Start) == RayStates::kFloats * sizeof(float));
-    Start start{};
-    start.rest = {0.0f, INFINITY, 0.0f, 0.0f};
-    start.outputs = {NAN, INFINITY, 0.0f, 0.0f};
+    Start start;
+    const RayStates fresh = fresh_ray_states(1, {0, 0, 1, 1, {}});
+    std::memcpy(&start, fresh.data.data(), sizeof(start));
     cl_call("clEnqueueFillBuffer (brick state)", [&] {
       return dev->queue.enqueueFillBuffer(carry_buffer, start, 0, pixels * sizeof(Start));
     });

@@ -112,9 +112,9 @@ RayStates fresh_ray_states(int width, const SortLastPlan::Piece& piece) {
   s.data.assign(pixels * RayStates::kFloats, 0.0f);
   for (std::size_t p = 0; p < pixels; ++p) {
     float* q = &s.data[p * RayStates::kFloats];
-    q[9] = INFINITY;   // the depth crossing's position: none yet
-    q[12] = NAN;       // the output value: a miss
-    q[13] = INFINITY;  // the output depth
+    q[RayStates::kCrossingDepth] = INFINITY;  // none yet
+    q[RayStates::kValue] = NAN;               // a miss
+    q[RayStates::kDepth] = INFINITY;
   }
   return s;
 }
@@ -132,8 +132,8 @@ void store_ray_states(const RayStates& states, Image& image) {
       const float* q = &states.data[(std::size_t(y - states.y0) * columns + (x - states.x0)) *
                                     RayStates::kFloats];
       std::memcpy(&image.rgba[4 * p], q, 4 * sizeof(float));
-      image.depth[p] = q[13];
-      if (!image.value.empty()) image.value[p] = q[12];
+      image.depth[p] = q[RayStates::kDepth];
+      if (!image.value.empty()) image.value[p] = q[RayStates::kValue];
     }
   }
 }

@@ -33,7 +33,12 @@ struct RenderStats {
 /// and value. fresh_ray_states() makes rays that have met nothing yet.
 struct RayStates {
   static constexpr std::size_t kFloats = 16;
+  /// Slots of a pixel's floats (the rest: the march's own, raymarch.cl):
+  /// 0-3 colour and opacity (premultiplied), then these.
+  static constexpr std::size_t kCrossingDepth = 9;  ///< where the depth crossing was seen
   static constexpr std::size_t kCount = 10;  ///< the sample count's bits (a uint32)
+  static constexpr std::size_t kValue = 12;  ///< output: the blend value, NaN for a miss
+  static constexpr std::size_t kDepth = 13;  ///< output: camera-space depth, +inf for none
   int width = 0, x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   std::vector<float> data;
 };

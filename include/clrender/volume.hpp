@@ -92,6 +92,10 @@ class Volume {
   /// before it reads a byte.
   static void check_part_box(glm::ivec3 dims, VoxelBox box);
 
+  /// The part of this (whole) volume in `box`, its voxels copied, as
+  /// part() makes it (the box aligned as part() requires).
+  Volume crop(VoxelBox box) const;
+
   /// The same voxels with the value range and block ranges of the whole
   /// volume (a part's, gathered from every part: the element-wise min of
   /// the parts' lo and max of their hi). `blocks` must have this volume's

@@ -211,7 +211,6 @@ TEST(SortLast, PartsOfTheVolumeMarchedInOrderGiveTheWholeImage) {
   const std::vector<detail::Brick> bricks =
       detail::split_bricks(volume.dims(), grid, detail::brick_ghost(volume, settings));
   std::vector<std::unique_ptr<Renderer>> parts;
-  const std::size_t es = voxel_size(volume.type());
   for (const detail::Brick& b : bricks) {
     // The brick's voxels, widened to whole blocks, copied out.
     const VoxelBox box =
@@ -220,20 +219,7 @@ TEST(SortLast, PartsOfTheVolumeMarchedInOrderGiveTheWholeImage) {
       EXPECT_LE(box.lo[a], b.origin[a]);
       EXPECT_GE(box.lo[a] + box.dims[a], b.origin[a] + b.dims[a]);
     }
-    const std::size_t bytes = std::size_t(box.dims.x) * box.dims.y * box.dims.z * es;
-    std::shared_ptr<std::byte[]> data(new std::byte[bytes]);
-    std::size_t o = 0;
-    for (int z = 0; z < box.dims.z; ++z)
-      for (int y = 0; y < box.dims.y; ++y) {
-        const std::size_t from =
-            ((std::size_t(box.lo.z + z) * volume.dims().y + box.lo.y + y) * volume.dims().x +
-             box.lo.x) * es;
-        std::memcpy(data.get() + o, volume.bytes().data() + from, box.dims.x * es);
-        o += box.dims.x * es;
-      }
-    const Volume part = Volume::part(volume.dims(), volume.spacing(), volume.origin(),
-                                     volume.type(), box,
-                                     std::shared_ptr<const std::byte>(data, data.get()), bytes);
+    const Volume part = volume.crop(box);
     EXPECT_TRUE(part.is_part());
     EXPECT_THROW(Volume::part(volume.dims(), volume.spacing(), volume.origin(), volume.type(),
                               {box.lo + glm::ivec3(1, 0, 0), box.dims - glm::ivec3(1, 0, 0)},

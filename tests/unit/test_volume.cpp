@@ -197,21 +197,6 @@ TEST(Volume, RefusesNonFiniteVoxelsOfALargeVolumeNamingTheFirst) {
 namespace {
 
 // The box `box` of `whole` as a Volume::part (its voxels copied out).
-Volume part_of(const Volume& whole, VoxelBox box) {
-  const std::size_t es = voxel_size(whole.type());
-  const std::size_t size = std::size_t(box.dims.x) * box.dims.y * box.dims.z * es;
-  std::shared_ptr<std::byte> data(new std::byte[size], std::default_delete<std::byte[]>());
-  std::byte* to = data.get();
-  const glm::ivec3 n = whole.dims();
-  for (int k = box.lo.z; k < box.lo.z + box.dims.z; ++k)
-    for (int j = box.lo.y; j < box.lo.y + box.dims.y; ++j, to += box.dims.x * es) {
-      const std::size_t from = ((std::size_t(k) * n.y + j) * n.x + box.lo.x) * es;
-      std::memcpy(to, whole.bytes().data() + from, box.dims.x * es);
-    }
-  return Volume::part(whole.dims(), whole.spacing(), whole.origin(), whole.type(), box,
-                      std::move(data), size);
-}
-
 // An axis of n voxels cut at multiples of the block: the stretches share
 // their face voxels, as neighbouring parts of a split volume do.
 std::vector<std::pair<int, int>> cuts(int n, int every) {
@@ -270,8 +255,15 @@ TEST(VolumePart, BlockRangesArePlacedAtTheWholesBlocksAndMergeToTheWholes) {
     for (const auto& y : cuts(whole.dims().y, 8))
       for (const auto& z : cuts(whole.dims().z, 8)) {
         const VoxelBox box{{x.first, y.first, z.first}, {x.second, y.second, z.second}};
-        const Volume p = part_of(whole, box);
+        const Volume p = whole.crop(box);
         ASSERT_TRUE(p.is_part());
+        EXPECT_EQ(p.stored().lo, box.lo);
+        EXPECT_EQ(p.stored().dims, box.dims);
+        EXPECT_EQ(p.dims(), whole.dims());
+        for (int k = box.lo.z; k < box.lo.z + box.dims.z; ++k)
+          for (int j = box.lo.y; j < box.lo.y + box.dims.y; ++j)
+            for (int i = box.lo.x; i < box.lo.x + box.dims.x; ++i)
+              ASSERT_EQ(p.voxel(i, j, k), whole.voxel(i, j, k)) << i << "," << j << "," << k;
         const BlockRanges& pb = p.block_ranges();
         ASSERT_EQ(pb.dims, wb.dims);
         const glm::ivec3 b0 = box.lo / K, b1 = (box.lo + box.dims - 2) / K;  // blocks held
@@ -296,6 +288,7 @@ TEST(VolumePart, BlockRangesArePlacedAtTheWholesBlocksAndMergeToTheWholes) {
         parts.push_back(p);
       }
   ASSERT_EQ(parts.size(), 3u * 3 * 2);
+  EXPECT_THROW(parts[0].crop(parts[0].stored()), Error) << "crop a part";
   EXPECT_EQ(merged->lo, wb.lo);
   EXPECT_EQ(merged->hi, wb.hi);
   EXPECT_EQ(lo, whole.value_min());

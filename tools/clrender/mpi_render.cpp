@@ -146,23 +146,6 @@ void receive_bytes(std::byte* data, std::size_t size, int from, int tag, int ran
   }
 }
 
-// The voxels of `box` of `whole`, x fastest.
-std::vector<std::byte> copy_box(const Volume& whole, VoxelBox box) {
-  const std::size_t es = voxel_size(whole.type());
-  const glm::ivec3 n = whole.dims();
-  std::vector<std::byte> out(std::size_t(box.dims.x) * box.dims.y * box.dims.z * es);
-  std::byte* to = out.data();
-  for (int z = 0; z < box.dims.z; ++z) {
-    for (int y = 0; y < box.dims.y; ++y) {
-      const std::size_t from =
-          ((std::size_t(box.lo.z + z) * n.y + std::size_t(box.lo.y + y)) * n.x + box.lo.x) * es;
-      std::memcpy(to, whole.bytes().data() + from, std::size_t(box.dims.x) * es);
-      to += std::size_t(box.dims.x) * es;
-    }
-  }
-  return out;
-}
-
 Volume part_from(const VolumeGrid& g, VoxelBox box, std::vector<std::byte> bytes) {
   auto block = std::make_shared<const std::vector<std::byte>>(std::move(bytes));
   return Volume::part(g.dims, g.spacing, g.origin, g.type, box,
@@ -179,7 +162,9 @@ std::vector<float> finished_pixels(const RayStates& s) {
   for (std::size_t p = 0; p < pixels; ++p) {
     const float* q = &s.data[p * RayStates::kFloats];
     float* o = &out[p * kFinished];
-    o[0] = q[0], o[1] = q[1], o[2] = q[2], o[3] = q[3], o[4] = q[13], o[5] = q[12];
+    std::copy(q, q + 4, o);
+    o[4] = q[RayStates::kDepth];
+    o[5] = q[RayStates::kValue];
   }
   return out;
 }
@@ -295,20 +280,20 @@ void render_distributed(const Scene& scene, MpiSession& session,
     if (!scatter) part = load_volume_part(scene, box);
   });
   if (scatter) {
-    std::vector<std::byte> mine;
+    std::vector<std::byte> received;
     if (rank == 0) {
       for (int r = 1; r < size; ++r) {
-        const VoxelBox b = sort_last_box(g.dims, g.spacing, settings, grid, r);
-        const std::vector<std::byte> bytes = copy_box(*whole, b);
-        send_bytes(bytes.data(), bytes.size(), r, 1);
+        const Volume theirs = whole->crop(sort_last_box(g.dims, g.spacing, settings, grid, r));
+        send_bytes(theirs.bytes().data(), theirs.bytes().size(), r, 1);
       }
-      mine = copy_box(*whole, box);
-      whole.reset();
     } else {
-      mine.resize(std::size_t(box.dims.x) * box.dims.y * box.dims.z * voxel_size(g.type));
-      receive_bytes(mine.data(), mine.size(), 0, 1, rank);
+      received.resize(std::size_t(box.dims.x) * box.dims.y * box.dims.z * voxel_size(g.type));
+      receive_bytes(received.data(), received.size(), 0, 1, rank);
     }
-    agree(rank, size, [&] { part = part_from(g, box, std::move(mine)); });
+    agree(rank, size, [&] {
+      part = rank == 0 ? whole->crop(box) : part_from(g, box, std::move(received));
+    });
+    whole.reset();
   }
 
   // The whole's value range and block ranges, from every part's.
