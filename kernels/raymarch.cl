@@ -47,7 +47,11 @@
  *   CLR_BLEND                        CLR_BLEND_COMPOSITE (the integrals above),
  *                                    or the max, min or average of the field
  *                                    along the ray (blend_*; max and min skip
- *                                    cells that cannot change the extreme) */
+ *                                    cells that cannot change the extreme)
+ *   CLR_VOXEL_BLOCK                  0: linear voxels, B: blocks of B^3 cells
+ *                                    (sampling.clh)
+ *   CLR_PREFETCH                     segments ahead to prefetch cells (CPUs),
+ *                                    0: none (sampling.clh) */
 
 #ifndef CLR_INTEGRAL_SCALE_INVARIANT
 #define CLR_INTEGRAL_SCALE_INVARIANT 1
@@ -784,6 +788,10 @@ CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
     }
     const vf xa = r->x_near + to_vf(i) * d;
     const vf xb = fmin(xa + d, r->x_far);
+    /* The cell CLR_PREFETCH segments on (sampling.clh). */
+    if (CLR_PREFETCH > 0) {
+      prefetch_cell(in->volume, in->P, v3_mad(xa + (float)CLR_PREFETCH * d, r->u_idx, r->o_idx));
+    }
     integrate_segment(m, in, r, xa, xb, active);
     /* A ray's last segment ends it. */
     i += 1;

@@ -1,5 +1,6 @@
 #pragma once
-// Memory for voxels: page-aligned, so that a CPU device reads it in place
+// Memory for voxels: page-aligned (2 MiB huge pages from 2 MiB on, where the
+// system has transparent huge pages), so that a CPU device reads it in place
 // (CL_MEM_USE_HOST_PTR, Renderer); not initialised (no zero-filling of
 // gigabytes that a read is about to overwrite).
 #include <cstddef>

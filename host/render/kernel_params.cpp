@@ -101,9 +101,14 @@ Tile lane_tile(int lanes) {
   }
 }
 
+int prefetch_distance(const RenderTuning& tuning, bool cpu_device) {
+  if (tuning.prefetch_distance >= 0) return tuning.prefetch_distance;
+  return cpu_device ? 4 : 0;
+}
+
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
-                             const RenderTuning& tuning, bool skip_empty, int lanes,
-                             bool bricked) {
+                             const RenderTuning& tuning, const MarchVariant& variant) {
+  const int lanes = variant.lanes;
   std::string o = "-DCLR_FIELD=" + std::to_string(field_option(volume, settings));
   o += " -DCLR_LANES=" + std::to_string(lanes);
   o += std::string(" -DCLR_VOXEL_T=") + voxel_c_type(volume.type());
@@ -115,8 +120,10 @@ std::string raymarch_options(const Volume& volume, const RenderSettings& setting
   if (settings.integral == Integral::Standard && tuning.standard_always_3d) {
     o += " -DCLR_STANDARD_ALWAYS_3D=1";
   }
-  if (skip_empty) o += " -DCLR_EMPTY_SPACE_SKIP=1";
-  if (bricked) o += " -DCLR_BRICKED=1";
+  if (variant.skip_empty) o += " -DCLR_EMPTY_SPACE_SKIP=1";
+  if (variant.bricked) o += " -DCLR_BRICKED=1";
+  if (variant.voxel_block > 0) o += " -DCLR_VOXEL_BLOCK=" + std::to_string(variant.voxel_block);
+  if (variant.prefetch > 0) o += " -DCLR_PREFETCH=" + std::to_string(variant.prefetch);
   if (settings.shading != Shading::None) {
     const int mode = settings.shading == Shading::Phong          ? CLR_SHADING_PHONG
                      : settings.shading == Shading::Transmissive ? CLR_SHADING_TRANSMISSIVE

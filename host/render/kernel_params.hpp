@@ -68,12 +68,22 @@ struct Tile {
 };
 Tile lane_tile(int lanes);
 
-/// The kernel's build options for a volume and settings; `skip_empty`
-/// compiles empty-space skipping in, `lanes` rays per work-item, `bricked`
-/// one pass per brick (CLR_BRICKED).
+/// Segments ahead to prefetch (CLR_PREFETCH) on a device:
+/// RenderTuning::prefetch_distance, or 4 on a CPU and 0 elsewhere when -1.
+int prefetch_distance(const RenderTuning& tuning, bool cpu_device);
+
+/// What a ray-march kernel is built for besides the settings.
+struct MarchVariant {
+  bool skip_empty = false;  ///< empty-space skipping compiled in
+  int lanes = 1;            ///< rays per work-item
+  bool bricked = false;     ///< one pass per brick (CLR_BRICKED)
+  int voxel_block = 0;      ///< 0 linear voxels, else blocks of this many cells (CLR_VOXEL_BLOCK)
+  int prefetch = 0;         ///< segments ahead to prefetch, 0 none (CLR_PREFETCH)
+};
+
+/// The kernel's build options for a volume, settings and variant.
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings,
-                             const RenderTuning& tuning = {}, bool skip_empty = false,
-                             int lanes = 1, bool bricked = false);
+                             const RenderTuning& tuning = {}, const MarchVariant& variant = {});
 
 /// World-space sampling distance: step_voxels times the smallest spacing.
 double step_world(const Volume& volume, const RenderSettings& settings);

@@ -13,10 +13,12 @@
 #include "cl/device_impl.hpp"
 #include "cl/device_limits.hpp"
 #include "cl/kernel_args.hpp"
+#include "core/voxel_memory.hpp"
 #include "render/bricks.hpp"
 #include "render/empty_space.hpp"
 #include "render/kernel_params.hpp"
 #include "render/preintegration.hpp"
+#include "render/voxel_layout.hpp"
 
 namespace clrender {
 namespace {
@@ -108,6 +110,7 @@ struct Frame {
   bool bricked = false;
   bool streaming = false;  // the bricks pass through the device one at a time
   bool blend = false;
+  int voxel_block = 0;     // the layout of the unbricked volume (CLR_VOXEL_BLOCK)
   std::size_t pixels = 0;
   Tile tile;
   cl::Kernel kernel;
@@ -124,6 +127,8 @@ struct RendererImpl {
   std::optional<TransferFunction> tf;
   std::uint64_t tf_version = 0;
   cl::Buffer volume_buffer, dummy_buffer;  // the whole volume (made by ensure_volume)
+  int volume_block = 0;                    // volume_buffer's layout (CLR_VOXEL_BLOCK)
+  std::shared_ptr<std::byte> blocked_voxels;  // on a CPU, what a blocked volume_buffer uses
   // Bricks (RenderTuning::bricks), made by ensure_bricks; per volume.
   glm::ivec3 brick_grid{0};
   int brick_ghost = 0;
@@ -272,9 +277,35 @@ struct RendererImpl {
   // where they are (the readers of uncompressed files put them there,
   // io::allocate_voxels): no second copy of the volume in host memory. The
   // Volume kept in `volume` keeps them alive, and nothing writes them.
-  // Elsewhere the device gets a copy.
-  void ensure_volume() {
-    if (volume_buffer()) return;
+  // Elsewhere the device gets a copy. In the blocked layout (voxel_block >
+  // 0, voxel_layout.hpp) it always gets a copy, written once on the host
+  // (where a CPU device then reads it).
+  void ensure_volume(int voxel_block) {
+    if (volume_buffer() && volume_block == voxel_block) return;
+    volume_buffer = cl::Buffer();
+    blocked_voxels.reset();
+    volume_block = voxel_block;
+    if (voxel_block > 0) {
+      const std::size_t bytes =
+          blocked_voxel_count(volume->dims(), voxel_block) * voxel_size(volume->type());
+      check_allocation(dev->info, bytes, "volume (blocked)");
+      std::shared_ptr<std::byte> blocked = allocate_voxel_memory(bytes);
+      if (!blocked) {
+        throw Error("Renderer: out of host memory for the blocked volume's " +
+                    std::to_string(bytes) + " bytes");
+      }
+      write_blocked_voxels(*volume, voxel_block, blocked.get());
+      if (dev->info.type == DeviceType::CPU) {
+        volume_buffer = cl_call("clCreateBuffer (volume, blocked)", [&] {
+          return cl::Buffer(dev->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, bytes,
+                            blocked.get());
+        });
+        blocked_voxels = std::move(blocked);
+      } else {
+        volume_buffer = make_buffer(dev->context, blocked.get(), bytes, "clCreateBuffer (volume)");
+      }
+      return;
+    }
     const std::size_t bytes = volume->bytes().size();
     check_allocation(dev->info, bytes, "volume");
     const std::byte* voxels = volume->bytes().data();
@@ -288,6 +319,18 @@ struct RendererImpl {
     } else {
       volume_buffer = make_buffer(dev->context, voxels, bytes, "clCreateBuffer (volume)");
     }
+  }
+
+  // The layout of the unbricked volume on the device: blocked where the
+  // tuning asks for it and its copy fits one allocation and 32-bit indices.
+  int voxel_block(const RenderSettings& settings, const RenderTuning& tuning) const {
+    if (tuning.voxel_layout != VoxelLayout::Blocked) return 0;
+    if (field_option(*volume, settings) != CLR_FIELD_GRID) return 0;
+    const std::size_t count = blocked_voxel_count(volume->dims(), kVoxelBlock);
+    if (count > kMaxBrickVoxels || count * voxel_size(volume->type()) > dev->info.max_alloc_bytes) {
+      return 0;
+    }
+    return kVoxelBlock;
   }
 
   // The bricks of `grid`; of a part of a volume (Volume::part), those it
@@ -500,7 +543,11 @@ struct RendererImpl {
       }
       volume_buffers.push_back({"brick carry", kCarryPerPixel * f.pixels * sizeof(Float4)});
     } else {
-      volume_buffers.push_back({"volume", volume->bytes().size()});
+      f.voxel_block = voxel_block(settings, tuning);
+      volume_buffers.push_back(
+          {"volume", f.voxel_block > 0 ? blocked_voxel_count(volume->dims(), f.voxel_block) *
+                                             voxel_size(volume->type())
+                                       : volume->bytes().size()});
     }
     check_memory(settings, tuning, std::move(volume_buffers));
     const bool preintegrated = settings.classification == Classification::Preintegrated;
@@ -545,10 +592,16 @@ struct RendererImpl {
       }
       ensure_carry(f.pixels);
     } else {
-      ensure_volume();
+      ensure_volume(f.voxel_block);
     }
-    const cl::Program& program = dev->programs.get(
-        "raymarch.cl", raymarch_options(*volume, settings, tuning, skipping, lanes, f.bricked));
+    MarchVariant variant;
+    variant.skip_empty = skipping;
+    variant.lanes = lanes;
+    variant.bricked = f.bricked;
+    variant.voxel_block = f.voxel_block;
+    variant.prefetch = prefetch_distance(tuning, cpu);
+    const cl::Program& program =
+        dev->programs.get("raymarch.cl", raymarch_options(*volume, settings, tuning, variant));
     f.kernel =
         cl_call("clCreateKernel (raymarch)", [&] { return cl::Kernel(program, "raymarch"); });
     const std::vector<Float4> lights = world_lights(camera, *volume, settings);
@@ -651,6 +704,7 @@ struct RendererImpl {
     stats.kernel_ms = 0.0;
     for (const cl::Event& e : f.passes) stats.kernel_ms += event_ms(e);
     stats.bricks = f.grid;
+    stats.voxel_layout = f.voxel_block > 0 ? VoxelLayout::Blocked : VoxelLayout::Linear;
     stats.samples = 0;
   }
 
@@ -685,6 +739,7 @@ void Renderer::set_volume(const Volume& volume) {
   // The device gets the voxels at the first render, whole or in bricks
   // (of at most 2^31 - 1 voxels each: the kernels index with 32 bits).
   r.volume_buffer = cl::Buffer();
+  r.blocked_voxels.reset();
   r.brick_buffers.clear();
   r.bricks.clear();
   r.brick_grid = glm::ivec3(0);

@@ -99,6 +99,13 @@ void RenderTuning::validate() const {
   if (tf_table_size < 2 || tf_table_size > 65536) {
     throw InputError("tuning: transfer-function table size outside [2, 65536]");
   }
+  if (prefetch_distance < -1 || prefetch_distance > 64) {
+    throw InputError("tuning: prefetch distance " + std::to_string(prefetch_distance) +
+                     " is not -1 (automatic) or 0 to 64 segments");
+  }
+  if (voxel_layout != VoxelLayout::Linear && voxel_layout != VoxelLayout::Blocked) {
+    throw InputError("tuning: voxel layout is not linear or blocked");
+  }
   for (int a = 0; a < 3; ++a) {
     if (bricks[a] < 1 || bricks[a] > kMaxBricksPerAxis) {
       throw InputError("bricks: " + std::to_string(bricks[a]) + " along " + "xyz"[a] +
@@ -153,6 +160,13 @@ const char* to_string(Blend v) {
       return "average";
   }
   return "?";
+}
+const char* to_string(VoxelLayout v) { return v == VoxelLayout::Blocked ? "blocked" : "linear"; }
+VoxelLayout parse_voxel_layout(const std::string& s) {
+  for (VoxelLayout v : {VoxelLayout::Linear, VoxelLayout::Blocked}) {
+    if (s == to_string(v)) return v;
+  }
+  throw InputError("--voxel-layout: '" + s + "' is not one of linear, blocked");
 }
 Blend parse_blend(const std::string& s) {
   for (Blend b : {Blend::Composite, Blend::Max, Blend::Min, Blend::Average}) {

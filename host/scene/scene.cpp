@@ -632,6 +632,28 @@ std::vector<KeyDef> key_table() {
       "rays each work-item marches as vector lanes: 1, 4, 8, 16 (0 = 16 on "
       "CPUs, 1 elsewhere)",
       [](auto& s) -> auto& { return s.tuning.rays_per_item; }));
+  t.push_back(text_key(
+      "voxel-layout",
+      "linear | blocked: the device's voxels in the volume's order (a CPU reads them in "
+      "place) or in blocks of 32^3 cells (a copy of 1.1x; big volumes march faster)",
+      [](Scene& s, const std::string& v, const std::string&) {
+        s.tuning.voxel_layout = parse_voxel_layout(v);
+      },
+      [](const Scene& s) -> std::optional<std::string> {
+        if (s.tuning.voxel_layout == VoxelLayout::Linear) return std::nullopt;
+        return std::string(to_string(s.tuning.voxel_layout));
+      }));
+  t.push_back({{"prefetch-distance", K::Value,
+                "segments ahead to prefetch each ray's voxels: 0 off, -1 for the device (4 on "
+                "CPUs, 0 elsewhere)",
+                "INT"},
+               [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
+                 s.tuning.prefetch_distance = key_int(v[0], label);
+               },
+               [](const Scene& s, const std::string&) -> std::optional<Json> {
+                 if (s.tuning.prefetch_distance == -1) return std::nullopt;
+                 return s.tuning.prefetch_distance;
+               }});
   t.push_back({{"bricks", K::Vector3,
                 "split the volume into X,Y,Z bricks, marched one pass each (the same image)",
                 "INT"},

@@ -22,6 +22,9 @@ struct RenderStats {
   double table_ms = 0.0;       ///< pre-integration kernels' time, when rebuilt
   bool table_rebuilt = false;  ///< whether this render rebuilt its table
   glm::ivec3 bricks{1, 1, 1};  ///< the brick grid it was marched in (RenderTuning::bricks)
+  /// The layout of the voxels it read (RenderTuning::voxel_layout; bricks
+  /// are always linear).
+  VoxelLayout voxel_layout = VoxelLayout::Linear;
 };
 
 /// The state of a frame's rays between bricks, for the pixels [x0, x1) x

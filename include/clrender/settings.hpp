@@ -105,6 +105,20 @@ struct RenderSettings {
   void validate() const;  ///< throws InputError naming the bad setting
 };
 
+/// How the device stores a voxel grid that it holds in one buffer
+/// (RenderTuning::voxel_layout; bricks are always linear).
+enum class VoxelLayout {
+  /// The volume's own order, x fastest: on a CPU the device reads the
+  /// volume's memory in place, with no copy.
+  Linear,
+  /// Blocks of 32^3 cells, each stored with its corners as 33^3 voxels
+  /// (kernels/sampling.clh): a copy of 1.1 times the volume's bytes, made
+  /// once, in which every cell's eight voxels lie close together. Large
+  /// volumes march faster (docs/api.md, "Locality"); the image is the same
+  /// bit for bit.
+  Blocked,
+};
+
 /// How a render is carried out, apart from what it shows: switches and
 /// resolutions for benchmarks and for tests that compare code paths
 /// (Renderer::render's third argument). None changes a pixel beyond float
@@ -136,6 +150,14 @@ struct RenderTuning {
   /// exactly one brick, so the image equals the unbricked one up to float
   /// rounding (docs/api.md, "Bricks"). At most (voxels - 1) per axis.
   glm::ivec3 bricks{1, 1, 1};
+  /// The layout of the voxels on the device when the volume is one buffer
+  /// (unbricked). Blocked falls back to linear where its copy would not
+  /// fit one allocation or would hold 2^31 voxels or more.
+  VoxelLayout voxel_layout = VoxelLayout::Linear;
+  /// Segments ahead on each ray whose cell the kernel asks the cache to
+  /// fetch (voxel grids; CPU devices, whose compiler has the builtin);
+  /// 0 never; -1 chooses for the device (4 on CPUs, 0 elsewhere).
+  int prefetch_distance = -1;
 
   void validate() const;  ///< throws InputError naming the bad setting
 };
@@ -146,7 +168,9 @@ const char* to_string(FieldEvaluation v);
 const char* to_string(Silhouette v);
 const char* to_string(Shading v);
 const char* to_string(Blend v);
+const char* to_string(VoxelLayout v);
 Blend parse_blend(const std::string& s);
+VoxelLayout parse_voxel_layout(const std::string& s);
 Silhouette parse_silhouette(const std::string& s);
 Shading parse_shading(const std::string& s);
 Integral parse_integral(const std::string& s);

@@ -170,6 +170,7 @@ void print_timing(const Scene& scene, Renderer& renderer, const std::string& dev
                       {"height", settings.height},
                       {"integral", to_string(settings.integral)},
                       {"classification", to_string(settings.classification)},
+                      {"voxel_layout", to_string(renderer.last_stats().voxel_layout)},
                       {"volume", scene.volume.spec}};
   std::cout << j.dump() << std::endl;
 }
