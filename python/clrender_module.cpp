@@ -452,6 +452,7 @@ py::dict stats_dict(const Frame& f) {
   d["samples"] = f.stats.samples;
   d["table_ms"] = f.stats.table_ms;
   d["table_rebuilt"] = f.stats.table_rebuilt;
+  d["voxel_layout"] = to_string(f.stats.voxel_layout);
   d["wall_ms"] = f.wall_ms;
   return d;
 }

@@ -101,9 +101,9 @@ Tile lane_tile(int lanes) {
   }
 }
 
-int prefetch_distance(const RenderTuning& tuning, bool cpu_device) {
+int prefetch_distance(const RenderTuning& tuning, bool cpu_device, std::size_t volume_bytes) {
   if (tuning.prefetch_distance >= 0) return tuning.prefetch_distance;
-  return cpu_device ? 4 : 0;
+  return cpu_device && volume_bytes >= kPrefetchFromBytes ? 4 : 0;
 }
 
 std::string raymarch_options(const Volume& volume, const RenderSettings& settings,

@@ -68,9 +68,16 @@ struct Tile {
 };
 Tile lane_tile(int lanes);
 
-/// Segments ahead to prefetch (CLR_PREFETCH) on a device:
-/// RenderTuning::prefetch_distance, or 4 on a CPU and 0 elsewhere when -1.
-int prefetch_distance(const RenderTuning& tuning, bool cpu_device);
+/// Volumes from this many bytes on are prefetched on CPUs by default: a
+/// 256^3 uint16 volume (32 MiB) sits in a CPU's caches, and prefetching
+/// only cost it about 5 %; from 512^3 (256 MiB) on it gained up to 30 %
+/// (docs/api.md, "Locality").
+constexpr std::size_t kPrefetchFromBytes = std::size_t(64) << 20;
+
+/// Segments ahead to prefetch (CLR_PREFETCH) on a device, for a volume of
+/// `volume_bytes`: RenderTuning::prefetch_distance, or when that is -1, 4
+/// on a CPU for volumes of kPrefetchFromBytes or more, else 0.
+int prefetch_distance(const RenderTuning& tuning, bool cpu_device, std::size_t volume_bytes);
 
 /// What a ray-march kernel is built for besides the settings.
 struct MarchVariant {

@@ -599,7 +599,9 @@ struct RendererImpl {
     variant.lanes = lanes;
     variant.bricked = f.bricked;
     variant.voxel_block = f.voxel_block;
-    variant.prefetch = prefetch_distance(tuning, cpu);
+    variant.prefetch = field_option(*volume, settings) == CLR_FIELD_GRID
+                           ? prefetch_distance(tuning, cpu, volume->bytes().size())
+                           : 0;
     const cl::Program& program =
         dev->programs.get("raymarch.cl", raymarch_options(*volume, settings, tuning, variant));
     f.kernel =

@@ -645,7 +645,7 @@ std::vector<KeyDef> key_table() {
       }));
   t.push_back({{"prefetch-distance", K::Value,
                 "segments ahead to prefetch each ray's voxels: 0 off, -1 for the device (4 on "
-                "CPUs, 0 elsewhere)",
+                "CPUs for volumes of 64 MiB or more, else 0)",
                 "INT"},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  s.tuning.prefetch_distance = key_int(v[0], label);

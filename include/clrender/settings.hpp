@@ -156,7 +156,8 @@ struct RenderTuning {
   VoxelLayout voxel_layout = VoxelLayout::Linear;
   /// Segments ahead on each ray whose cell the kernel asks the cache to
   /// fetch (voxel grids; CPU devices, whose compiler has the builtin);
-  /// 0 never; -1 chooses for the device (4 on CPUs, 0 elsewhere).
+  /// 0 never; -1 chooses: 4 on CPUs for volumes of 64 MiB or more (smaller
+  /// ones sit in the caches), else 0.
   int prefetch_distance = -1;
 
   void validate() const;  ///< throws InputError naming the bad setting

@@ -404,7 +404,8 @@ class Renderer:
     def stats(self):
         """Counts since the renderer was made (volume_uploads, volume_loads,
         transfer_function_sets, table_builds, renders), the device, and the last
-        frame's kernel_ms, samples, table_ms, table_rebuilt, wall_ms."""
+        frame's kernel_ms, samples, table_ms, table_rebuilt, voxel_layout,
+        wall_ms."""
         out = dict(self._core.counters())
         out["device"] = self._core.device()
         if self._last:

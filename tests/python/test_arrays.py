@@ -87,7 +87,10 @@ def resident_growth_mib(layout):
         def rss():
             with open("/proc/self/status") as f:
                 return next(int(l.split()[1]) for l in f if l.startswith("VmRSS")) / 1024
-        keys = dict(size=(4, 4), iso=[(3, 0.5, "#ffffff")])
+        # prefetch_distance=0: the 64 MiB volume would otherwise get the
+        # prefetching kernel (from 64 MiB on), whose first build's compiler
+        # memory would count as the Renderer's.
+        keys = dict(size=(4, 4), iso=[(3, 0.5, "#ffffff")], prefetch_distance=0)
         clrender.render(np.zeros((8, 8, 8), np.uint8), **keys)  # programs built
         a = np.zeros((256, 512, 512), np.uint8)
         a[1:-1, 1:-1, 1:-1] = 7

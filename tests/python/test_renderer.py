@@ -99,3 +99,17 @@ def test_several_devices_give_the_one_device_image():
         got = r.render()
         assert ", " in r.stats["device"], keys
         assert np.abs(np.asarray(got, np.float64) - np.asarray(expected, np.float64)).max() <= 1e-5, keys
+
+
+def test_the_blocked_voxel_layout_and_prefetching_give_the_same_image():
+    """voxel_layout="blocked" and prefetch_distance (docs/api.md,
+    "Locality") change where and when voxels are read, never the image."""
+    a = blob(37)
+    keys = dict(size=(24, 20), azimuth=40, elevation=20, iso=[(0.5, 0.5, "#ffffff")])
+    linear = clrender.Renderer(a, prefetch_distance=0, **keys)
+    expected = linear.render()
+    assert linear.stats["voxel_layout"] == "linear"
+    blocked = clrender.Renderer(a, voxel_layout="blocked", prefetch_distance=4, **keys)
+    got = blocked.render()
+    assert blocked.stats["voxel_layout"] == "blocked"
+    assert np.array_equal(np.asarray(got), np.asarray(expected))

@@ -40,7 +40,8 @@ const char* kEveryKey = R"({
   "title": "every key", "no-empty-space-skipping": true, "projection": "orthographic",
   "azimuth": 30.5, "elevation": -15, "zoom": 1.2, "fov": 45, "eye": [3, 1, 0],
   "look-at": [0, 1, 0], "up": [0, 0, 1], "spacing-scale": 2, "background": "0,0,0,0.5",
-  "device": "pthread", "device-type": "cpu", "sub-devices": 2, "output": "out.exr", "frames": 3,
+  "device": "pthread", "device-type": "cpu", "sub-devices": 2, "voxel-layout": "blocked",
+  "prefetch-distance": 6, "output": "out.exr", "frames": 3,
   "turntable": 4, "fps": 12
 })";
 
