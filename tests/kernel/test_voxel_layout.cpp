@@ -58,6 +58,21 @@ Image render_as(Renderer& renderer, const Camera& camera, const RenderSettings& 
   return renderer.render(camera, settings, tuning);
 }
 
+// A renderer of `volume` with the brick tests' transfer function and
+// isosurfaces, and small settings.
+Renderer isosurface_renderer(const Volume& volume) {
+  Renderer renderer(test::shared_device());
+  renderer.set_volume(volume);
+  renderer.set_transfer_function(transfer_function(volume, true));
+  return renderer;
+}
+RenderSettings small_settings() {
+  RenderSettings settings;
+  settings.width = 40;
+  settings.height = 32;
+  return settings;
+}
+
 void expect_identical(const Image& a, const Image& b, const std::string& what) {
   EXPECT_EQ(test::compare(a, b, 0.0).max_abs, 0.0) << what << ": colour";
   EXPECT_EQ(channel_difference(a.depth, b.depth), 0.0) << what << ": depth";
@@ -105,13 +120,8 @@ INSTANTIATE_TEST_SUITE_P(Modes, LayoutRender, ::testing::Range(0, int(modes().si
 TEST(VoxelLayout, EverySampleTypeGivesTheLinearImage) {
   const Volume base = coulomb_uint16(glm::dvec3(1.0) / 40.0);
   for (const VoxelType type : {VoxelType::UInt8, VoxelType::Int16, VoxelType::Float32}) {
-    const Volume volume = as_type(base, type);
-    Renderer renderer(test::shared_device());
-    renderer.set_volume(volume);
-    renderer.set_transfer_function(transfer_function(volume, true));
-    RenderSettings settings;
-    settings.width = 40;
-    settings.height = 32;
+    Renderer renderer = isosurface_renderer(as_type(base, type));
+    RenderSettings settings = small_settings();
     settings.shading = Shading::Phong;
     const Camera camera = view_camera(Projection::Perspective, 140.0, 30.0);
     const Image linear = render_as(renderer, camera, settings, VoxelLayout::Linear, 0);
@@ -123,13 +133,8 @@ TEST(VoxelLayout, EverySampleTypeGivesTheLinearImage) {
 }
 
 TEST(VoxelLayout, BricksStayLinearAndSwitchingBackRebuildsTheVolume) {
-  const Volume volume = coulomb_uint16(glm::dvec3(1.0) / 40.0);
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(transfer_function(volume, true));
-  RenderSettings settings;
-  settings.width = 40;
-  settings.height = 32;
+  Renderer renderer = isosurface_renderer(coulomb_uint16(glm::dvec3(1.0) / 40.0));
+  const RenderSettings settings = small_settings();
   const Camera camera = view_camera(Projection::Perspective, 30.0, 20.0);
   const Image linear = render_as(renderer, camera, settings, VoxelLayout::Linear, 0);
   // Blocked, then linear again on the same renderer: the device's copy

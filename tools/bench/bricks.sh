@@ -9,15 +9,8 @@
 # over ROUNDS rounds (default 3); prints each variant's median and its
 # ratio to the 256^3 unbricked rate.
 #   bash tools/bench/bricks.sh [BINARY]   (default build/tools/clrender)
-set -euo pipefail
-cd "$(dirname "$0")/../.."
-BIN=${1:-build/tools/clrender}
-ROUNDS=${ROUNDS:-3}
-DIR=${LOADING_DIR:-/tmp/clrender_loading}
-SIZES=${SIZES:-256 512 1024}
-for n in $SIZES; do
-  [ -f "$DIR/v$n.raw" ] || N=$n ROUNDS=1 bash tools/bench/loading.sh "$BIN" > /dev/null
-done
+# shellcheck source=tools/bench/volumes.sh
+source "$(dirname "$0")/volumes.sh"
 declare -A rates=()
 variants=()
 for n in $SIZES; do
