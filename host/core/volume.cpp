@@ -4,9 +4,10 @@
 #include <cstring>
 #include <limits>
 #include <sstream>
-#include <thread>
 #include <type_traits>
 #include <algorithm>
+
+#include "core/parallel_layers.hpp"
 
 namespace clrender {
 namespace {
@@ -129,20 +130,11 @@ Measured measure_as(const std::byte* data, glm::ivec3 n) {
   const T* v = reinterpret_cast<const T*>(data);
   const std::size_t voxels = std::size_t(n.x) * std::size_t(n.y) * std::size_t(n.z);
   const int layers = blocks->dims.z;
-  int threads = voxels < (std::size_t(1) << 21)
-                    ? 1
-                    : std::min<int>(layers, int(std::max(1u, std::thread::hardware_concurrency())));
+  const int threads = detail::layer_threads(layers, voxels);
   std::vector<Measured> parts(static_cast<std::size_t>(threads));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    const int z0 = layers * t / threads, z1 = layers * (t + 1) / threads;
-    if (t + 1 == threads) {
-      measure_layers(v, n, blocks.get(), z0, z1, &parts[std::size_t(t)]);
-    } else {
-      pool.emplace_back(measure_layers<T>, v, n, blocks.get(), z0, z1, &parts[std::size_t(t)]);
-    }
-  }
-  for (std::thread& t : pool) t.join();
+  detail::for_layer_ranges(layers, threads, [&](int t, int z0, int z1) {
+    measure_layers(v, n, blocks.get(), z0, z1, &parts[std::size_t(t)]);
+  });
   for (const Measured& p : parts) {
     m.lo = std::min(m.lo, p.lo);
     m.hi = std::max(m.hi, p.hi);

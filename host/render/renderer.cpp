@@ -286,8 +286,7 @@ struct RendererImpl {
     blocked_voxels.reset();
     volume_block = voxel_block;
     if (voxel_block > 0) {
-      const std::size_t bytes =
-          blocked_voxel_count(volume->dims(), voxel_block) * voxel_size(volume->type());
+      const std::size_t bytes = volume_bytes(voxel_block);
       check_allocation(dev->info, bytes, "volume (blocked)");
       std::shared_ptr<std::byte> blocked = allocate_voxel_memory(bytes);
       if (!blocked) {
@@ -321,13 +320,20 @@ struct RendererImpl {
     }
   }
 
+  // The bytes of the unbricked volume on the device in the layout
+  // `voxel_block` (0: linear).
+  std::size_t volume_bytes(int voxel_block) const {
+    if (voxel_block == 0) return volume->bytes().size();
+    return blocked_voxel_count(volume->dims(), voxel_block) * voxel_size(volume->type());
+  }
+
   // The layout of the unbricked volume on the device: blocked where the
   // tuning asks for it and its copy fits one allocation and 32-bit indices.
   int voxel_block(const RenderSettings& settings, const RenderTuning& tuning) const {
     if (tuning.voxel_layout != VoxelLayout::Blocked) return 0;
     if (field_option(*volume, settings) != CLR_FIELD_GRID) return 0;
-    const std::size_t count = blocked_voxel_count(volume->dims(), kVoxelBlock);
-    if (count > kMaxBrickVoxels || count * voxel_size(volume->type()) > dev->info.max_alloc_bytes) {
+    if (blocked_voxel_count(volume->dims(), kVoxelBlock) > kMaxBrickVoxels ||
+        volume_bytes(kVoxelBlock) > dev->info.max_alloc_bytes) {
       return 0;
     }
     return kVoxelBlock;
@@ -544,10 +550,7 @@ struct RendererImpl {
       volume_buffers.push_back({"brick carry", kCarryPerPixel * f.pixels * sizeof(Float4)});
     } else {
       f.voxel_block = voxel_block(settings, tuning);
-      volume_buffers.push_back(
-          {"volume", f.voxel_block > 0 ? blocked_voxel_count(volume->dims(), f.voxel_block) *
-                                             voxel_size(volume->type())
-                                       : volume->bytes().size()});
+      volume_buffers.push_back({"volume", volume_bytes(f.voxel_block)});
     }
     check_memory(settings, tuning, std::move(volume_buffers));
     const bool preintegrated = settings.classification == Classification::Preintegrated;

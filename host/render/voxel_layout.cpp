@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <clrender/error.hpp>
 #include <cstring>
-#include <thread>
-#include <vector>
+
+#include "core/parallel_layers.hpp"
 
 namespace clrender::detail {
 
@@ -63,21 +63,9 @@ void write_blocked_voxels(const Volume& volume, int block, std::byte* out) {
   const glm::ivec3 n = volume.dims();
   const std::size_t es = voxel_size(volume.type());
   const int layers = voxel_blocks(n, block).z;
-  const int threads =
-      volume.voxel_count() < (std::size_t(1) << 21)
-          ? 1
-          : std::min<int>(layers, int(std::max(1u, std::thread::hardware_concurrency())));
-  std::vector<std::thread> pool;
   const std::byte* in = volume.bytes().data();
-  for (int t = 0; t < threads; ++t) {
-    const int z0 = layers * t / threads, z1 = layers * (t + 1) / threads;
-    if (t + 1 == threads) {
-      write_layers(in, n, es, block, z0, z1, out);
-    } else {
-      pool.emplace_back(write_layers, in, n, es, block, z0, z1, out);
-    }
-  }
-  for (std::thread& t : pool) t.join();
+  for_layer_ranges(layers, layer_threads(layers, volume.voxel_count()),
+                   [&](int, int z0, int z1) { write_layers(in, n, es, block, z0, z1, out); });
 }
 
 }  // namespace clrender::detail
