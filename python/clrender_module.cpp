@@ -18,6 +18,7 @@
 #include <clrender/io.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/scene.hpp>
+#include <clrender/session.hpp>
 #include <clrender/slice.hpp>
 #include <cstdlib>
 #include <map>
@@ -227,34 +228,6 @@ py::dict device_dict(const DeviceInfo& d) {
   return out;
 }
 
-// --- Scenes ----------------------------------------------------------------------
-
-/// What decides the volume: the scene's volume keys (a scene holding only
-/// its volume source, as JSON, so a key added to the format counts too),
-/// or the volume given from Python (by generation) and the spacing scale.
-std::string volume_key(const Scene& s, long given_generation) {
-  if (given_generation >= 0) {
-    return "given " + std::to_string(given_generation) + " " + scene_value_text(s, "spacing-scale");
-  }
-  Scene probe;
-  probe.volume = s.volume;
-  return scene_to_json(probe, {"", false, false, false});
-}
-
-/// What decides the transfer function besides the volume, the same way.
-std::string tf_key(const Scene& s) {
-  Scene probe;
-  probe.tf = s.tf;
-  return scene_to_json(probe, {"", false, false, false});
-}
-
-std::string metadata_json(const Scene& scene) {
-  SceneWriteOptions options;
-  options.pretty = false;
-  options.output_path = false;
-  return scene_to_json(scene, options);
-}
-
 // --- The renderer --------------------------------------------------------------
 
 struct Frame {
@@ -264,52 +237,49 @@ struct Frame {
   double wall_ms = 0.0;
 };
 
-/// A scene's renders on one device: the volume is loaded and uploaded, and
-/// the transfer function loaded and handed over, only when what decides
-/// them changes; a new camera or new settings cost one launch (and a table
-/// build when the table's inputs changed). Locked: a renderer shared by
-/// Python threads renders one frame at a time. The lock is never taken
-/// with the GIL held (the bindings release it first): a render may need the
-/// GIL to let go of an array.
+/// The session's devices: one named device (or the default) is the
+/// module's shared one (shared_device: its programs are built once for every
+/// renderer); a list or device fission opens this renderer's own.
+std::vector<std::shared_ptr<Device>> python_devices(const Scene& scene) {
+  const SceneOutput& out = scene.output;
+  if (out.device.find(',') != std::string::npos || out.sub_devices > 1) {
+    return open_scene_devices(scene);
+  }
+  return {shared_device(out.device, out.device_type)};
+}
+
+/// A scene's renders: a SceneSession (which loads, opens and uploads only
+/// what changed) behind a lock, with the turntable and timed frames of the
+/// CLI. Locked: a renderer shared by Python threads renders one frame at a
+/// time. The lock is never taken with the GIL held (the bindings release
+/// it first): a render may need the GIL to let go of an array.
 class SceneRenderer {
  public:
   /// A volume given from Python (an array, read_volume) instead of the
   /// scene's source; nullopt: the scene's again.
   void set_volume(std::optional<Volume> volume) {
     std::lock_guard<std::mutex> lock(mutex_);
-    given_ = std::move(volume);
-    ++given_generation_;
-    volume_key_.clear();
+    session_.set_volume(std::move(volume));
   }
 
   /// The next render reloads the transfer function (a file changed on disk).
   void reload_transfer_function() {
     std::lock_guard<std::mutex> lock(mutex_);
-    tf_key_.clear();
+    session_.reload_transfer_function();
   }
 
   /// One image, or the scene's turntable frames. Called without the GIL.
   std::vector<Frame> render(const Scene& scene) {
     std::lock_guard<std::mutex> lock(mutex_);
-    scene.validate();
-    prepare(scene);
-    // A volume from Python has no source a scene could name.
-    Scene recorded = scene;
-    if (given_) {
-      recorded.volume = VolumeSource{};
-      recorded.volume.spec.clear();
-      recorded.volume.spacing_scale = scene.volume.spacing_scale;
-    }
     std::vector<Frame> frames;
     if (scene.output.slice) {
-      frames.push_back(
-          {render_slice(*volume_, *tf_, slice_settings(scene)), {}, metadata_json(recorded)});
+      Image image = session_.render(scene);
+      frames.push_back({std::move(image), {}, session_.metadata_json(scene)});
       return frames;
     }
-    upload(scene);
     const int n = scene.output.turntable;
     for (int k = 0; k < std::max(n, 1); ++k) {
-      Scene frame = recorded;
+      Scene frame = scene;
       if (n > 0) {
         frame.camera = turntable_camera(scene.camera, k, n);
         frame.output.turntable = 0;
@@ -329,21 +299,19 @@ class SceneRenderer {
 
   std::map<std::string, long> counters() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return {{"volume_uploads", volume_uploads_},
-            {"volume_loads", volume_loads_},
-            {"transfer_function_sets", tf_sets_},
-            {"table_builds", table_builds_},
-            {"renders", renders_}};
+    const SessionCounters& c = session_.counters();
+    return {{"volume_uploads", c.volume_uploads},
+            {"volume_loads", c.volume_loads},
+            {"transfer_function_loads", c.transfer_function_loads},
+            {"transfer_function_sets", c.transfer_function_sets},
+            {"device_opens", c.device_opens},
+            {"table_builds", c.table_builds},
+            {"renders", c.renders}};
   }
 
   std::string device() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!own_devices_.empty()) {
-      std::string names;
-      for (const Device& d : own_devices_) names += (names.empty() ? "" : ", ") + d.description();
-      return names;
-    }
-    return device_ ? device_->description() : "";
+    return session_.device_description();
   }
 
   std::pair<std::vector<double>, std::vector<double>> take_timings() {
@@ -356,93 +324,21 @@ class SceneRenderer {
 
   std::optional<Volume> volume() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return volume_;
+    if (session_.volume_version() == 0) return std::nullopt;
+    return session_.volume();
   }
 
  private:
-  void prepare(const Scene& scene) {
-    const std::string vkey = volume_key(scene, given_ ? given_generation_ : -1);
-    if (vkey != volume_key_) {
-      volume_.reset();
-      volume_key_.clear();
-      if (given_) {
-        const double k = scene.volume.spacing_scale;
-        volume_ = k == 1.0 ? *given_ : given_->scaled(k);
-      } else {
-        volume_ = load_volume(scene);
-      }
-      ++volume_loads_;
-      volume_key_ = vkey;
-      uploaded_ = false;
-      tf_key_.clear();  // the default transfer function depends on the volume
-    }
-    const std::string tkey = tf_key(scene);
-    if (tkey != tf_key_) {
-      tf_.reset();
-      tf_key_.clear();
-      tf_ = load_transfer_function(scene, *volume_);
-      tf_key_ = tkey;
-      tf_set_ = false;
-    }
-  }
-
-  void upload(const Scene& scene) {
-    const SceneOutput& out = scene.output;
-    const std::string dkey =
-        out.device + '\n' + out.device_type + '\n' + std::to_string(out.sub_devices);
-    if (!renderer_ || dkey != device_key_) {
-      renderer_.reset();
-      own_devices_.clear();
-      device_.reset();
-      if (out.device.find(',') != std::string::npos || out.sub_devices > 1) {
-        // Several devices (a list, or device fission): this renderer's own.
-        own_devices_ = open_devices(scene);
-        std::vector<Device*> pointers;
-        for (Device& d : own_devices_) pointers.push_back(&d);
-        renderer_.emplace(pointers);
-      } else {
-        device_ = shared_device(out.device, out.device_type);
-        renderer_.emplace(*device_);
-      }
-      device_key_ = dkey;
-      uploaded_ = tf_set_ = false;
-    }
-    if (!uploaded_) {
-      renderer_->set_volume(*volume_);
-      ++volume_uploads_;
-      uploaded_ = true;
-    }
-    if (!tf_set_) {
-      renderer_->set_transfer_function(*tf_);
-      ++tf_sets_;
-      tf_set_ = true;
-    }
-  }
-
   Frame render_one(const Scene& frame) {
     const auto t0 = std::chrono::steady_clock::now();
-    Image image = renderer_->render(frame.camera, frame.settings, frame.tuning);
+    Image image = session_.render(frame);
     const auto t1 = std::chrono::steady_clock::now();
-    const RenderStats& stats = renderer_->last_stats();
-    ++renders_;
-    if (stats.table_rebuilt) ++table_builds_;
-    return {std::move(image), stats, metadata_json(frame),
+    return {std::move(image), session_.last_stats(), session_.metadata_json(frame),
             std::chrono::duration<double, std::milli>(t1 - t0).count()};
   }
 
   mutable std::mutex mutex_;
-  std::optional<Volume> given_;
-  long given_generation_ = 0;
-  std::optional<Volume> volume_;
-  std::string volume_key_;
-  std::optional<TransferFunction> tf_;
-  std::string tf_key_;
-  std::shared_ptr<Device> device_;  // declared before renderer_: outlives it
-  std::vector<Device> own_devices_;  // several devices (open_devices), the same
-  std::optional<Renderer> renderer_;
-  std::string device_key_;
-  bool uploaded_ = false, tf_set_ = false;
-  long volume_uploads_ = 0, volume_loads_ = 0, tf_sets_ = 0, table_builds_ = 0, renders_ = 0;
+  SceneSession session_{python_devices};
   std::vector<double> timed_kernel_ms_, timed_wall_ms_;
 };
 
@@ -455,20 +351,6 @@ py::dict stats_dict(const Frame& f) {
   d["voxel_layout"] = to_string(f.stats.voxel_layout);
   d["wall_ms"] = f.wall_ms;
   return d;
-}
-
-const char* kind_name(SceneKey::Kind k) {
-  switch (k) {
-    case SceneKey::Kind::Value:
-      return "value";
-    case SceneKey::Kind::List:
-      return "list";
-    case SceneKey::Kind::Vector3:
-      return "vector3";
-    case SceneKey::Kind::Switch:
-      return "switch";
-  }
-  return "value";
 }
 
 }  // namespace
@@ -518,7 +400,7 @@ PYBIND11_MODULE(_clrender, m) {
         py::list keys;
         const Scene defaults;
         for (const SceneKey& k : scene_keys()) {
-          keys.append(py::make_tuple(k.name, kind_name(k.kind), k.help, k.value_type,
+          keys.append(py::make_tuple(k.name, to_string(k.kind), k.help, k.value_type,
                                      scene_value_text(defaults, k.name)));
         }
         return keys;

@@ -354,4 +354,29 @@ TransferFunction read_transfer_function(const std::string& spec) {
   return parse_transfer_function(text.str(), path, preset_name);
 }
 
+std::string to_json(const TransferFunction& tf,
+                    std::optional<std::pair<double, double>> default_domain) {
+  const auto triple = [](glm::dvec3 v) { return json::array({v.x, v.y, v.z}); };
+  json colors = json::array(), attenuation = json::array(), isos = json::array();
+  for (const ColorPoint& c : tf.color_points()) {
+    colors.push_back(json::array({c.x, c.rgb.r, c.rgb.g, c.rgb.b}));
+  }
+  for (const AttenuationPoint& a : tf.attenuation_points()) {
+    attenuation.push_back(json::array({a.x, a.tau}));
+  }
+  for (const Isosurface& i : tf.isosurfaces()) {
+    isos.push_back({{"value", i.value}, {"opacity", i.opacity}, {"color", triple(i.rgb)}});
+  }
+  json j = json::object();
+  if (tf.domain() || default_domain) {
+    const auto [lo, hi] =
+        tf.domain() ? *tf.domain() : tf.domain_or(default_domain->first, default_domain->second);
+    j["domain"] = json::array({lo, hi});
+  }
+  j["colors"] = colors;
+  j["attenuation"] = attenuation;
+  if (!isos.empty()) j["isosurfaces"] = isos;
+  return j.dump();
+}
+
 }  // namespace clrender

@@ -357,7 +357,7 @@ using K = SceneKey::Kind;
 KeyDef text_key(const char* name, const char* help,
                 std::function<void(Scene&, const std::string&, const std::string&)> set,
                 std::function<std::optional<std::string>(const Scene&)> get) {
-  return {{name, K::Value, help, "TEXT"},
+  return {{name, K::Value, help, "TEXT", {}},
           [set](Scene& s, const Texts& v, const std::string& label, const std::string&) {
             set(s, v[0], label);
           },
@@ -368,9 +368,22 @@ KeyDef text_key(const char* name, const char* help,
           }};
 }
 
+// A key whose value is one of `choices`: its help is `before`, the choices
+// as "a | b | c", then `after`.
+KeyDef choice_key(const char* name, const std::string& before, std::vector<std::string> choices,
+                  const std::string& after,
+                  std::function<void(Scene&, const std::string&, const std::string&)> set,
+                  std::function<std::optional<std::string>(const Scene&)> get) {
+  std::string listed;
+  for (const std::string& c : choices) listed += (listed.empty() ? "" : " | ") + c;
+  KeyDef k = text_key(name, (before + listed + after).c_str(), std::move(set), std::move(get));
+  k.key.choices = std::move(choices);
+  return k;
+}
+
 template <typename Field>
 KeyDef number_key(const char* name, const char* help, Field field) {
-  return {{name, K::Value, help, "FLOAT"},
+  return {{name, K::Value, help, "FLOAT", {}},
           [field](Scene& s, const Texts& v, const std::string& label, const std::string&) {
             field(s) = key_number(v[0], label);
           },
@@ -382,7 +395,7 @@ KeyDef number_key(const char* name, const char* help, Field field) {
 template <typename Field>
 KeyDef int_key(const char* name, const char* help, Field field, bool zero_is_off = false) {
   return {
-      {name, K::Value, help, "INT"},
+      {name, K::Value, help, "INT", {}},
       [field, zero_is_off](Scene& s, const Texts& v, const std::string& label, const std::string&) {
         const int n = key_int(v[0], label);
         if (zero_is_off && n < 0) throw InputError(label + ": " + v[0] + " is negative");
@@ -397,7 +410,7 @@ KeyDef int_key(const char* name, const char* help, Field field, bool zero_is_off
 
 template <typename Field>
 KeyDef vec3_key(const char* name, const char* help, Field field, bool makes_explicit) {
-  return {{name, K::Vector3, help, "FLOAT"},
+  return {{name, K::Vector3, help, "FLOAT", {}},
           [field, makes_explicit](Scene& s, const Texts& v, const std::string& label,
                                   const std::string&) {
             field(s) = key_vec3(v, label);
@@ -413,7 +426,7 @@ template <typename Item, typename Field>
 KeyDef list_key(const char* name, const char* help, Field field,
                 Item (*parse)(const std::string&, const std::string&),
                 std::string (*text)(const Item&)) {
-  return {{name, K::List, help, "TEXT"},
+  return {{name, K::List, help, "TEXT", {}},
           [field, parse](Scene& s, const Texts& v, const std::string& label, const std::string&) {
             std::vector<Item> items;
             for (const std::string& t : v) items.push_back(parse(t, label));
@@ -440,7 +453,7 @@ std::vector<KeyDef> key_table() {
                 "volume file (.nrrd, .nhdr, .nii, .nii.gz, .mhd, .mha; raw with --raw-dims), "
                 "a DICOM folder or file, or builtin:NAME[:N] (coulomb, marschner-lobb, hydrogen, "
                 "sphere, ramp)",
-                "TEXT"},
+                "TEXT", {}},
                [](Scene& s, const Texts& v, const std::string& label, const std::string& dir) {
                  if (is_builtin(v[0])) parse_builtin(v[0], label);  // a bad name fails here
                  s.volume.spec = resolve(v[0], dir);
@@ -451,7 +464,7 @@ std::vector<KeyDef> key_table() {
   t.push_back({{"tf", K::Value,
                 "transfer-function JSON file: clrender's or a ParaView preset (FILE#Name picks "
                 "one from a list; a scene may hold it inline)",
-                "TEXT"},
+                "TEXT", {}},
                [](Scene& s, const Texts& v, const std::string& label, const std::string& dir) {
                  const bool inline_tf = is_inline(v[0]);
                  // Inline: refused here, as a file is when it is read.
@@ -467,7 +480,7 @@ std::vector<KeyDef> key_table() {
                  if (s.tf.path.empty()) return std::nullopt;
                  return Json(path_out(s.tf.path, rel));
                }});
-  t.push_back({{"raw-dims", K::Vector3, "raw volume: X,Y,Z samples (x fastest)", "INT"},
+  t.push_back({{"raw-dims", K::Vector3, "raw volume: X,Y,Z samples (x fastest)", "INT", {}},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  const Texts parts = v.size() == 1 ? split(v[0], ',') : v;
                  if (parts.size() != 3) throw InputError(label + ": needs 3 integers X,Y,Z");
@@ -479,16 +492,17 @@ std::vector<KeyDef> key_table() {
                  const glm::ivec3 d = *s.volume.raw_dims;
                  return Json{d.x, d.y, d.z};
                }});
-  t.push_back(text_key(
-      "raw-type",
-      "raw volume: int8 | uint8 | int16 | uint16 | int32 | uint32 | int64 | uint64 | float32 | "
-      "float64",
+  t.push_back(choice_key(
+      "raw-type", "raw volume: ",
+      {"int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64", "float32",
+       "float64"},
+      "",
       [](Scene& s, const std::string& v, const std::string& label) {
         s.volume.raw_type = parse_sample_type(v, label);
       },
       [](const Scene& s) { return std::optional<std::string>(to_string(s.volume.raw_type)); }));
-  t.push_back(text_key(
-      "raw-endian", "raw volume: little | big",
+  t.push_back(choice_key(
+      "raw-endian", "raw volume: ", {"little", "big"}, "",
       [](Scene& s, const std::string& v, const std::string& label) {
         if (v != "little" && v != "big") {
           throw InputError(label + ": '" + v + "' is not little or big");
@@ -499,7 +513,7 @@ std::vector<KeyDef> key_table() {
         return std::optional<std::string>(s.volume.raw_byte_order == ByteOrder::Big ? "big"
                                                                                     : "little");
       }));
-  t.push_back({{"raw-spacing", K::Vector3, "raw volume: spacing SX,SY,SZ (1,1,1)", "FLOAT"},
+  t.push_back({{"raw-spacing", K::Vector3, "raw volume: spacing SX,SY,SZ (1,1,1)", "FLOAT", {}},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  s.volume.raw_spacing = key_vec3(v, label);
                },
@@ -511,24 +525,28 @@ std::vector<KeyDef> key_table() {
       "series", "DICOM: the SeriesInstanceUID to read from a folder holding several",
       [](Scene& s, const std::string& v, const std::string&) { s.volume.series = v; },
       [](const Scene& s) { return unless_empty(s.volume.series); }));
-  t.push_back(text_key(
-      "tf-preset", "built-in transfer function (see --list-presets)",
-      [](Scene& s, const std::string& v, const std::string&) { s.tf.preset = v; },
-      [](const Scene& s) { return unless_empty(s.tf.preset); }));
-  t.push_back(text_key(
-      "integral", "scale-invariant | standard",
+  {
+    KeyDef preset = text_key(
+        "tf-preset", "built-in transfer function (see --list-presets)",
+        [](Scene& s, const std::string& v, const std::string&) { s.tf.preset = v; },
+        [](const Scene& s) { return unless_empty(s.tf.preset); });
+    for (const PresetInfo& p : builtin_presets()) preset.key.choices.push_back(p.name);
+    t.push_back(std::move(preset));
+  }
+  t.push_back(choice_key(
+      "integral", "", {"scale-invariant", "standard"}, "",
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.integral = parse_integral(v);
       },
       [](const Scene& s) { return std::optional<std::string>(to_string(s.settings.integral)); }));
-  t.push_back(text_key(
-      "blend",
-      "composite | max | min | average: the volume-rendering integral, or the field's "
+  t.push_back(choice_key(
+      "blend", "", {"composite", "max", "min", "average"},
+      ": the volume-rendering integral, or the field's "
       "maximum, minimum or mean along each ray (EXR gets a value channel)",
       [](Scene& s, const std::string& v, const std::string&) { s.settings.blend = parse_blend(v); },
       [](const Scene& s) { return std::optional<std::string>(to_string(s.settings.blend)); }));
-  t.push_back(text_key(
-      "classification", "preintegrated | post",
+  t.push_back(choice_key(
+      "classification", "", {"preintegrated", "post"}, "",
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.classification = parse_classification(v);
       },
@@ -546,22 +564,23 @@ std::vector<KeyDef> key_table() {
       "standard integral: an isosurface becomes an attenuation peak this wide "
       "(fraction of the domain)",
       [](auto& s) -> auto& { return s.settings.iso_peak_width; }));
-  t.push_back(text_key(
-      "field", "grid | analytic: sample a built-in field's grid, or evaluate it in the kernel",
+  t.push_back(choice_key(
+      "field", "", {"grid", "analytic"},
+      ": sample a built-in field's grid, or evaluate it in the kernel",
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.field_evaluation = parse_field_evaluation(v);
       },
       [](const Scene& s) {
         return std::optional<std::string>(to_string(s.settings.field_evaluation));
       }));
-  t.push_back(text_key(
-      "silhouette", "off | exact | approx (scale-invariant only)",
+  t.push_back(choice_key(
+      "silhouette", "", {"off", "exact", "approx"}, " (scale-invariant only)",
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.silhouette = parse_silhouette(v);
       },
       [](const Scene& s) { return std::optional<std::string>(to_string(s.settings.silhouette)); }));
-  t.push_back(text_key(
-      "shading", "none | phong | transmissive",
+  t.push_back(choice_key(
+      "shading", "", {"none", "phong", "transmissive"}, "",
       [](Scene& s, const std::string& v, const std::string&) {
         s.settings.shading = parse_shading(v);
       },
@@ -632,9 +651,9 @@ std::vector<KeyDef> key_table() {
       "rays each work-item marches as vector lanes: 1, 4, 8, 16 (0 = 16 on "
       "CPUs, 1 elsewhere)",
       [](auto& s) -> auto& { return s.tuning.rays_per_item; }));
-  t.push_back(text_key(
-      "voxel-layout",
-      "linear | blocked: the device's voxels in the volume's order (a CPU reads them in "
+  t.push_back(choice_key(
+      "voxel-layout", "", {"linear", "blocked"},
+      ": the device's voxels in the volume's order (a CPU reads them in "
       "place) or in blocks of 32^3 cells (a copy of 1.1x; big volumes march faster)",
       [](Scene& s, const std::string& v, const std::string&) {
         s.tuning.voxel_layout = parse_voxel_layout(v);
@@ -646,7 +665,7 @@ std::vector<KeyDef> key_table() {
   t.push_back({{"prefetch-distance", K::Value,
                 "segments ahead to prefetch each ray's voxels: 0 off, -1 for the device (4 on "
                 "CPUs for volumes of 64 MiB or more, else 0)",
-                "INT"},
+                "INT", {}},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  s.tuning.prefetch_distance = key_int(v[0], label);
                },
@@ -656,7 +675,7 @@ std::vector<KeyDef> key_table() {
                }});
   t.push_back({{"bricks", K::Vector3,
                 "split the volume into X,Y,Z bricks, marched one pass each (the same image)",
-                "INT"},
+                "INT", {}},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  const Texts parts = v.size() == 1 ? split(v[0], ',') : v;
                  if (parts.size() != 3) throw InputError(label + ": needs 3 integers X,Y,Z");
@@ -695,7 +714,7 @@ std::vector<KeyDef> key_table() {
       [](Scene& s, const std::string& v, const std::string&) { s.title = v; },
       [](const Scene& s) { return unless_empty(s.title); }));
   t.push_back({{"no-empty-space-skipping", K::Switch,
-                "march every segment (skipping empty macro-cells changes no pixel)", ""},
+                "march every segment (skipping empty macro-cells changes no pixel)", "", {}},
                [](Scene& s, const Texts& v, const std::string& label, const std::string&) {
                  const bool off = v.empty() || key_bool(v[0], label);
                  s.tuning.empty_space_skipping = !off;
@@ -704,8 +723,8 @@ std::vector<KeyDef> key_table() {
                  if (s.tuning.empty_space_skipping) return std::nullopt;
                  return Json(true);
                }});
-  t.push_back(text_key(
-      "projection", "perspective | orthographic",
+  t.push_back(choice_key(
+      "projection", "", {"perspective", "orthographic"}, "",
       [](Scene& s, const std::string& v, const std::string& label) {
         if (v != "perspective" && v != "orthographic") {
           throw InputError(label + ": '" + v + "' is not one of perspective, orthographic");
@@ -751,8 +770,8 @@ std::vector<KeyDef> key_table() {
       "together (sort-last)",
       [](Scene& s, const std::string& v, const std::string&) { s.output.device = v; },
       [](const Scene& s) { return unless_empty(s.output.device); }));
-  t.push_back(text_key(
-      "device-type", "cpu | gpu | accelerator (env CLRENDER_DEVICE_TYPE)",
+  t.push_back(choice_key(
+      "device-type", "", {"cpu", "gpu", "accelerator"}, " (env CLRENDER_DEVICE_TYPE)",
       [](Scene& s, const std::string& v, const std::string&) { s.output.device_type = v; },
       [](const Scene& s) { return unless_empty(s.output.device_type); }));
   t.push_back(text_key(
@@ -843,6 +862,20 @@ void Scene::validate() const {
   camera.validate();
   check_spacing_scale(volume.spacing_scale);
   if (output.slice) slice_settings(*this).validate();
+}
+
+const char* to_string(SceneKey::Kind kind) {
+  switch (kind) {
+    case SceneKey::Kind::Value:
+      return "value";
+    case SceneKey::Kind::List:
+      return "list";
+    case SceneKey::Kind::Vector3:
+      return "vector3";
+    case SceneKey::Kind::Switch:
+      return "switch";
+  }
+  return "value";
 }
 
 std::vector<SceneKey> scene_keys() {

@@ -151,6 +151,12 @@ TransferFunction read_transfer_function(const std::string& path);
 /// `preset_name` picks a preset from a ParaView list.
 TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source,
                                          const std::string& preset_name = "");
+/// The transfer function as clrender's JSON (docs/transfer_function_format.md),
+/// compact, which parse_transfer_function reads back to an equal one, every
+/// number exact: normalised positions, and the domain, or `default_domain`
+/// (a volume's value range) where it has none; neither: no domain key.
+std::string to_json(const TransferFunction& tf,
+                    std::optional<std::pair<double, double>> default_domain = std::nullopt);
 
 /// A built-in preset (ParaView JSON embedded in the library).
 struct PresetInfo {

@@ -104,7 +104,14 @@ struct SceneKey {
   Kind kind;
   std::string help;
   std::string value_type;  ///< what one value is, for help texts: FLOAT, INT or TEXT
+  /// The values the key takes, where it takes one of a few (integral:
+  /// scale-invariant, standard), in the order menus list them; empty for
+  /// free values. The help text lists them; the viewer's menus come from here.
+  std::vector<std::string> choices;
 };
+
+/// "value", "list", "vector3", "switch".
+const char* to_string(SceneKey::Kind kind);
 
 /// The format's keys, in the order scene_to_json writes them.
 std::vector<SceneKey> scene_keys();

@@ -18,6 +18,7 @@
 #include <clrender/log.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/scene.hpp>
+#include <clrender/session.hpp>
 #include <clrender/slice.hpp>
 #include <filesystem>
 #include <iostream>
@@ -113,14 +114,10 @@ class SceneFlags {
   std::vector<std::pair<SceneKey, CLI::Option*>> options_;
 };
 
-// The scene as image metadata: compact JSON with absolute paths and without
-// the output's own name, in ImageDescription and clrender:scene, which
+// The scene as image metadata, in ImageDescription and clrender:scene, which
 // `clrender --scene IMAGE` renders again.
 ImageMetadata metadata_for(const Scene& scene) {
-  SceneWriteOptions options;
-  options.pretty = false;
-  options.output_path = false;
-  const std::string text = scene_to_json(scene, options);
+  const std::string text = scene_metadata_json(scene);
   return {text, text};
 }
 
@@ -146,31 +143,30 @@ void list_devices_and_presets(const Command& c) {
   }
 }
 
-void print_timing(const Scene& scene, Renderer& renderer, const std::string& devices,
-                  Image& image) {
+void print_timing(const Scene& scene, SceneSession& session, Image& image) {
   const RenderSettings& settings = scene.settings;
   std::vector<double> kernel_ms, wall_ms;
   for (int f = 0; f < scene.output.frames; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
-    image = renderer.render(scene.camera, settings, scene.tuning);
+    image = session.render(scene);
     const auto t1 = std::chrono::steady_clock::now();
-    kernel_ms.push_back(renderer.last_stats().kernel_ms);
+    kernel_ms.push_back(session.last_stats().kernel_ms);
     wall_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
   }
   const double med = median(kernel_ms);
-  const auto samples = renderer.last_stats().samples;
+  const auto samples = session.last_stats().samples;
   nlohmann::json j = {{"frames", scene.output.frames},
                       {"render_ms_median", med},
                       {"render_ms_min", *std::min_element(kernel_ms.begin(), kernel_ms.end())},
                       {"wall_ms_median", median(wall_ms)},
                       {"samples", samples},
                       {"msamples_per_s", double(samples) / (med * 1e3)},
-                      {"device", devices},
+                      {"device", session.device_description()},
                       {"width", settings.width},
                       {"height", settings.height},
                       {"integral", to_string(settings.integral)},
                       {"classification", to_string(settings.classification)},
-                      {"voxel_layout", to_string(renderer.last_stats().voxel_layout)},
+                      {"voxel_layout", to_string(session.last_stats().voxel_layout)},
                       {"volume", scene.volume.spec}};
   std::cout << j.dump() << std::endl;
 }
@@ -195,31 +191,18 @@ void render(const Scene& scene, const Command& c) {
     return;
   }
 #endif
-  const Volume volume = load_volume(scene);
-  const TransferFunction tf = load_transfer_function(scene, volume);
+  SceneSession session;
+  if (out.turntable > 0) {
+    cli::render_turntable(session, scene, c.quiet);
+    return;
+  }
+  Image image = session.render(scene);  // also warms the program cache
   if (out.slice) {
     // A slice view with isolines, drawn on the CPU; no device needed.
-    write_image(out.path, render_slice(volume, tf, slice_settings(scene)), std::nullopt,
-                metadata_for(scene));
+    write_image(out.path, image, std::nullopt, metadata_for(scene));
     return;
   }
-  std::vector<Device> devices = open_devices(scene);
-  std::vector<Device*> pointers;
-  std::string names;
-  for (Device& d : devices) {
-    pointers.push_back(&d);
-    names += (names.empty() ? "" : ", ") + d.description();
-  }
-  Renderer renderer(pointers);
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  if (out.turntable > 0) {
-    cli::render_turntable(renderer, scene, c.quiet, metadata_for);
-    return;
-  }
-  Image image =
-      renderer.render(scene.camera, scene.settings, scene.tuning);  // also warms the program cache
-  if (out.frames > 0) print_timing(scene, renderer, names, image);
+  if (out.frames > 0) print_timing(scene, session, image);
   if (write_output) write_image(out.path, image, scene.background, metadata_for(scene));
 }
 

@@ -6,11 +6,10 @@
 
 #include <algorithm>
 #include <clrender/io.hpp>
-#include <clrender/renderer.hpp>
 #include <clrender/scene.hpp>
+#include <clrender/session.hpp>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -44,11 +43,10 @@ inline bool is_gif(const std::string& path) {
 
 /// Renders and writes scene.output.turntable frames (-o out.png gives
 /// out_0000.png ... and out.gif; out.gif the GIF alone). Each frame's
-/// metadata (`metadata_for`) holds its own scene, the frame's camera and no
-/// turntable, so `clrender --scene FRAME` renders it again. The output paths
-/// are checked before the first frame is rendered.
-inline void render_turntable(Renderer& renderer, const Scene& scene, bool quiet,
-                             const std::function<ImageMetadata(const Scene&)>& metadata_for) {
+/// metadata holds its own scene, the frame's camera and no turntable, so
+/// `clrender --scene FRAME` renders it again. The output paths are checked
+/// before the first frame is rendered.
+inline void render_turntable(SceneSession& session, const Scene& scene, bool quiet) {
   const SceneOutput& t = scene.output;
   const bool gif_only = is_gif(t.path);
   if (!gif_only) check_image_path(numbered_path(t.path, 0, t.turntable));
@@ -64,10 +62,10 @@ inline void render_turntable(Renderer& renderer, const Scene& scene, bool quiet,
     Scene frame = scene;
     frame.camera = turntable_camera(scene.camera, i, t.turntable);
     frame.output.turntable = 0;
-    const Image image = renderer.render(frame.camera, frame.settings, frame.tuning);
+    const Image image = session.render(frame);
     if (!gif_only) {
-      write_image(numbered_path(t.path, i, t.turntable), image, scene.background,
-                  metadata_for(frame));
+      const std::string meta = session.metadata_json(frame);
+      write_image(numbered_path(t.path, i, t.turntable), image, scene.background, {meta, meta});
     }
     if (gif) gif->add_frame(image);
     if (progress) show_progress(i + 1, t.turntable);

@@ -4,8 +4,7 @@
 #include <chrono>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
-#include <clrender/renderer.hpp>
-#include <clrender/slice.hpp>
+#include <clrender/session.hpp>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -22,65 +21,9 @@ std::string one_line(std::string s) {
   return s;
 }
 
-std::string number_key(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-// Everything load_volume reads.
-std::string volume_key(const Scene& s) {
-  const VolumeSource& v = s.volume;
-  std::string key = v.spec + '\x1f' + v.series + '\x1f' + number_key(v.spacing_scale);
-  if (v.raw_dims) {
-    key += '\x1f' + std::to_string(v.raw_dims->x) + ',' + std::to_string(v.raw_dims->y) + ',' +
-           std::to_string(v.raw_dims->z) + '\x1f' + std::to_string(int(v.raw_type)) + '\x1f' +
-           std::to_string(int(v.raw_byte_order));
-    if (v.raw_spacing) {
-      key += '\x1f' + number_key(v.raw_spacing->x) + ',' + number_key(v.raw_spacing->y) + ',' +
-             number_key(v.raw_spacing->z);
-    }
-  }
-  return key;
-}
-
-// Everything load_transfer_function reads besides the volume.
-std::string tf_key(const Scene& s) {
-  std::string key = s.tf.path + '\x1f' + s.tf.inline_json + '\x1f' + s.tf.preset;
-  for (const Isosurface& iso : s.tf.iso) {
-    key += '\x1f' + number_key(iso.value) + ':' + number_key(iso.opacity) + ':' +
-           number_key(iso.rgb.r) + ',' + number_key(iso.rgb.g) + ',' + number_key(iso.rgb.b);
-  }
-  return key;
-}
-
-std::string metadata_text(const Scene& scene) {
-  SceneWriteOptions options;
-  options.pretty = false;
-  options.output_path = false;
-  return scene_to_json(scene, options);
-}
-
 Json vec3(const glm::dvec3& v) { return Json::array({v.x, v.y, v.z}); }
 
 }  // namespace
-
-std::string transfer_function_json(const TransferFunction& tf, double vmin, double vmax) {
-  const auto [lo, hi] = tf.domain_or(vmin, vmax);
-  Json colors = Json::array(), attenuation = Json::array(), isos = Json::array();
-  for (const ColorPoint& c : tf.color_points()) {
-    colors.push_back(Json::array({c.x, c.rgb.r, c.rgb.g, c.rgb.b}));
-  }
-  for (const AttenuationPoint& a : tf.attenuation_points()) {
-    attenuation.push_back(Json::array({a.x, a.tau}));
-  }
-  for (const Isosurface& i : tf.isosurfaces()) {
-    isos.push_back({{"value", i.value}, {"opacity", i.opacity}, {"color", vec3(i.rgb)}});
-  }
-  Json j = {{"domain", Json::array({lo, hi})}, {"colors", colors}, {"attenuation", attenuation}};
-  if (!isos.empty()) j["isosurfaces"] = isos;
-  return j.dump();
-}
 
 std::string histogram_json(const Volume& volume, int bins) {
   std::vector<std::uint64_t> counts(std::size_t(bins), 0);
@@ -105,69 +48,55 @@ std::string histogram_json(const Volume& volume, int bins) {
 }
 
 struct RenderWorker::Loaded {
-  explicit Loaded(std::vector<Device> d) : devices(std::move(d)), renderer(pointers(devices)) {}
-  static std::vector<Device*> pointers(std::vector<Device>& devices) {
-    std::vector<Device*> p;
-    for (Device& d : devices) p.push_back(&d);
-    return p;
+  explicit Loaded(std::vector<Device> d) : session(shared(std::move(d)), options()) {}
+  static std::vector<std::shared_ptr<Device>> shared(std::vector<Device> devices) {
+    std::vector<std::shared_ptr<Device>> out;
+    for (Device& d : devices) out.push_back(std::make_shared<Device>(std::move(d)));
+    return out;
   }
-  std::vector<Device> devices;
-  Renderer renderer;
-  // The last two volumes (two tabs on two volumes do not reload on every
-  // frame), the one uploaded to the renderer, and its transfer function.
-  std::vector<std::pair<std::string, std::shared_ptr<const Volume>>> volumes;
-  std::string uploaded_volume, tf_state;
-  std::shared_ptr<const TransferFunction> tf;
-  std::string histogram;  // of the uploaded volume
+  static SceneSession::Options options() {
+    SceneSession::Options o;
+    o.kept_volumes = 2;  // two tabs on two volumes do not reload on every frame
+    return o;
+  }
+  SceneSession session;
+  // What the stream's "state" message is made of, by the session's
+  // versions of the volume and transfer function they were made from.
+  std::uint64_t histogram_version = 0;
+  std::string histogram;
+  std::string state_key;
   std::shared_ptr<const std::string> state_json;
 
-  std::shared_ptr<const Volume> volume_for(const Scene& scene) {
-    const std::string key = volume_key(scene);
-    for (auto& [k, v] : volumes) {
-      if (k == key) return v;
+  // Loads the scene's volume and transfer function where they changed.
+  void commit(const Scene& scene) {
+    session.commit(scene);
+    const std::string key = std::to_string(session.volume_version()) + ':' +
+                            std::to_string(session.transfer_function_version());
+    if (key == state_key) return;
+    const Volume& volume = session.volume();
+    if (histogram_version != session.volume_version()) {
+      histogram = histogram_json(volume);
+      histogram_version = session.volume_version();
     }
-    auto v = std::make_shared<const Volume>(load_volume(scene));
-    volumes.insert(volumes.begin(), {key, v});
-    if (volumes.size() > 2) volumes.pop_back();
-    return v;
-  }
-
-  // Uploads the scene's volume and transfer function where they changed.
-  void prepare(const Scene& scene) {
-    const std::string vkey = volume_key(scene);
-    const std::string state = vkey + '\x1e' + tf_key(scene);
-    std::shared_ptr<const Volume> volume = volume_for(scene);
-    if (state == tf_state && vkey == uploaded_volume) return;
-    // Both are loaded before either is uploaded, so a bad transfer function
-    // leaves the renderer as it was.
-    auto new_tf = std::make_shared<const TransferFunction>(load_transfer_function(scene, *volume));
-    if (vkey != uploaded_volume) {
-      uploaded_volume.clear();
-      renderer.set_volume(*volume);
-      uploaded_volume = vkey;
-      histogram = histogram_json(*volume);
-    }
-    renderer.set_transfer_function(*new_tf);
-    tf = new_tf;
-    tf_state = state;
     Json presets = Json::array();
     for (const PresetInfo& p : builtin_presets()) {
       presets.push_back({{"name", p.name}, {"description", p.description}});
     }
-    Json j = {
-        {"type", "state"},
-        {"histogram", Json::parse(histogram)},
-        {"tf", Json::parse(transfer_function_json(*tf, volume->value_min(), volume->value_max()))},
-        {"presets", presets}};
+    const auto range = std::make_pair(volume.value_min(), volume.value_max());
+    Json j = {{"type", "state"},
+              {"histogram", Json::parse(histogram)},
+              {"tf", Json::parse(to_json(session.transfer_function(), range))},
+              {"presets", presets}};
     state_json = std::make_shared<const std::string>(j.dump());
+    state_key = key;
   }
 };
 
-RenderWorker::RenderWorker(std::vector<Device> devices)
-    : loaded_(std::make_unique<Loaded>(std::move(devices))) {
-  for (const Device& d : loaded_->devices) {
+RenderWorker::RenderWorker(std::vector<Device> devices) {
+  for (const Device& d : devices) {
     device_description_ += (device_description_.empty() ? "" : ", ") + d.description();
   }
+  loaded_ = std::make_unique<Loaded>(std::move(devices));
   thread_ = std::thread([this] { loop(); });
 }
 
@@ -236,26 +165,23 @@ JobResult RenderWorker::run(const Job& job) {
   try {
     const Scene& scene = job.scene;
     const auto t0 = std::chrono::steady_clock::now();
-    L.prepare(scene);
-    r.state_key = L.tf_state;
+    L.commit(scene);
+    r.state_key = L.state_key;
     r.state_json = L.state_json;
     if (job.kind == JobKind::Load) return r;
     if (job.kind == JobKind::Histogram) {
       r.body = L.histogram;
       return r;
     }
-    Image image;
-    if (scene.output.slice) {
-      image = render_slice(*L.volume_for(scene), *L.tf, slice_settings(scene));
-    } else {
-      image = L.renderer.render(scene.camera, scene.settings, scene.tuning);
-      r.kernel_ms = L.renderer.last_stats().kernel_ms;
-      r.samples = L.renderer.last_stats().samples;
+    const Image image = L.session.render(scene);
+    if (!scene.output.slice) {
+      r.kernel_ms = L.session.last_stats().kernel_ms;
+      r.samples = L.session.last_stats().samples;
     }
     r.width = image.width;
     r.height = image.height;
     if (job.kind == JobKind::Png) {
-      const std::string meta = metadata_text(scene);
+      const std::string meta = L.session.metadata_json(scene);
       // zlib level 1: a fraction of the default's time for a few per cent
       // more bytes, which a local connection does not notice.
       const std::vector<std::uint8_t> png =

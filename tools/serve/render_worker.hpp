@@ -1,6 +1,7 @@
 #pragma once
-// The viewer's one render thread: it owns the Device and the Renderer (which
-// is not thread-safe) and every volume and transfer-function load, and takes
+// The viewer's one render thread: it owns the scene session (the devices, the
+// Renderer, which is not thread-safe, and every volume and transfer-function
+// load: include/clrender/session.hpp), and takes
 // jobs latest-wins per requester: a requester (a WebSocket, an HTTP
 // connection) has at most one job waiting, and a newer one replaces it, so a
 // drag never queues stale frames. Requesters are served in turn.
@@ -80,10 +81,6 @@ class RenderWorker {
   std::unique_ptr<Loaded> loaded_;  // touched only by the thread
   std::thread thread_;
 };
-
-/// A transfer function as the inline JSON of docs/transfer_function_format.md
-/// (domain in data units, normalised positions), exact to the last bit.
-std::string transfer_function_json(const TransferFunction& tf, double vmin, double vmax);
 
 /// The histogram of a volume's values: `bins` counts over [min, max].
 std::string histogram_json(const Volume& volume, int bins = 256);

@@ -138,6 +138,19 @@ void check_nesting(const std::string& text, const std::string& source) {
 
 }  // namespace
 
+std::string scene_keys_json() {
+  const Scene defaults;
+  Json keys = Json::array();
+  for (const SceneKey& k : scene_keys()) {
+    keys.push_back({{"name", k.name},
+                    {"kind", to_string(k.kind)},
+                    {"help", k.help},
+                    {"choices", k.choices},
+                    {"default", scene_value_text(defaults, k.name)}});
+  }
+  return keys.dump();
+}
+
 std::string error_body(const std::string& message) {
   return Json{{"error", one_line(message)}}.dump(-1, ' ', false, Json::error_handler_t::replace);
 }
@@ -332,6 +345,10 @@ Routed route(const Request& request, const Policy& policy) {
         return r;
       }
       return refuse(405, "/api/scene takes GET or PUT");
+    }
+    if (path == "/api/keys") {
+      if (method != http::verb::get) return refuse(405, "/api/keys takes GET");
+      return respond(200, "application/json", scene_keys_json());
     }
     if (path == "/api/render" || path == "/api/histogram") {
       if (method != http::verb::get) return refuse(405, path + " takes GET");

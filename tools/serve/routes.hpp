@@ -83,6 +83,11 @@ Scene parse_allowed_scene(const std::string& json, const std::string& source, co
 /// file the policy does not allow.
 void check_scene_files(const Scene& scene, const Policy& policy);
 
+/// GET /api/keys: the scene format's keys as a JSON array of {name, kind
+/// (value, list, vector3, switch), help, choices, default}; the page's
+/// menus list their choices.
+std::string scene_keys_json();
+
 /// One message of /api/stream: {"id": N, "scene": {...}} (docs/viewer.md).
 struct StreamRequest {
   std::uint64_t id = 0;

@@ -608,8 +608,19 @@
     },
   };
 
-  api('/api/scene')
-    .then((r) => r.json().then((b) => { if (!r.ok) throw new Error(b.error); return b; }))
+  // The menus of keys that take one of a few values list the library's
+  // choices (GET /api/keys: the scene format's key table).
+  function fillMenus(keys) {
+    for (const k of keys) {
+      const el = document.querySelector(`select[data-key="${k.name}"]`);
+      if (!el || !k.choices.length) continue;
+      el.replaceChildren(...k.choices.map((c) =>
+        Object.assign(document.createElement('option'), { value: c, textContent: c })));
+    }
+  }
+  const json = (r) => r.json().then((b) => { if (!r.ok) throw new Error(b.error); return b; });
+  api('/api/keys').then(json).then(fillMenus)
+    .then(() => api('/api/scene')).then(json)
     .then((s) => { useScene(s); connect(); })
     .catch((e) => showMessage('cannot read the scene: ' + e.message));
 })();
