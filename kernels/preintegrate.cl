@@ -1,4 +1,4 @@
-/* Pre-integration tables (math.md §3), built in O(n^2) without the unstable
+/* Pre-integration tables (docs/theory.md §4), built in O(n^2) without the unstable
  * exp(+T) closed form: only opacities in [0, 1] and their complements are
  * ever multiplied.
  *

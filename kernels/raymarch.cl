@@ -1,4 +1,4 @@
-/* Ray marching, front to back (math.md §1-5): CLR_LANES rays per
+/* Ray marching, front to back (docs/theory.md §1-6): CLR_LANES rays per
  * work-item, a CLR_TILE_W x CLR_TILE_H tile of pixels, marching together as
  * vector lanes (lanes.clh; CLR_LANES = 1 is one plain scalar ray per
  * work-item).
@@ -112,7 +112,7 @@ typedef struct {
 
 /* One segment: its ends' values and world gradients, where they are along
  * the rays, its length and the sign of v . grad s, which is that of
- * s_f - s_b (math.md §7). */
+ * s_f - s_b (docs/theory.md §8.3). */
 typedef struct {
   vf s_f, s_b;
   v3 g_f, g_b;
@@ -348,7 +348,7 @@ CLR_INLINE void post_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf
   vf depth = CLR_INTEGRAL_SCALE_INVARIANT ? c.a * along * len : c.a * len;
   vf factor = 1.0f;
   if (CLR_SILHOUETTE == CLR_SILHOUETTE_EXACT) {
-    /* Exact silhouettes fold into the depth: tau |grad t| len (math.md §6). */
+    /* Exact silhouettes fold into the depth: tau |grad t| len (docs/theory.md §7.3). */
     depth *= silhouette_factor(v3_length(g) * P->value_scale, along);
   } else if (CLR_SILHOUETTE == CLR_SILHOUETTE_APPROX) {
     factor = silhouette_factor(v3_length(g) * P->value_scale, along);
@@ -686,7 +686,7 @@ CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, fl
 /* Empty-space skipping at segment i of the `active` lanes (skip_empty):
  * lanes inside an empty macro-cell jump to its last segment boundary
  * (segments i .. resume - 1 add nothing; pre-integration is additive,
- * math.md §8.5) and stop if that is the end; those still marching re-take
+ * docs/theory.md §3.4) and stop if that is the end; those still marching re-take
  * the integrator's carried sample there (what the next segment, or
  * isosurface crossing, starts from). */
 CLR_INLINE void skip_and_restart(March* m, const Inputs* in, const Ray* r, v3 inv_u, float d,

@@ -11,7 +11,7 @@ target_compile_definitions(clrender_test_support PUBLIC
   CLRENDER_CLI_PATH="$<TARGET_FILE:clrender_cli>")
 
 # One executable per folder: unit (no device), kernel (OpenCL vs CPU
-# reference), render (whole images and the properties of math.md §8).
+# reference), render (whole images and the properties of docs/theory.md §11).
 foreach(suite unit kernel render)
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*.cpp)
   add_executable(clrender_${suite}_tests ${_sources})

@@ -1,4 +1,4 @@
-// Closed-form procedural fields in double precision (math.md §9). The kernels
+// Closed-form procedural fields in double precision (docs/theory.md §12). The kernels
 // carry their own single-precision copy in kernels/fields.clh; tests compare
 // the two, so a change here must be made there too.
 #include <clrender/error.hpp>

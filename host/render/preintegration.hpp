@@ -1,5 +1,5 @@
 #pragma once
-// Pre-integration tables (math.md §3): the scale-invariant 2D table
+// Pre-integration tables (docs/theory.md §4): the scale-invariant 2D table
 // (s_f, s_b), and the standard tables of Engel et al. for a fixed step d (2D)
 // and for varying steps (3D: s_f, s_b, d). Positions are normalised to the
 // transfer-function domain; table entry (f, b) holds s_f = f / (n - 1),

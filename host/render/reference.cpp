@@ -1,4 +1,4 @@
-// The CPU reference renderer: math.md evaluated in double precision,
+// The CPU reference renderer: docs/theory.md evaluated in double precision,
 // deliberately written without sharing code with the kernels (it shares
 // only the camera frame, which unit tests check on their own). The tests use
 // it as the oracle for the OpenCL kernels and check it against analytic
@@ -89,7 +89,7 @@ struct NormalisedIso {
   glm::dvec3 rgb;
 };
 
-// Silhouettes (math.md §6) and illumination (§7) of one contribution, then
+// Silhouettes (docs/theory.md §7) and illumination (§8) of one contribution, then
 // compositing; the double-precision counterpart of kernels/shade.clh.
 class Shader {
  public:
@@ -170,7 +170,7 @@ struct RefSegment {
 // The segment s_f -> s_b of the scale-invariant integral: its continuous part
 // by quadrature of the definition (when `continuous`), cut at the
 // isosurfaces it crosses, each of which contributes exactly its opacity
-// (math.md §5).
+// (docs/theory.md §6).
 void composite_segment(RefRay& ray, const TransferFunction& tf,
                        const std::vector<NormalisedIso>& isos, const RefSegment& seg,
                        bool continuous, const Shader& shader, double scale) {

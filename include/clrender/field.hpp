@@ -1,7 +1,7 @@
 #pragma once
 /// \file field.hpp
 /// Built-in procedural scalar fields with closed-form values and gradients
-/// (math.md §9). They are the analytic truth the tests hold the renderer to.
+/// (docs/theory.md §12). They are the analytic truth the tests hold the renderer to.
 
 #include <glm/vec3.hpp>
 #include <string>

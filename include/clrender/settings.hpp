@@ -12,12 +12,12 @@ namespace clrender {
 enum class Integral { ScaleInvariant, Standard };
 enum class Classification { Post, Preintegrated };
 
-/// Silhouette enhancement (math.md §6): off, exact alpha' = 1 - (1 - alpha)^g
+/// Silhouette enhancement (docs/theory.md §7): off, exact alpha' = 1 - (1 - alpha)^g
 /// (K 15), or approximate alpha' = min(1, alpha g) (K 16), g = |grad s| /
 /// |grad s . u| clamped to kMaxSilhouetteFactor. Scale-invariant only.
 enum class Silhouette { Off, Exact, Approx };
 
-/// Local illumination (math.md §7): none, Phong (reflection only), Kraus'
+/// Local illumination (docs/theory.md §8): none, Phong (reflection only), Kraus'
 /// model with diffuse and specular transmission (K 19), or with diffuse
 /// transmission only (the paper's Figure 6(c)).
 enum class Shading { None, Phong, Transmissive, TransmissiveDiffuse };

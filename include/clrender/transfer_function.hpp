@@ -34,7 +34,7 @@ struct AttenuationPoint {
 };
 
 /// An isosurface: a delta peak in tau_d of weight -ln(1 - opacity), so every
-/// crossing contributes exactly `opacity` (math.md §5).
+/// crossing contributes exactly `opacity` (docs/theory.md §6).
 struct Isosurface {
   double value;    ///< isovalue in the volume's own data units
   double opacity;  ///< in [0, 1]; 1 is an opaque surface, 0 a no-op
@@ -57,7 +57,7 @@ class TransferFunction {
   /// renders blank.
   static TransferFunction default_for_volume();
 
-  /// Constant colour and attenuation (math.md §8.3).
+  /// Constant colour and attenuation (docs/theory.md §2.4).
   static TransferFunction constant(glm::dvec3 rgb, double tau);
 
   /// Isosurfaces only, no continuous part (zero attenuation everywhere).

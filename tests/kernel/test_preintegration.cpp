@@ -103,7 +103,7 @@ TEST(Preintegration, ScaleInvariantTableHasTransparentDiagonalSymmetricOpacityAs
   EXPECT_GT(colour_asymmetry, 0.05);
 }
 
-// math.md §8.5, directly on the device's table: for f < m < b (s rising)
+// docs/theory.md §4.4, directly on the device's table: for f < m < b (s rising)
 // and f > m > b (falling), entry (f, b) equals entry (f, m) with entry
 // (m, b) composited behind it, for every transfer function of the set, so a
 // ray may be cut anywhere. Colour is composited in traversal order, so

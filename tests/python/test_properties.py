@@ -33,7 +33,7 @@ def test_a_constant_slab_under_the_standard_integral_has_alpha_one_minus_exp_tau
 @pytest.mark.parametrize("classification", ["post", "preintegrated"])
 def test_a_ramp_along_the_first_axis_is_seen_along_z(classification):
     # Scale-invariant, constant tau_d = c: alpha = 1 - exp(-c V), V the ray's
-    # total variation in the normalised domain (math.md 8.3). The ramp runs
+    # total variation in the normalised domain (docs/theory.md §2.4). The ramp runs
     # along axis 0 of the array, which is z: V = 1 seen along z (azimuth 0),
     # V = 0 seen along x (azimuth 90).
     nz, ny, nx = 16, 8, 8

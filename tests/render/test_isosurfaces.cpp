@@ -1,4 +1,4 @@
-// Isosurfaces as delta peaks (math.md §5, §8.2, §8.4, §8.5) through the
+// Isosurfaces as delta peaks (docs/theory.md §6, §4.4, §11.4) through the
 // OpenCL renderer, against analytic answers.
 #include <gtest/gtest.h>
 
@@ -128,7 +128,7 @@ TEST(UniformOpacity, SeveralIsosurfacesInOneSegmentCompositeInCrossingOrder) {
 }
 
 TEST(Additivity, PreintegratedImagesAgreeAcrossSteps) {
-  // math.md §8.5: one table serves every step; on a smooth field the images
+  // docs/theory.md §4.4: one table serves every step; on a smooth field the images
   // at steps 1, 0.5 and 0.25 voxels differ only by the linear-s error.
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Hydrogen}, 64);
   const TransferFunction tf({{0.0, {0.2, 0.4, 1.0}}, {0.2, {1.0, 0.6, 0.2}}},
@@ -155,7 +155,7 @@ TEST(Additivity, PreintegratedImagesAgreeAcrossSteps) {
 }
 
 TEST(ManyIsosurfaces, ConvergeToTheConstantTransferFunctionLikeOneOverN) {
-  // math.md §8.4: N isosurfaces evenly spaced on [a, b], each of opacity
+  // docs/theory.md §6.5: N isosurfaces evenly spaced on [a, b], each of opacity
   // 1 - exp(-c (b - a) / N), tend to tau_d = c on [a, b].
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, 48);
   const double a = 0.3, b = 0.7, c = 3.0;

@@ -1,4 +1,4 @@
-// Whole-image properties of math.md §8, held by the OpenCL renderer.
+// Whole-image properties of docs/theory.md §11, held by the OpenCL renderer.
 #include <gtest/gtest.h>
 
 #include <clrender/renderer.hpp>
@@ -63,7 +63,7 @@ INSTANTIATE_TEST_SUITE_P(
                        ::testing::Values(Classification::Post, Classification::Preintegrated)));
 
 TEST(ConstantTransferFunction, OpacityIsOneMinusExpOfTotalVariationOnARamp) {
-  // math.md §8.3 through the kernels: the ramp s = (x + 1) / 2 varies by
+  // docs/theory.md §2.4 through the kernels: the ramp s = (x + 1) / 2 varies by
   // |x_exit - x_entry| / 2 along a ray.
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 33);
   const double c = 2.5;

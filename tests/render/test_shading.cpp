@@ -1,4 +1,4 @@
-// Silhouettes and illumination (math.md §6, §7) against analytic answers.
+// Silhouettes and illumination (docs/theory.md §7, §8) against analytic answers.
 #include <gtest/gtest.h>
 
 #include <clrender/renderer.hpp>
@@ -12,7 +12,7 @@
 using namespace clrender;
 
 TEST(SilhouetteIdentity, ExactSilhouettesEqualGradientModulatedStandardRendering) {
-  // math.md §6: 1 - exp(-tau_d |grad s . u| d)^g = 1 - exp(-tau_d |grad s| d),
+  // docs/theory.md §7.3: 1 - exp(-tau_d |grad s . u| d)^g = 1 - exp(-tau_d |grad s| d),
   // i.e. standard rendering with tau_p = tau_d |grad s|. On the ramp
   // |grad t| = 0.5 per world unit everywhere, so tau_p = 0.5 tau_d.
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 33);
@@ -115,7 +115,7 @@ INSTANTIATE_TEST_SUITE_P(Classifications, SilhouetteProfile,
 namespace {
 
 // A single planar isosurface x = 0 of the ramp, seen orthographically along
-// -x (v = +x), one white light. The analytic colour of math.md §7.
+// -x (v = +x), one white light. The analytic colour of docs/theory.md §8.1.
 struct PlaneScene {
   Volume volume = Volume::from_field(ProceduralField{FieldKind::Ramp}, 17);
   Camera camera;

@@ -30,7 +30,7 @@ struct Scene {
 class ReferenceConstantTf : public ::testing::TestWithParam<FieldEvaluation> {};
 
 TEST_P(ReferenceConstantTf, ScaleInvariantOpacityIsOneMinusExpOfTotalVariation) {
-  // math.md §8.3 on the ramp s = (x + 1) / 2: the variation along a ray is
+  // docs/theory.md §2.4 on the ramp s = (x + 1) / 2: the variation along a ray is
   // |x_exit - x_entry| / 2 (the domain is [0, 1], the value range).
   Scene sc;
   sc.settings.field_evaluation = GetParam();

@@ -77,7 +77,7 @@ struct CrossingScene {
 /// images are rendered without early termination, silhouettes or shading,
 /// so a ray's alpha is A = 1 - prod_i (1 - a_i) over its k crossings and
 /// per_crossing(A, k) is the geometric-mean opacity of a crossing: exactly
-/// the isosurface's opacity for the scale-invariant integral (math.md §5),
+/// the isosurface's opacity for the scale-invariant integral (docs/theory.md §6),
 /// and whatever the gradient makes of the attenuation peak for the
 /// standard one.
 std::vector<PixelCrossings> crossing_pixels(Device& device, const CrossingScene& scene);
