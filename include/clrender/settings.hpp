@@ -119,14 +119,14 @@ enum class VoxelLayout {
   Blocked,
 };
 
+/// Most bricks along one axis (RenderTuning::bricks).
+constexpr int kMaxBricksPerAxis = 64;
+
 /// How a render is carried out, apart from what it shows: switches and
 /// resolutions for benchmarks and for tests that compare code paths
 /// (Renderer::render's third argument). None changes a pixel beyond float
 /// rounding, except tf_table_size, the resolution of the resampled
 /// transfer function of post-classification.
-/// Most bricks along one axis (RenderTuning::bricks).
-constexpr int kMaxBricksPerAxis = 64;
-
 struct RenderTuning {
   /// Skip macro-cells that cannot contribute (voxel grids only); off only
   /// for comparisons.

@@ -2,7 +2,7 @@
 // The viewer's HTTP rules as plain functions of a request: which requests
 // are refused (Host, Origin, token, size, path) and what the others ask for.
 // No sockets and no rendering here, so the tests and the fuzz target can
-// drive it with any bytes (tests/unit/test_serve_routes.cpp,
+// drive it with any bytes (tests/serve/test_serve_routes.cpp,
 // tests/fuzz/fuzz_serve_request.cpp).
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
