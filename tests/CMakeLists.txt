@@ -42,6 +42,10 @@ target_compile_definitions(clrender_unit_tests PRIVATE
   CLRENDER_SAMPLE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # The CLI tests read images and their metadata back with OpenImageIO.
 target_link_libraries(clrender_render_tests PRIVATE PkgConfig::OIIO)
+# The project explains itself: no file points at notes outside the repository
+# (tools/check_self_contained.sh; needs no build).
+add_test(NAME unit.SelfContained
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_self_contained.sh ${PROJECT_SOURCE_DIR})
 
 # The installable library (cmake/install.cmake): the public headers stand
 # alone, and an installed package builds and runs examples/minimal.
