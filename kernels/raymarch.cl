@@ -1,4 +1,4 @@
-/* Ray marching, front to back (docs/theory.md §1-6): CLR_LANES rays per
+/* Ray marching, front to back (docs/theory.md §3-10): CLR_LANES rays per
  * work-item, a CLR_TILE_W x CLR_TILE_H tile of pixels, marching together as
  * vector lanes (lanes.clh; CLR_LANES = 1 is one plain scalar ray per
  * work-item).
