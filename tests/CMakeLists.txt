@@ -11,7 +11,7 @@ target_compile_definitions(clrender_test_support PUBLIC
   CLRENDER_CLI_PATH="$<TARGET_FILE:clrender_cli>")
 
 # One executable per folder: unit (no device), kernel (OpenCL vs CPU
-# reference), render (whole images and the properties of math.md §8).
+# reference), render (whole images and the properties of docs/theory.md §11).
 foreach(suite unit kernel render)
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*.cpp)
   add_executable(clrender_${suite}_tests ${_sources})
@@ -42,6 +42,10 @@ target_compile_definitions(clrender_unit_tests PRIVATE
   CLRENDER_SAMPLE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # The CLI tests read images and their metadata back with OpenImageIO.
 target_link_libraries(clrender_render_tests PRIVATE PkgConfig::OIIO)
+# The project explains itself: no file points at notes outside the repository
+# (tools/check_self_contained.sh; needs no build).
+add_test(NAME unit.SelfContained
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_self_contained.sh ${PROJECT_SOURCE_DIR})
 
 # The installable library (cmake/install.cmake): the public headers stand
 # alone, and an installed package builds and runs examples/minimal.
