@@ -3,6 +3,8 @@
 // and the scene's file rules.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -181,6 +183,28 @@ TEST(ServeRoutes, RenderSizeIsChecked) {
                         "?width=99999999999", "?width=", "?width=%zz"}) {
     EXPECT_EQ(r(q).status, 400) << q;
   }
+}
+
+// The page's menus come from the key table: GET /api/keys lists every key,
+// with the choices of those that take one of a few values.
+TEST(ServeRoutes, KeysAreTheLibrarysKeyTableWithTheirChoices) {
+  EXPECT_EQ(status(make(http::verb::get, "/api/keys")), 401);
+  EXPECT_EQ(status(make(http::verb::put, "/api/keys", "", true)), 405);
+  const Routed r = route(make(http::verb::get, "/api/keys", "", true), policy());
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(r.content_type, "application/json");
+  const nlohmann::json keys = nlohmann::json::parse(r.body);
+  const std::vector<clrender::SceneKey> table = clrender::scene_keys();
+  ASSERT_EQ(keys.size(), table.size());
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    EXPECT_EQ(keys[i].at("name"), table[i].name);
+    EXPECT_EQ(keys[i].at("choices").get<std::vector<std::string>>(), table[i].choices);
+  }
+  const auto integral = std::find_if(keys.begin(), keys.end(),
+                                     [](const nlohmann::json& k) { return k["name"] == "integral"; });
+  ASSERT_NE(integral, keys.end());
+  EXPECT_EQ((*integral)["choices"], nlohmann::json::array({"scale-invariant", "standard"}));
+  EXPECT_EQ((*integral)["default"], "scale-invariant");
 }
 
 TEST(ServeRoutes, StreamMessagesAreChecked) {

@@ -257,3 +257,43 @@ TEST(Scene, TurntableTurnsTheOrbitOrTheExplicitEye) {
   EXPECT_NEAR(half.y, 1.0, 1e-12);
   EXPECT_NEAR(half.z, 0.0, 1e-12);
 }
+
+// The keys that take one of a few values list them (the viewer's menus and
+// the help come from the list), and the list is the parser's: every choice
+// is accepted and reads back as itself, and a value not in it is refused.
+TEST(Scene, EveryKeyChoiceIsAcceptedAndReadsBackAndOthersAreRefused) {
+  std::set<std::string> with_choices;
+  for (const clrender::SceneKey& k : clrender::scene_keys()) {
+    if (k.choices.empty()) continue;
+    with_choices.insert(k.name);
+    for (const std::string& choice : k.choices) {
+      Scene s;
+      ASSERT_NO_THROW(clrender::apply_scene_values(s, {{k.name, {choice}}})) << k.name << " " << choice;
+      // Read back as itself, or not written where it is the default "off".
+      const std::string text = clrender::scene_value_text(s, k.name);
+      if (text.empty()) {
+        EXPECT_EQ(clrender::scene_to_json(s), clrender::scene_to_json(Scene{})) << k.name;
+      } else {
+        EXPECT_EQ(text, choice) << k.name;
+      }
+      if (k.name != "tf-preset") {
+        EXPECT_NE(k.help.find(choice), std::string::npos) << k.name;
+      }
+    }
+    if (k.name == "tf-preset" || k.name == "device-type") continue;  // checked when used
+    Scene s;
+    EXPECT_THROW(clrender::apply_scene_values(s, {{k.name, {"no-such-" + k.name}}}), InputError)
+        << k.name;
+  }
+  const std::set<std::string> expected = {
+      "raw-type", "raw-endian", "tf-preset",   "integral",     "blend",      "classification",
+      "field",    "silhouette", "shading",     "voxel-layout", "projection", "device-type"};
+  EXPECT_EQ(with_choices, expected);
+  // The presets are the built-in ones, in their order.
+  for (const clrender::SceneKey& k : clrender::scene_keys()) {
+    if (k.name != "tf-preset") continue;
+    std::vector<std::string> names;
+    for (const clrender::PresetInfo& p : clrender::builtin_presets()) names.push_back(p.name);
+    EXPECT_EQ(k.choices, names);
+  }
+}

@@ -374,4 +374,53 @@ TEST_F(TransferFunctionJson, ParseColorRejectsMalformedText) {
 }
 
 }  // namespace
+// to_json writes what parse_transfer_function reads back to the same
+// function, bit for bit: every built-in preset, and numbers with no short
+// decimal form.
+static void expect_same_function(const TransferFunction& a, const TransferFunction& b) {
+  ASSERT_EQ(a.color_points().size(), b.color_points().size());
+  for (std::size_t i = 0; i < a.color_points().size(); ++i) {
+    EXPECT_EQ(a.color_points()[i].x, b.color_points()[i].x);
+    EXPECT_EQ(a.color_points()[i].rgb, b.color_points()[i].rgb);
+  }
+  ASSERT_EQ(a.attenuation_points().size(), b.attenuation_points().size());
+  for (std::size_t i = 0; i < a.attenuation_points().size(); ++i) {
+    EXPECT_EQ(a.attenuation_points()[i].x, b.attenuation_points()[i].x);
+    EXPECT_EQ(a.attenuation_points()[i].tau, b.attenuation_points()[i].tau);
+  }
+  ASSERT_EQ(a.isosurfaces().size(), b.isosurfaces().size());
+  for (std::size_t i = 0; i < a.isosurfaces().size(); ++i) {
+    EXPECT_EQ(a.isosurfaces()[i].value, b.isosurfaces()[i].value);
+    EXPECT_EQ(a.isosurfaces()[i].opacity, b.isosurfaces()[i].opacity);
+    EXPECT_EQ(a.isosurfaces()[i].rgb, b.isosurfaces()[i].rgb);
+  }
+  EXPECT_EQ(a.domain(), b.domain());
+}
+
+TEST(TransferFunctionToJson, ReadsBackToTheSameFunctionBitForBit) {
+  std::vector<TransferFunction> all;
+  for (const PresetInfo& p : builtin_presets()) all.push_back(builtin_preset(p.name));
+  all.push_back(TransferFunction({{0.0, {0.1, 0.2, 0.3}}, {1.0 / 3.0, {0.1 + 0.2, 1.0, 0.0}}, {1.0, {1, 1, 1}}},
+                                 {{0.0, 0.0}, {2.0 / 3.0, 1e-300}, {1.0, 12345.678901234567}},
+                                 {{-1.0 / 7.0, 0.3, {1.0 / 9.0, 0.0, 1.0}}}, std::make_pair(-0.1, 1e9)));
+  all.push_back(TransferFunction::default_for_volume());
+  for (const TransferFunction& tf : all) {
+    const std::string text = to_json(tf);
+    const TransferFunction back = parse_transfer_function(text, "to_json");
+    expect_same_function(tf, back);
+    EXPECT_EQ(to_json(back), text);
+  }
+}
+
+TEST(TransferFunctionToJson, ADefaultDomainIsWrittenOnlyWhereTheFunctionHasNone) {
+  const TransferFunction none = TransferFunction::default_for_volume();
+  ASSERT_FALSE(none.domain());
+  EXPECT_FALSE(parse_transfer_function(to_json(none), "t").domain());
+  const auto range = std::make_pair(-3.0, 7.5);
+  EXPECT_EQ(parse_transfer_function(to_json(none, range), "t").domain(), range);
+  const TransferFunction own(none.color_points(), none.attenuation_points(), {},
+                             std::make_pair(1.0, 2.0));
+  EXPECT_EQ(parse_transfer_function(to_json(own, range), "t").domain(), own.domain());
+}
+
 }  // namespace clrender
