@@ -803,6 +803,25 @@ CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
   if (CLR_BLEND == CLR_BLEND_COMPOSITE) finish_depth(m, in);
 }
 
+/* The carried state's slots (CLR_RAY_STATE_FIELDS, shared_types.h), kind by
+ * kind: the start of a ray that has met nothing (in March m), the load of
+ * lane k from a pixel's floats `state` and the store to them. */
+#define CLR_RAY_START(slot, member, kind, fresh) CLR_RAY_START_##kind(member, fresh)
+#define CLR_RAY_START_KEPT(member, fresh) m.member = (fresh);
+#define CLR_RAY_START_OWN(member, fresh) m.member = (fresh);
+#define CLR_RAY_START_BITS(member, fresh) m.member = (int)(fresh);
+#define CLR_RAY_START_OUT(member, fresh)
+#define CLR_RAY_LOAD(slot, member, kind, fresh) CLR_RAY_LOAD_##kind(member, state[CLR_RAY_##slot])
+#define CLR_RAY_LOAD_KEPT(member, from) CLR_LANE(m.member, k) = (from);
+#define CLR_RAY_LOAD_OWN(member, from) CLR_LANE(m.member, k) = (from);
+#define CLR_RAY_LOAD_BITS(member, from) CLR_LANE_I(m.member, k) = as_int(from);
+#define CLR_RAY_LOAD_OUT(member, from)
+#define CLR_RAY_STORE(slot, member, kind, fresh) CLR_RAY_STORE_##kind(member, state[CLR_RAY_##slot])
+#define CLR_RAY_STORE_KEPT(member, to) (to) = CLR_LANE(m.member, k);
+#define CLR_RAY_STORE_OWN(member, to) (to) = CLR_LANE(m.member, k);
+#define CLR_RAY_STORE_BITS(member, to) (to) = as_float(CLR_LANE_I(m.member, k));
+#define CLR_RAY_STORE_OUT(member, to) (to) = (member);
+
 /* The host binds these arguments by name (host/render/renderer.cpp, through
  * clGetKernelArgInfo), so their order is this signature's alone. */
 __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
@@ -812,7 +831,7 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
                        __global const float* restrict cell_range,
                        __global const float4* restrict clip, __global float4* restrict image,
                        __global float* restrict values, __global float* restrict depths,
-                       __global uint* restrict sample_counts, __global float4* restrict carry) {
+                       __global uint* restrict sample_counts, __global float* restrict carry) {
   const vi px = (int)get_global_id(0) * CLR_TILE_W + CLR_LANE_IDS % CLR_TILE_W;
   const vi py = (int)get_global_id(1) * CLR_TILE_H + CLR_LANE_IDS / CLR_TILE_W;
   const vi inside = (px < params.width) & (py < params.height);
@@ -839,38 +858,23 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   if (params.clip_count > 0) hit &= clip_to_planes(&r, o, &in);
 
   March m;
-  m.acc.rgb = v3_make(0.0f, 0.0f, 0.0f);
-  m.acc.a = 0.0f;
-  m.count = 0;
   m.S.s_f = m.S.s_b = 0.0f;
   m.S.g_f = m.S.g_b = v3_make(0.0f, 0.0f, 0.0f);
   m.S.x_f = m.S.x_b = 0.0f;
   m.S.len = 1.0f;
   m.S.vn = 0.0f;
-  m.value = 0.0f;
-  m.depth = INFINITY;
-  m.crossing.x0 = m.crossing.x1 = m.crossing.a0 = m.crossing.a1 = 0.0f;
-  /* Bricks: the march's state as the previous pass left it (the host fills
-   * `carry` with the fresh state first), four float4 a pixel: acc; the
-   * depth crossing; value, depth, sample count, unused; the outputs value
-   * and depth, two unused. */
+  /* The carried state of a ray that has met nothing; with bricks, as the
+   * previous pass left it (the host fills `carry` with the fresh state
+   * first). CLR_RAY_FLOATS floats a pixel, slot by slot as
+   * CLR_RAY_STATE_FIELDS (shared_types.h) lists them. */
+  CLR_RAY_STATE_FIELDS(CLR_RAY_START)
   if (CLR_BRICKED) {
     CLR_FOR_LANES(k) {
       if (CLR_LANE_I(inside, k)) {
-        const size_t c =
-            4 * ((size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k));
-        const float4 acc = carry[c], cr = carry[c + 1], vd = carry[c + 2];
-        CLR_LANE(m.acc.rgb.x, k) = acc.x;
-        CLR_LANE(m.acc.rgb.y, k) = acc.y;
-        CLR_LANE(m.acc.rgb.z, k) = acc.z;
-        CLR_LANE(m.acc.a, k) = acc.w;
-        CLR_LANE(m.crossing.x0, k) = cr.x;
-        CLR_LANE(m.crossing.x1, k) = cr.y;
-        CLR_LANE(m.crossing.a0, k) = cr.z;
-        CLR_LANE(m.crossing.a1, k) = cr.w;
-        CLR_LANE(m.value, k) = vd.x;
-        CLR_LANE(m.depth, k) = vd.y;
-        CLR_LANE_I(m.count, k) = as_int(vd.z);
+        __global const float* state =
+            carry + CLR_RAY_FLOATS * ((size_t)CLR_LANE_I(py, k) * (size_t)params.width +
+                                      (size_t)CLR_LANE_I(px, k));
+        CLR_RAY_STATE_FIELDS(CLR_RAY_LOAD)
       }
     }
   }
@@ -885,21 +889,17 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
           (size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k);
       image[pixel] = rgba_lane(m.acc, k);
       /* The blend modes' value in data units; NaN where the ray misses. */
-      const float value =
+      const float pixel_value =
           CLR_LANE_I(hit, k) ? CLR_LANE(m.value, k) / params.value_scale + params.value_lo : NAN;
-      if (CLR_BLEND != CLR_BLEND_COMPOSITE) values[pixel] = value;
+      if (CLR_BLEND != CLR_BLEND_COMPOSITE) values[pixel] = pixel_value;
       const float pixel_depth = CLR_LANE_I(hit, k) ? CLR_LANE(depth, k) : INFINITY;
       depths[pixel] = pixel_depth;
       sample_counts[pixel] = (uint)CLR_LANE_I(m.count, k);
-      /* The fourth float4 holds the outputs too, so that the state alone
-       * is the image so far (sort-last: Renderer::march). */
+      /* The state holds the outputs too, so that it alone is the image so
+       * far (sort-last: Renderer::march). */
       if (CLR_BRICKED) {
-        carry[4 * pixel] = rgba_lane(m.acc, k);
-        carry[4 * pixel + 1] = (float4)(CLR_LANE(m.crossing.x0, k), CLR_LANE(m.crossing.x1, k),
-                                        CLR_LANE(m.crossing.a0, k), CLR_LANE(m.crossing.a1, k));
-        carry[4 * pixel + 2] = (float4)(CLR_LANE(m.value, k), CLR_LANE(m.depth, k),
-                                        as_float(CLR_LANE_I(m.count, k)), 0.0f);
-        carry[4 * pixel + 3] = (float4)(value, pixel_depth, 0.0f, 0.0f);
+        __global float* state = carry + CLR_RAY_FLOATS * pixel;
+        CLR_RAY_STATE_FIELDS(CLR_RAY_STORE)
       }
     }
   }

@@ -11,6 +11,7 @@
 #define CLR_INT int
 #define CLR_FLOAT float
 #else
+#include <cmath>
 #include <cstdint>
 namespace clrender::detail {
 struct alignas(16) Float4 {
@@ -113,6 +114,58 @@ typedef struct {
   CLR_RENDER_PARAMS_FIELDS(CLR_DECLARE_FIELD)
 } RenderParams;
 #undef CLR_DECLARE_FIELD
+
+/* The state of a ray between brick passes, per pixel: what the ray-march
+ * kernel carries in its `carry` buffer (CLR_BRICKED) and the host holds as
+ * clrender::RayStates, which sort-last rendering hands from renderer to
+ * renderer. Listed once, here, as X(slot, member, kind, fresh): CLR_RAY_<slot>
+ * is the slot's index among a pixel's floats; `member` what the kernel keeps
+ * there (a field of its March state; for an output, the kernel's name of
+ * the pixel's output); `fresh` its value for a ray that has met nothing
+ * (a miss, if nothing follows); `kind` one of
+ *   KEPT  a float the march carries and the image keeps (colour, opacity),
+ *   OUT   an output the kernel writes for the image and never reads back,
+ *   OWN   a float the march carries for itself,
+ *   BITS  an int the march carries for itself, as the float of its bits.
+ * The slots the image keeps (KEPT, OUT) come first, so that a pixel's first
+ * floats are the image so far. The kernel's start, load and store of the
+ * state (raymarch.cl), fresh_ray_states and RayStates' constants
+ * (host/render/sort_last.cpp checks them), the carry buffer's size
+ * (host/render/renderer.cpp), the device's layout report (layout.cl) and
+ * its test (tests/kernel/test_layout.cpp) are all made from this list. */
+#define CLR_RAY_STATE_FIELDS(X)                                                 \
+  X(RED, acc.rgb.x, KEPT, 0.0f) /* colour so far, premultiplied */             \
+  X(GREEN, acc.rgb.y, KEPT, 0.0f)                                               \
+  X(BLUE, acc.rgb.z, KEPT, 0.0f)                                                \
+  X(OPACITY, acc.a, KEPT, 0.0f)                                                 \
+  X(DEPTH, pixel_depth, OUT, INFINITY) /* camera-space depth, +inf for none */ \
+  X(VALUE, pixel_value, OUT, NAN)      /* the blend value, data units; NaN: a miss */ \
+  /* The contribution that took the opacity across the depth threshold. */     \
+  X(CROSSING_X0, crossing.x0, OWN, 0.0f)                                        \
+  X(CROSSING_X1, crossing.x1, OWN, 0.0f)                                        \
+  X(CROSSING_A0, crossing.a0, OWN, 0.0f)                                        \
+  X(CROSSING_A1, crossing.a1, OWN, 0.0f)                                        \
+  X(MARCH_VALUE, value, OWN, 0.0f)     /* the blend value so far, normalised */ \
+  X(MARCH_DEPTH, depth, OWN, INFINITY) /* distance along the ray of the depth */ \
+  X(COUNT, count, BITS, 0)             /* samples taken */
+
+#define CLR_RAY_KIND_KEPT 0
+#define CLR_RAY_KIND_OUT 1
+#define CLR_RAY_KIND_OWN 2
+#define CLR_RAY_KIND_BITS 3
+
+/* CLR_RAY_<slot>, CLR_RAY_SLOTS (how many) and CLR_RAY_FLOATS, a pixel's
+ * floats: the slots rounded up to a power of two, at least four (whole
+ * float4s, and a pattern clEnqueueFillBuffer takes: at most 128 bytes). */
+#define CLR_RAY_SLOT(slot, member, kind, fresh) CLR_RAY_##slot,
+enum { CLR_RAY_STATE_FIELDS(CLR_RAY_SLOT) CLR_RAY_SLOTS };
+#undef CLR_RAY_SLOT
+enum {
+  CLR_RAY_FLOATS = CLR_RAY_SLOTS <= 4    ? 4
+                   : CLR_RAY_SLOTS <= 8  ? 8
+                   : CLR_RAY_SLOTS <= 16 ? 16
+                                         : 32
+};
 
 #ifndef __OPENCL_C_VERSION__
 }  // namespace clrender::detail

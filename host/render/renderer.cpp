@@ -26,8 +26,9 @@ namespace {
 // (CL_MEM_USE_HOST_PTR): a page, which also meets every device's
 // CL_DEVICE_MEM_BASE_ADDR_ALIGN.
 constexpr std::uintptr_t kVoxelAlignment = 4096;
-// Float4s of the rays' state per pixel between brick passes (raymarch.cl).
-constexpr std::size_t kCarryPerPixel = 4;
+// Float4s of the rays' state per pixel between brick passes (raymarch.cl,
+// CLR_RAY_STATE_FIELDS).
+constexpr std::size_t kCarryPerPixel = detail::CLR_RAY_FLOATS / 4;
 }  // namespace
 
 namespace detail {

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
+#include <cstdint>
 #include <cstring>
 #include <exception>
+#include <iterator>
 #include <mutex>
 #include <thread>
 
 #include "render/bricks.hpp"
+#include "shared_types.h"
 
 namespace clrender {
 
@@ -100,6 +103,38 @@ SortLastPlan plan_sort_last(const Volume& volume, const Camera& camera,
   return plan;
 }
 
+namespace {
+
+// RayStates' constants are CLR_RAY_STATE_FIELDS' (kernels/shared_types.h).
+#define CLR_RAY_KIND(slot, member, kind, fresh) CLR_RAY_KIND_##kind,
+constexpr int kRayKinds[] = {CLR_RAY_STATE_FIELDS(CLR_RAY_KIND)};
+#undef CLR_RAY_KIND
+constexpr bool image_slots_lead() {
+  for (std::size_t s = 0; s < std::size(kRayKinds); ++s) {
+    const bool image = kRayKinds[s] == CLR_RAY_KIND_KEPT || kRayKinds[s] == CLR_RAY_KIND_OUT;
+    if (image != (s < RayStates::kImageFloats)) return false;
+  }
+  return true;
+}
+static_assert(RayStates::kFloats == detail::CLR_RAY_FLOATS);
+static_assert(detail::CLR_RAY_SLOTS <= 32, "a pixel's state is a fill pattern: 128 bytes at most");
+static_assert(detail::CLR_RAY_RED == 0 && detail::CLR_RAY_GREEN == 1 && detail::CLR_RAY_BLUE == 2 &&
+              detail::CLR_RAY_OPACITY == 3);
+static_assert(RayStates::kDepth == detail::CLR_RAY_DEPTH);
+static_assert(RayStates::kValue == detail::CLR_RAY_VALUE);
+static_assert(image_slots_lead(), "the image's slots (KEPT, OUT) are the first kImageFloats");
+
+// The float a slot of `kind` holds for `fresh` (BITS: an int's bits).
+float fresh_float(int kind, float fresh) {
+  if (kind != CLR_RAY_KIND_BITS) return fresh;
+  const std::int32_t bits = std::int32_t(fresh);
+  float f;
+  std::memcpy(&f, &bits, sizeof(f));
+  return f;
+}
+
+}  // namespace
+
 RayStates fresh_ray_states(int width, const SortLastPlan::Piece& piece) {
   RayStates s;
   s.width = width;
@@ -109,12 +144,14 @@ RayStates fresh_ray_states(int width, const SortLastPlan::Piece& piece) {
   s.y1 = piece.y1;
   const std::size_t pixels =
       std::size_t(std::max(0, piece.x1 - piece.x0)) * std::size_t(std::max(0, piece.y1 - piece.y0));
-  s.data.assign(pixels * RayStates::kFloats, 0.0f);
+  float fresh[RayStates::kFloats] = {};
+#define CLR_RAY_FRESH(slot, member, kind, value) \
+  fresh[detail::CLR_RAY_##slot] = fresh_float(CLR_RAY_KIND_##kind, value);
+  CLR_RAY_STATE_FIELDS(CLR_RAY_FRESH)
+#undef CLR_RAY_FRESH
+  s.data.resize(pixels * RayStates::kFloats);
   for (std::size_t p = 0; p < pixels; ++p) {
-    float* q = &s.data[p * RayStates::kFloats];
-    q[RayStates::kCrossingDepth] = INFINITY;  // none yet
-    q[RayStates::kValue] = NAN;               // a miss
-    q[RayStates::kDepth] = INFINITY;
+    std::copy(fresh, fresh + RayStates::kFloats, &s.data[p * RayStates::kFloats]);
   }
   return s;
 }
@@ -142,7 +179,7 @@ std::uint64_t ray_samples(const RayStates& states) {
   std::uint64_t n = 0;
   for (std::size_t p = 0; p < states.data.size(); p += RayStates::kFloats) {
     std::uint32_t c;
-    std::memcpy(&c, &states.data[p + RayStates::kCount], sizeof(c));
+    std::memcpy(&c, &states.data[p + detail::CLR_RAY_COUNT], sizeof(c));
     n += c;
   }
   return n;

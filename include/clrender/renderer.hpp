@@ -31,17 +31,17 @@ struct RenderStats {
 /// [y0, y1) of a `width`-wide image, row by row (sort-last rendering:
 /// include/clrender/sort_last.hpp).
 /// Per pixel kFloats floats, as the ray-march kernel carries them between
-/// brick passes: colour and opacity (the image so far, premultiplied), the
-/// depth crossing, the blend value, the sample count and the outputs depth
-/// and value. fresh_ray_states() makes rays that have met nothing yet.
+/// brick passes. The first kImageFloats are the image so far: colour and
+/// opacity (premultiplied) at 0-3, then depth and value; the rest are the
+/// march's own. fresh_ray_states() makes rays that have met nothing yet.
+/// The layout is listed once, as CLR_RAY_STATE_FIELDS in
+/// kernels/shared_types.h; these constants are its numbers for this header's
+/// readers, and host/render/sort_last.cpp fails to compile if they differ.
 struct RayStates {
-  static constexpr std::size_t kFloats = 16;
-  /// Slots of a pixel's floats (the rest: the march's own, raymarch.cl):
-  /// 0-3 colour and opacity (premultiplied), then these.
-  static constexpr std::size_t kCrossingDepth = 9;  ///< where the depth crossing was seen
-  static constexpr std::size_t kCount = 10;  ///< the sample count's bits (a uint32)
-  static constexpr std::size_t kValue = 12;  ///< output: the blend value, NaN for a miss
-  static constexpr std::size_t kDepth = 13;  ///< output: camera-space depth, +inf for none
+  static constexpr std::size_t kFloats = 16;  ///< floats a pixel
+  static constexpr std::size_t kDepth = 4;    ///< camera-space depth, +inf for none
+  static constexpr std::size_t kValue = 5;    ///< the blend value, NaN for a miss
+  static constexpr std::size_t kImageFloats = 6;  ///< the leading floats the image keeps
   int width = 0, x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   std::vector<float> data;
 };

@@ -1,14 +1,21 @@
-// The parameter block must have the same layout on the host and the device.
+// The parameter block and the rays' carried state must have the same layout
+// on the host and the device.
 #include <gtest/gtest.h>
 
 #include <clrender/error.hpp>
+#include <clrender/sort_last.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <iterator>
 #include <string>
 #include <vector>
 
+#include "brick_cases.hpp"
 #include "cl/device_impl.hpp"
 #include "cl/kernel_args.hpp"
 #include "device_fixture.hpp"
+#include "image_compare.hpp"
 #include "render/kernel_params.hpp"
 
 using namespace clrender;
@@ -36,6 +43,122 @@ TEST(KernelLayout, RenderParamsMatchesTheHost) {
   EXPECT_GE(std::size(kFields), 23u);  // the list as of this test
   for (std::size_t i = 0; i < std::size(kFields); ++i) {
     EXPECT_EQ(v[i + 1], int(kFields[i].offset)) << kFields[i].name;
+  }
+}
+
+// Every slot of CLR_RAY_STATE_FIELDS, in its order, as the host sees it:
+// index, kind and the bits of a fresh ray's float there.
+struct Slot {
+  const char* name;
+  int index, kind;
+  std::int32_t fresh_bits;
+};
+std::int32_t fresh_bits(int kind, float fresh) {
+  if (kind == CLR_RAY_KIND_BITS) return std::int32_t(fresh);
+  std::int32_t bits;
+  std::memcpy(&bits, &fresh, sizeof(bits));
+  return bits;
+}
+// Equal bits, or two NaNs (devices spell NAN differently).
+bool same_fresh(std::int32_t a, std::int32_t b) {
+  float fa, fb;
+  std::memcpy(&fa, &a, sizeof(fa));
+  std::memcpy(&fb, &b, sizeof(fb));
+  return a == b || (std::isnan(fa) && std::isnan(fb));
+}
+#define CLR_HOST_SLOT(slot, member, kind, fresh)                                      \
+  Slot{#slot, detail::CLR_RAY_##slot, CLR_RAY_KIND_##kind,                            \
+       fresh_bits(CLR_RAY_KIND_##kind, fresh)},
+const Slot kSlots[] = {CLR_RAY_STATE_FIELDS(CLR_HOST_SLOT)};
+#undef CLR_HOST_SLOT
+
+// The device's report of the list (layout.cl) equals the host's, and the
+// host's fresh state (fresh_ray_states) holds what the list says.
+TEST(KernelLayout, RayStateMatchesTheHost) {
+  auto& dev = test::shared_device().impl();
+  const cl::Program& program = dev.programs.get("layout.cl", "");
+  cl::Kernel kernel(program, "ray_state_layout");
+  const std::size_t count = 2 + 3 * std::size(kSlots);
+  cl::Buffer out(dev.context, CL_MEM_WRITE_ONLY, count * sizeof(cl_int));
+  kernel.setArg(0, out);
+  dev.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(1));
+  std::vector<cl_int> v(count);
+  dev.queue.enqueueReadBuffer(out, CL_TRUE, 0, v.size() * sizeof(cl_int), v.data());
+  EXPECT_EQ(v[0], int(RayStates::kFloats));
+  EXPECT_EQ(v[1], int(std::size(kSlots)));
+  EXPECT_GE(std::size(kSlots), 13u);  // the list as of this test
+  const RayStates fresh = fresh_ray_states(1, {0, 0, 1, 1, {}});
+  ASSERT_EQ(fresh.data.size(), RayStates::kFloats);
+  for (std::size_t i = 0; i < std::size(kSlots); ++i) {
+    const Slot& s = kSlots[i];
+    EXPECT_EQ(v[2 + 3 * i], s.index) << s.name;
+    EXPECT_EQ(v[3 + 3 * i], s.kind) << s.name;
+    EXPECT_TRUE(same_fresh(v[4 + 3 * i], s.fresh_bits)) << s.name;
+    std::int32_t bits;
+    std::memcpy(&bits, &fresh.data[std::size_t(s.index)], sizeof(bits));
+    EXPECT_TRUE(same_fresh(bits, s.fresh_bits)) << s.name << ": fresh_ray_states";
+  }
+}
+
+// The slots the ray-march kernel writes and reads are the ones the host
+// reads: a frame marched brick by brick through Renderer::march, the state
+// read back and handed on after every brick (the kernel loading what it
+// stored), holds exactly render()'s image of the same bricks in the image's
+// slots and its sample count in COUNT, which grows from brick to brick.
+// Blend max reads the carried value, composite the carried depth crossing
+// and opacity.
+TEST(KernelLayout, RayMarchKeepsItsStateInTheHostsSlots) {
+  using namespace clrender::test_bricks;
+  const Volume volume = coulomb_uint16({0.025, 0.03, 0.02});
+  for (const Blend blend : {Blend::Composite, Blend::Max}) {
+    SCOPED_TRACE(blend == Blend::Max ? "blend max" : "composite");
+    Renderer renderer(test::shared_device());
+    renderer.set_volume(volume);
+    renderer.set_transfer_function(transfer_function(volume, true, true));
+    RenderSettings settings;
+    settings.width = 24;
+    settings.height = 20;
+    settings.blend = blend;
+    settings.depth_threshold = 0.05;
+    const Camera camera = view_camera(Projection::Perspective, 40.0, 25.0);
+    RenderTuning tuning;
+    tuning.bricks = {1, 2, 2};
+    const Image image = renderer.render(camera, settings, tuning);
+    const std::uint64_t samples = renderer.last_stats().samples;
+    ASSERT_GT(test::max_alpha(image), 0.05);
+    const SortLastPlan plan = plan_sort_last(volume, camera, settings, tuning.bricks);
+    ASSERT_EQ(plan.pieces.size(), 1u);
+    renderer.begin_march(camera, settings, tuning, plan.order);
+    RayStates states = fresh_ray_states(settings.width, plan.pieces[0]);
+    // A ray's sample count only grows from brick to brick (COUNT is carried).
+    const auto count = [&](std::size_t p) {
+      std::uint32_t c;
+      std::memcpy(&c, &states.data[p * RayStates::kFloats + detail::CLR_RAY_COUNT], sizeof(c));
+      return c;
+    };
+    std::vector<std::uint32_t> counts(image.depth.size(), 0);
+    for (int b : plan.order) {
+      renderer.march(states, {b});
+      for (std::size_t p = 0; p < counts.size(); ++p) {
+        EXPECT_GE(count(p), counts[p]) << p << " after brick " << b;
+        counts[p] = count(p);
+      }
+    }
+    EXPECT_EQ(ray_samples(states), samples);
+    int hits = 0;
+    for (std::size_t p = 0; p < image.depth.size(); ++p) {
+      const float* q = &states.data[p * RayStates::kFloats];
+      for (int c = 0; c < 4; ++c) EXPECT_EQ(q[c], image.rgba[4 * p + std::size_t(c)]) << p;
+      const float depth = q[RayStates::kDepth];
+      EXPECT_TRUE(depth == image.depth[p]) << p << ": depth " << depth << ", " << image.depth[p];
+      hits += std::isfinite(depth);
+      if (blend == Blend::Max) {
+        const float value = q[RayStates::kValue];
+        EXPECT_TRUE(value == image.value[p] || (std::isnan(value) && std::isnan(image.value[p])))
+            << p << ": value " << value << ", " << image.value[p];
+      }
+    }
+    EXPECT_GT(hits, 20);
   }
 }
 

@@ -152,19 +152,17 @@ Volume part_from(const VolumeGrid& g, VoxelBox box, std::vector<std::byte> bytes
                       std::shared_ptr<const std::byte>(block, block->data()), block->size());
 }
 
-// The finished rays go to rank 0 as what the image keeps of them: RGBA,
-// depth and the blend value, 6 floats a pixel instead of the state's 16.
-constexpr std::size_t kFinished = 6;
+// The finished rays go to rank 0 as what the image keeps of them: a
+// state's leading floats (RGBA, depth and the blend value), kFinished a
+// pixel instead of the state's kFloats.
+constexpr std::size_t kFinished = RayStates::kImageFloats;
 
 std::vector<float> finished_pixels(const RayStates& s) {
   const std::size_t pixels = s.data.size() / RayStates::kFloats;
   std::vector<float> out(pixels * kFinished);
   for (std::size_t p = 0; p < pixels; ++p) {
     const float* q = &s.data[p * RayStates::kFloats];
-    float* o = &out[p * kFinished];
-    std::copy(q, q + 4, o);
-    o[4] = q[RayStates::kDepth];
-    o[5] = q[RayStates::kValue];
+    std::copy(q, q + kFinished, &out[p * kFinished]);
   }
   return out;
 }
@@ -176,8 +174,8 @@ void store_finished(const std::vector<float>& f, const SortLastPlan::Piece& piec
       const std::size_t p = std::size_t(y) * image.width + x;
       const float* o = &f[(std::size_t(y - piece.y0) * columns + (x - piece.x0)) * kFinished];
       std::copy(o, o + 4, &image.rgba[4 * p]);
-      image.depth[p] = o[4];
-      if (!image.value.empty()) image.value[p] = o[5];
+      image.depth[p] = o[RayStates::kDepth];
+      if (!image.value.empty()) image.value[p] = o[RayStates::kValue];
     }
   }
 }
