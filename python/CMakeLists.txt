@@ -47,6 +47,11 @@ set(CLRENDER_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/clrender)
 # for a thin binding).
 pybind11_add_module(clrender_python MODULE NO_EXTRAS clrender_module.cpp)
 target_link_libraries(clrender_python PRIVATE clrender)
+# Under mpirun a script renders over the ranks (clrender_mpi).
+if(CLRENDER_HAVE_MPI)
+  target_link_libraries(clrender_python PRIVATE clrender_mpi)
+  target_compile_definitions(clrender_python PRIVATE CLRENDER_MPI=1)
+endif()
 target_compile_definitions(clrender_python PRIVATE CLRENDER_VERSION="${PROJECT_VERSION}")
 set_target_properties(clrender_python PROPERTIES OUTPUT_NAME _clrender
                       LIBRARY_OUTPUT_DIRECTORY ${CLRENDER_PYTHON_DIR})

@@ -13,12 +13,16 @@
 
 #include <chrono>
 #include <climits>
+#include <cstdio>
 #include <clrender/device.hpp>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/scene.hpp>
 #include <clrender/session.hpp>
+#ifdef CLRENDER_MPI
+#include <clrender/mpi.hpp>
+#endif
 #include <clrender/slice.hpp>
 #include <cstdlib>
 #include <map>
@@ -248,6 +252,17 @@ std::vector<std::shared_ptr<Device>> python_devices(const Scene& scene) {
   return {shared_device(out.device, out.device_type)};
 }
 
+/// The ranks, when the interpreter was started by mpirun with several: a
+/// script run on every rank renders over them all (each rank makes the
+/// same calls; rank 0 gets the images). Made at import, ended at exit.
+std::shared_ptr<Cluster>* ranks = new std::shared_ptr<Cluster>();
+
+SceneSessionOptions session_options() {
+  SceneSessionOptions o;
+  o.cluster = *ranks;
+  return o;
+}
+
 /// A scene's renders: a SceneSession (which loads, opens and uploads only
 /// what changed) behind a lock, with the turntable and timed frames of the
 /// CLI. Locked: a renderer shared by Python threads renders one frame at a
@@ -273,8 +288,8 @@ class SceneRenderer {
     std::lock_guard<std::mutex> lock(mutex_);
     std::vector<Frame> frames;
     if (scene.output.slice) {
-      Image image = session_.render(scene);
-      frames.push_back({std::move(image), {}, session_.metadata_json(scene)});
+      std::optional<Image> image = session_.render(scene);
+      if (image) frames.push_back({std::move(*image), {}, session_.metadata_json(scene)});
       return frames;
     }
     const int n = scene.output.turntable;
@@ -329,16 +344,17 @@ class SceneRenderer {
   }
 
  private:
+  /// One frame; over ranks, with no image but on rank 0.
   Frame render_one(const Scene& frame) {
     const auto t0 = std::chrono::steady_clock::now();
-    Image image = session_.render(frame);
+    std::optional<Image> image = session_.render(frame);
     const auto t1 = std::chrono::steady_clock::now();
-    return {std::move(image), session_.last_stats(), session_.metadata_json(frame),
-            std::chrono::duration<double, std::milli>(t1 - t0).count()};
+    return {image ? std::move(*image) : Image(), session_.last_stats(),
+            session_.metadata_json(frame), std::chrono::duration<double, std::milli>(t1 - t0).count()};
   }
 
   mutable std::mutex mutex_;
-  SceneSession session_{python_devices};
+  SceneSession session_{python_devices, session_options()};
   std::vector<double> timed_kernel_ms_, timed_wall_ms_;
 };
 
@@ -383,6 +399,14 @@ PYBIND11_MODULE(_clrender, m) {
       PyErr_SetString(error_type.ptr(), e.what());
     }
   });
+#ifdef CLRENDER_MPI
+  if (launched_by_mpirun()) {
+    *ranks = std::make_shared<MpiCluster>(nullptr, nullptr, [](const std::string& line) {
+      std::fprintf(stderr, "clrender: %s\n", line.c_str());
+      std::fflush(stderr);
+    });
+  }
+#endif
   py::module_::import("atexit").attr("register")(py::cpp_function([] {
     std::map<std::string, std::shared_ptr<Device>> gone;
     {
@@ -391,7 +415,15 @@ PYBIND11_MODULE(_clrender, m) {
     }
     py::gil_scoped_release unlocked;  // a Device's destructor waits for its queue
     gone.clear();
+    ranks->reset();  // MPI_Finalize, once every session using it is gone
   }));
+  m.def(
+      "ranks",
+      [] {
+        const std::shared_ptr<Cluster>& c = *ranks;
+        return c ? py::make_tuple(c->rank(), c->size()) : py::make_tuple(0, 1);
+      },
+      "(this rank, ranks): under mpirun with several, every render is over them all.");
 
   // --- The scene format ---
   m.def(
@@ -512,6 +544,8 @@ change while the volume is in use); other layouts and types are copied
               py::gil_scoped_release unlocked;
               frames = r.render(scene);
             }
+            // Over ranks, only rank 0 has images.
+            if (frames.empty() || frames[0].image.width == 0) return py::object(py::none());
             py::list out;
             for (Frame& f : frames) {
               py::dict stats = stats_dict(f);
@@ -519,10 +553,11 @@ change while the volume is in use); other layouts and types are copied
               auto [rgba, planes] = image_arrays(std::move(f.image));
               out.append(py::make_tuple(rgba, planes, stats, json));
             }
-            return out;
+            return py::object(out);
           },
           py::arg("scene"),
-          "[(rgba, {value, depth}, stats, scene JSON)], one per frame; without the GIL.");
+          "[(rgba, {value, depth}, stats, scene JSON)], one per frame; None on ranks other "
+          "than 0 under mpirun; without the GIL.");
 
   m.def(
       "list_devices",

@@ -1,22 +1,11 @@
 add_executable(clrender_cli clrender/main.cpp)
 set_target_properties(clrender_cli PROPERTIES OUTPUT_NAME clrender)
 target_link_libraries(clrender_cli PRIVATE clrender CLI11::CLI11 nlohmann_json::nlohmann_json)
-# mpirun -np N clrender: sort-last over N ranks (clrender/mpi_render.cpp,
-# docs/scaling.md), where the build finds MPI (Debian: libopenmpi-dev).
-option(CLRENDER_WITH_MPI "build the MPI renderer when MPI is found" ON)
-if(CLRENDER_WITH_MPI)
-  find_package(MPI COMPONENTS C)
-endif()
-if(MPI_C_FOUND)
-  target_sources(clrender_cli PRIVATE clrender/mpi_render.cpp)
-  target_link_libraries(clrender_cli PRIVATE MPI::MPI_C)
-  # The C API only (OpenMPI and MPICH otherwise pull in their old C++ bindings).
-  target_compile_definitions(clrender_cli PRIVATE CLRENDER_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
-  message(STATUS "clrender: MPI found (${MPI_C_LIBRARIES}): mpirun renders over ranks")
-  set(CLRENDER_HAVE_MPI ON CACHE INTERNAL "the command renders over MPI ranks (tests/mpi)")
-else()
-  set(CLRENDER_HAVE_MPI OFF CACHE INTERNAL "the command renders over MPI ranks (tests/mpi)")
-  message(STATUS "clrender: no MPI: the command renders on one process")
+# mpirun -np N clrender [serve]: sort-last over N ranks (docs/scaling.md)
+# through clrender_mpi, where the build has it.
+if(CLRENDER_HAVE_MPI)
+  target_link_libraries(clrender_cli PRIVATE clrender_mpi)
+  target_compile_definitions(clrender_cli PRIVATE CLRENDER_MPI=1)
 endif()
 
 if(CLRENDER_BUILD_BENCH)

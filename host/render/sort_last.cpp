@@ -1,6 +1,9 @@
 #include <clrender/error.hpp>
 #include <clrender/sort_last.hpp>
 #include <algorithm>
+#include <chrono>
+#include <map>
+#include <tuple>
 #include <cmath>
 #include <condition_variable>
 #include <cstdint>
@@ -185,6 +188,166 @@ std::uint64_t ray_samples(const RayStates& states) {
   return n;
 }
 
+namespace {
+
+// A piece's chain cut into runs of one owner.
+struct Run {
+  int piece = 0, index = 0, owner = 0;
+  std::vector<int> bricks;
+};
+
+std::vector<Run> chain_runs(const SortLastPlan& plan, int piece, const std::vector<int>& owner) {
+  std::vector<Run> runs;
+  for (int b : plan.pieces[std::size_t(piece)].bricks) {
+    const int o = owner[std::size_t(b)];
+    if (runs.empty() || runs.back().owner != o) runs.push_back({piece, int(runs.size()), o, {}});
+    runs.back().bricks.push_back(b);
+  }
+  return runs;
+}
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// The frame's rays between the threads of one process: a mailbox per
+// message; a thread that fails wakes every waiting one.
+class ThreadTransport final : public RayTransport {
+ public:
+  void begin_frame(int, std::vector<std::pair<RayMessage, RayStates>>) override {}
+
+  RayStates receive(int, const RayMessage& m) override {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const Key key = key_of(m);
+    changed_.wait(lock, [&] { return failed_ || box_.count(key) > 0; });
+    if (failed_) throw Error("sort-last: another device failed");
+    RayStates s = std::move(box_[key]);
+    box_.erase(key);
+    return s;
+  }
+
+  void send(int, int, const RayMessage& m, RayStates states) override {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      box_[key_of(m)] = std::move(states);
+    }
+    changed_.notify_all();
+  }
+
+  void end_frame(int) override {}
+
+  void fail() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      failed_ = true;
+    }
+    changed_.notify_all();
+  }
+
+ private:
+  using Key = std::tuple<int, int, bool>;
+  static Key key_of(const RayMessage& m) { return {m.piece, m.run, m.finished}; }
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::map<Key, RayStates> box_;
+  bool failed_ = false;
+};
+
+}  // namespace
+
+Image sort_last_image(const RenderSettings& settings) {
+  Image image(settings.width, settings.height);
+  if (settings.blend != Blend::Composite) image.value.assign(image.rgba.size() / 4, NAN);
+  image.depth.assign(image.rgba.size() / 4, INFINITY);
+  return image;
+}
+
+SortLastTiming march_sort_last(Renderer& renderer, int me, const std::vector<int>& owner,
+                               const SortLastPlan& plan, const Camera& camera,
+                               const RenderSettings& settings, const RenderTuning& tuning,
+                               RayTransport& transport, Image* image) {
+  if (me == 0 && !image) throw Error("march_sort_last: participant 0 needs the image");
+  SortLastTiming t;
+  const int pieces = int(plan.pieces.size());
+  // This participant's runs in order of (piece, run): the earliest
+  // unfinished run of all participants can always go, so none waits for
+  // ever. What it receives: the rays in front of each of its runs, and
+  // (participant 0) each chain's finished rays.
+  std::vector<Run> mine;
+  std::vector<std::pair<RayMessage, RayStates>> incoming;
+  std::vector<RayMessage> finished(static_cast<std::size_t>(pieces));  // participant 0's, by piece
+  std::vector<bool> finished_here(std::size_t(pieces), false);
+  for (int j = 0; j < pieces; ++j) {
+    const std::vector<Run> runs = chain_runs(plan, j, owner);
+    for (const Run& r : runs) {
+      if (r.owner != me) continue;
+      if (r.index > 0) {
+        incoming.push_back({{j, r.index - 1, runs[std::size_t(r.index) - 1].owner, false},
+                            fresh_ray_states(plan.width, plan.pieces[std::size_t(j)])});
+      }
+      mine.push_back(r);
+    }
+    if (me == 0 && !runs.empty()) {
+      const Run& last = runs.back();
+      finished[std::size_t(j)] = {j, last.index, last.owner, true};
+      finished_here[std::size_t(j)] = last.owner == 0;
+      if (last.owner != 0) {
+        incoming.push_back({finished[std::size_t(j)],
+                            fresh_ray_states(plan.width, plan.pieces[std::size_t(j)])});
+      }
+    }
+  }
+  std::vector<int> owned;
+  for (std::size_t b = 0; b < owner.size(); ++b) {
+    if (owner[b] == me) owned.push_back(int(b));
+  }
+  if (!mine.empty()) renderer.begin_march(camera, settings, tuning, owned);
+  transport.begin_frame(me, std::move(incoming));
+  for (const Run& r : mine) {
+    const SortLastPlan::Piece& piece = plan.pieces[std::size_t(r.piece)];
+    RayStates s;
+    if (r.index == 0) {
+      s = fresh_ray_states(plan.width, piece);
+    } else {
+      const std::vector<Run> runs = chain_runs(plan, r.piece, owner);
+      const Clock::time_point w = Clock::now();
+      s = transport.receive(me, {r.piece, r.index - 1, runs[std::size_t(r.index) - 1].owner, false});
+      t.wait_ms += ms_since(w);
+    }
+    const Clock::time_point m = Clock::now();
+    renderer.march(s, r.bricks);
+    t.march_ms += ms_since(m);
+    t.kernel_ms += renderer.last_stats().kernel_ms;
+    t.samples += renderer.last_stats().samples;
+    const std::vector<Run> runs = chain_runs(plan, r.piece, owner);
+    const bool last = r.index + 1 == int(runs.size());
+    if (last && me == 0) {
+      store_ray_states(s, *image);
+    } else if (last) {
+      t.bytes_sent += s.data.size() / RayStates::kFloats * RayStates::kImageFloats * sizeof(float);
+      transport.send(me, 0, {r.piece, r.index, me, true}, std::move(s));
+    } else {
+      t.bytes_sent += s.data.size() * sizeof(float);
+      transport.send(me, runs[std::size_t(r.index) + 1].owner, {r.piece, r.index, me, false},
+                     std::move(s));
+    }
+  }
+  if (me == 0) {
+    // Every piece's final rays: from its chain's last participant, or none
+    // met any brick (misses, as the image already is).
+    for (int j = 0; j < pieces; ++j) {
+      if (plan.pieces[std::size_t(j)].bricks.empty() || finished_here[std::size_t(j)]) continue;
+      const Clock::time_point w = Clock::now();
+      store_ray_states(transport.receive(me, finished[std::size_t(j)]), *image);
+      t.wait_ms += ms_since(w);
+    }
+  }
+  transport.end_frame(me);
+  return t;
+}
+
 Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vector<int>& owner,
                        const Camera& camera, const RenderSettings& settings,
                        const RenderTuning& tuning, RenderStats* stats) {
@@ -203,63 +366,21 @@ Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vecto
   const Volume* volume = renderers[0]->volume();
   if (!volume) throw Error("render_sort_last: no volume set");
   const SortLastPlan plan = plan_sort_last(*volume, camera, settings, grid);
-  std::vector<RayStates> pieces;
-  for (const SortLastPlan::Piece& p : plan.pieces) {
-    pieces.push_back(fresh_ray_states(settings.width, p));
-  }
-  // A piece's chain: its bricks in order, cut into runs of one owner; run
-  // r of piece j waits until `done[j]` runs are. Each renderer takes its
-  // runs in order of (piece, run), so the earliest unfinished run can
-  // always go.
-  struct Run {
-    int piece, index;
-    std::vector<int> bricks;
-  };
-  std::vector<std::vector<Run>> runs(renderers.size());
-  for (std::size_t j = 0; j < plan.pieces.size(); ++j) {
-    int index = 0, last = -1;
-    for (int b : plan.pieces[j].bricks) {
-      const int o = owner[std::size_t(b)];
-      if (o != last) {
-        runs[std::size_t(o)].push_back({int(j), index++, {}});
-        last = o;
-      }
-      runs[std::size_t(o)].back().bricks.push_back(b);
-    }
-  }
+  Image image = sort_last_image(settings);
+  ThreadTransport transport;
   std::mutex mutex;
-  std::condition_variable changed;
-  std::vector<int> done(plan.pieces.size(), 0);
   std::exception_ptr failure;
-  std::vector<RenderStats> each(renderers.size());
+  std::vector<SortLastTiming> each(renderers.size());
   const auto work = [&](std::size_t k) {
     try {
-      std::vector<int> owned;
-      for (std::size_t b = 0; b < owner.size(); ++b) {
-        if (owner[b] == int(k)) owned.push_back(int(b));
-      }
-      if (!runs[k].empty()) renderers[k]->begin_march(camera, settings, tuning, owned);
-      for (Run& run : runs[k]) {
-        {
-          std::unique_lock<std::mutex> lock(mutex);
-          changed.wait(lock, [&] { return failure || done[std::size_t(run.piece)] == run.index; });
-          if (failure) return;
-        }
-        renderers[k]->march(pieces[std::size_t(run.piece)], run.bricks);
-        each[k].kernel_ms += renderers[k]->last_stats().kernel_ms;
-        each[k].samples += renderers[k]->last_stats().samples;
-        {
-          const std::lock_guard<std::mutex> lock(mutex);
-          ++done[std::size_t(run.piece)];
-        }
-        changed.notify_all();
-      }
+      each[k] = march_sort_last(*renderers[k], int(k), owner, plan, camera, settings, tuning,
+                                transport, k == 0 ? &image : nullptr);
     } catch (...) {
       {
         const std::lock_guard<std::mutex> lock(mutex);
         if (!failure) failure = std::current_exception();
       }
-      changed.notify_all();
+      transport.fail();
     }
   };
   std::vector<std::thread> threads;
@@ -267,17 +388,59 @@ Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vecto
   work(0);
   for (std::thread& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
-  Image image(settings.width, settings.height);
-  if (settings.blend != Blend::Composite) image.value.assign(image.rgba.size() / 4, NAN);
-  for (const RayStates& s : pieces) store_ray_states(s, image);
   if (stats) {
     *stats = RenderStats();
     stats->bricks = grid;
-    for (const RenderStats& e : each) {
+    for (const SortLastTiming& e : each) {
       stats->kernel_ms += e.kernel_ms;
       stats->samples += e.samples;
     }
   }
+  return image;
+}
+
+MultiDeviceRenderer::MultiDeviceRenderer(const std::vector<Device*>& devices) {
+  if (devices.empty() || std::find(devices.begin(), devices.end(), nullptr) != devices.end()) {
+    throw Error("MultiDeviceRenderer: no device");
+  }
+  for (Device* d : devices) renderers_.push_back(std::make_unique<Renderer>(*d));
+}
+
+MultiDeviceRenderer::~MultiDeviceRenderer() = default;
+MultiDeviceRenderer::MultiDeviceRenderer(MultiDeviceRenderer&&) noexcept = default;
+MultiDeviceRenderer& MultiDeviceRenderer::operator=(MultiDeviceRenderer&&) noexcept = default;
+
+void MultiDeviceRenderer::set_volume(const Volume& volume) {
+  for (auto& r : renderers_) r->set_volume(volume);
+}
+
+void MultiDeviceRenderer::set_transfer_function(const TransferFunction& tf) {
+  for (auto& r : renderers_) r->set_transfer_function(tf);
+}
+
+const RenderStats& MultiDeviceRenderer::last_stats() const { return stats_; }
+
+Image MultiDeviceRenderer::render(const Camera& camera, const RenderSettings& settings,
+                                  const RenderTuning& tuning) {
+  Renderer& first = *renderers_[0];
+  if (renderers_.size() == 1) {
+    Image image = first.render(camera, settings, tuning);
+    stats_ = first.last_stats();
+    return image;
+  }
+  if (!first.volume()) throw Error("Renderer::render: no volume set");
+  std::vector<Renderer*> all;
+  for (auto& r : renderers_) all.push_back(r.get());
+  RenderTuning t = tuning;
+  if (t.bricks == glm::ivec3(1)) t.bricks = sort_last_grid(first.volume()->dims(), int(all.size()));
+  const std::size_t bricks = std::size_t(t.bricks.x) * t.bricks.y * t.bricks.z;
+  std::vector<int> owner(bricks);
+  for (std::size_t b = 0; b < bricks; ++b) owner[b] = int(b * all.size() / bricks);
+  RenderStats stats;
+  Image image = render_sort_last(all, owner, camera, settings, t, &stats);
+  stats.table_ms = first.last_stats().table_ms;
+  stats.table_rebuilt = first.last_stats().table_rebuilt;
+  stats_ = stats;
   return image;
 }
 

@@ -1,11 +1,15 @@
 // The scene session (include/clrender/session.hpp): the one place where a
 // Scene becomes loaded volumes, a transfer function, open devices and a
-// renderer holding them, each redone only when the keys deciding it change.
+// renderer holding them, each redone only when the keys deciding it change;
+// in one process, or over the ranks of a Cluster.
 #include <clrender/error.hpp>
 #include <clrender/session.hpp>
 #include <clrender/slice.hpp>
+#include <cstdint>
 #include <cstdlib>
 #include <utility>
+
+#include "scene/distributed.hpp"
 
 namespace clrender {
 namespace {
@@ -35,6 +39,16 @@ std::string transfer_function_key(const Scene& s) {
   return keys_text(probe);
 }
 
+// What decides a rank's box of the volume besides the volume: the brick
+// grid and the ghost layer (from the step; sort_last_box).
+std::string part_key(const Scene& s) {
+  Scene probe;
+  probe.tuning.bricks = s.tuning.bricks;
+  probe.settings.step_voxels = s.settings.step_voxels;
+  probe.settings.field_evaluation = s.settings.field_evaluation;
+  return keys_text(probe);
+}
+
 // What open_devices reads: the device keys, and the environment variables
 // a device choice falls back to when they are empty (DeviceSelector).
 std::string device_key(const Scene& s) {
@@ -49,6 +63,10 @@ std::string device_key(const Scene& s) {
   }
   return key;
 }
+
+// A leading session's announcements to its followers: what to do, then the
+// scene's JSON.
+enum class Call : std::uint64_t { Stop = 0, Commit, Render, ReloadTransferFunction };
 
 }  // namespace
 
@@ -69,16 +87,20 @@ struct SceneSession::Impl {
   DeviceOpener open;
   bool fixed_devices = false;  // the same devices whatever the scene names
   Options options;
+  Cluster* cluster = nullptr;  // options.cluster, when over ranks
 
   // The volume given from outside, by generation (set_volume).
   std::optional<Volume> given;
   std::uint64_t given_generation = 0;
 
   // Loaded volumes by key, most recent first; volumes[0] is the session's.
+  // Over a cluster each is this rank's part.
   struct Loaded {
     std::string key;
     std::shared_ptr<const Volume> volume;
     std::uint64_t version = 0;
+    glm::ivec3 grid{1};  // over a cluster: the bricks, one a rank
+    bool box_reads = true;
   };
   std::vector<Loaded> volumes;
   std::uint64_t next_volume_version = 1;
@@ -87,31 +109,59 @@ struct SceneSession::Impl {
   std::string tf_key;  // with the volume version it was made for
   std::uint64_t tf_version = 0;
 
-  // The devices and the renderer on them, and what it was last handed.
+  // The devices and the renderer on them, and what it was last handed:
+  // all of them sort-last in this process, or this rank's first.
   std::string devices_key;
   std::vector<std::shared_ptr<Device>> devices;
-  std::optional<Renderer> renderer;
+  std::optional<MultiDeviceRenderer> local;
+  std::optional<Renderer> ranked;
   std::uint64_t uploaded_volume = 0, uploaded_tf = 0;  // versions; 0: none
 
   RenderStats stats;
+  SortLastTiming timing;
   SessionCounters counters;
 
-  std::string current_volume_key(const Scene& s) const {
-    if (given) {
-      return "given " + std::to_string(given_generation) + " " +
-             scene_value_text(s, "spacing-scale");
+  bool leads() const { return cluster && options.lead && cluster->rank() == 0; }
+
+  // Runs `phase` on every rank of the cluster (each throws the first
+  // failure), or here.
+  void together(const std::function<void()>& phase) {
+    if (cluster) {
+      cluster->agree(phase);
+    } else {
+      phase();
     }
-    return volume_key(s);
   }
 
-  Volume load(const Scene& s) const {
-    if (!given) return load_volume(s);
-    const double k = s.volume.spacing_scale;
-    return k == 1.0 ? *given : given->scaled(k);
+  void announce(Call call, const Scene* scene) {
+    if (!leads()) return;
+    std::string text = scene ? scene_to_json(*scene) : "";
+    std::uint64_t header[2] = {std::uint64_t(call), text.size()};
+    cluster->broadcast(header, sizeof header, 0);
+    if (!text.empty()) cluster->broadcast(text.data(), text.size(), 0);
+  }
+
+  std::string current_volume_key(const Scene& s) const {
+    std::string key = given ? "given " + std::to_string(given_generation) + " " +
+                                  scene_value_text(s, "spacing-scale")
+                            : volume_key(s);
+    if (cluster) key += '\n' + part_key(s);
+    return key;
+  }
+
+  Loaded load(const Scene& s, const std::string& key) {
+    if (cluster) {
+      detail::DistributedVolume d = detail::load_distributed_volume(s, *cluster, given);
+      return {key, std::make_shared<const Volume>(std::move(d.part)), next_volume_version++,
+              d.grid, d.box_reads};
+    }
+    Volume v = given ? (s.volume.spacing_scale == 1.0 ? *given : given->scaled(s.volume.spacing_scale))
+                     : load_volume(s);
+    return {key, std::make_shared<const Volume>(std::move(v)), next_volume_version++};
   }
 
   void commit(const Scene& scene) {
-    scene.validate();
+    together([&] { scene.validate(); });
     // Both are loaded before either is kept, so a failure leaves the
     // session as it was.
     const std::string vkey = current_volume_key(scene);
@@ -123,14 +173,14 @@ struct SceneSession::Impl {
     if (found < volumes.size()) {
       next = volumes[found];
     } else {
-      next = {vkey, std::make_shared<const Volume>(load(scene)), next_volume_version++};
+      next = load(scene, vkey);
       ++counters.volume_loads;
     }
     // The default transfer function depends on the volume.
     const std::string tkey = transfer_function_key(scene) + '\n' + std::to_string(next.version);
     std::optional<TransferFunction> next_tf;
     if (tkey != tf_key || !tf) {
-      next_tf = load_transfer_function(scene, *next.volume);
+      together([&] { next_tf = load_transfer_function(scene, *next.volume); });
       ++counters.transfer_function_loads;
     }
     if (found < volumes.size()) volumes.erase(volumes.begin() + long(found));
@@ -144,16 +194,28 @@ struct SceneSession::Impl {
     }
   }
 
-  Renderer& prepare_renderer(const Scene& scene) {
+  // The devices (opened where the scene's device keys changed) with the
+  // session's volume and transfer function set.
+  void prepare_devices(const Scene& scene) {
     const std::string dkey = fixed_devices ? "" : device_key(scene);
-    if (!renderer || dkey != devices_key) {
-      renderer.reset();
+    if ((!local && !ranked) || dkey != devices_key) {
+      local.reset();
+      ranked.reset();
       devices.clear();
       devices_key.clear();
-      std::vector<std::shared_ptr<Device>> opened = open(scene);
-      std::vector<Device*> pointers;
-      for (const auto& d : opened) pointers.push_back(d.get());
-      renderer.emplace(pointers);
+      std::vector<std::shared_ptr<Device>> opened;
+      together([&] {
+        opened = open(scene);
+        if (opened.empty()) throw Error("SceneSession: the device opener gave no device");
+      });
+      if (cluster) {
+        opened.resize(1);  // one device a rank, the first the scene names
+        ranked.emplace(*opened[0]);
+      } else {
+        std::vector<Device*> pointers;
+        for (const auto& d : opened) pointers.push_back(d.get());
+        local.emplace(pointers);
+      }
       devices = std::move(opened);
       devices_key = dkey;
       uploaded_volume = uploaded_tf = 0;
@@ -162,17 +224,66 @@ struct SceneSession::Impl {
     const Loaded& v = volumes.front();
     if (uploaded_volume != v.version) {
       uploaded_volume = 0;
-      renderer->set_volume(*v.volume);
+      if (local) local->set_volume(*v.volume);
+      if (ranked) ranked->set_volume(*v.volume);
       uploaded_volume = v.version;
       ++counters.volume_uploads;
     }
     if (uploaded_tf != tf_version) {
       uploaded_tf = 0;
-      renderer->set_transfer_function(*tf);
+      if (local) local->set_transfer_function(*tf);
+      if (ranked) ranked->set_transfer_function(*tf);
       uploaded_tf = tf_version;
       ++counters.transfer_function_sets;
     }
-    return *renderer;
+  }
+
+  // One frame over the cluster's ranks: rank r marches brick r.
+  std::optional<Image> render_over_ranks(const Scene& scene) {
+    const Loaded& v = volumes.front();
+    const int rank = cluster->rank();
+    SortLastPlan plan;
+    together([&] { plan = plan_sort_last(*v.volume, scene.camera, scene.settings, v.grid); });
+    std::vector<int> owner(std::size_t(cluster->size()));
+    for (std::size_t b = 0; b < owner.size(); ++b) owner[b] = int(b);
+    RenderTuning tuning = scene.tuning;
+    tuning.bricks = v.grid;
+    std::optional<Image> image;
+    if (rank == 0) image = sort_last_image(scene.settings);
+    try {
+      timing = march_sort_last(*ranked, rank, owner, plan, scene.camera, scene.settings, tuning,
+                               cluster->rays(), image ? &*image : nullptr);
+    } catch (const std::exception& e) {
+      // The other ranks wait for this one's rays: end them all.
+      cluster->abort(e.what());
+    }
+    std::vector<double> sums = {timing.kernel_ms, double(timing.samples)};
+    cluster->all_reduce(sums, Reduction::Sum);
+    stats = RenderStats{};
+    stats.kernel_ms = sums[0];
+    stats.samples = std::uint64_t(sums[1]);
+    stats.bricks = v.grid;
+    return image;
+  }
+
+  std::optional<Image> render(const Scene& scene) {
+    commit(scene);
+    if (scene.output.slice) {
+      if (cluster) throw InputError("slice: not over several ranks (one image a render)");
+      stats = RenderStats{};
+      return render_slice(*volumes.front().volume, *tf, slice_settings(scene));
+    }
+    prepare_devices(scene);
+    std::optional<Image> image;
+    if (cluster) {
+      image = render_over_ranks(scene);
+    } else {
+      image = local->render(scene.camera, scene.settings, scene.tuning);
+      stats = local->last_stats();
+    }
+    ++counters.renders;
+    if (stats.table_rebuilt) ++counters.table_builds;
+    return image;
   }
 };
 
@@ -181,49 +292,77 @@ SceneSession::SceneSession(DeviceOpener open) : SceneSession(std::move(open), Op
 SceneSession::SceneSession(DeviceOpener open, Options options) : impl_(std::make_unique<Impl>()) {
   if (!open) throw Error("SceneSession: no device opener");
   impl_->open = std::move(open);
-  impl_->options = options;
+  impl_->options = std::move(options);
+  impl_->cluster = impl_->options.cluster.get();
 }
 
 SceneSession::SceneSession(std::vector<std::shared_ptr<Device>> devices, Options options)
     : impl_(std::make_unique<Impl>()) {
   if (devices.empty()) throw Error("SceneSession: no device");
-  impl_->options = options;
   // The same devices for every scene: the device keys are not looked at.
   impl_->open = [devices](const Scene&) { return devices; };
   impl_->fixed_devices = true;
+  impl_->options = std::move(options);
+  impl_->cluster = impl_->options.cluster.get();
 }
 
-SceneSession::~SceneSession() = default;
+SceneSession::~SceneSession() {
+  if (!impl_) return;
+  try {
+    impl_->announce(Call::Stop, nullptr);
+  } catch (...) {
+    // The followers are gone already; nothing to tell.
+  }
+}
+
 SceneSession::SceneSession(SceneSession&&) noexcept = default;
 SceneSession& SceneSession::operator=(SceneSession&&) noexcept = default;
 
 void SceneSession::set_volume(std::optional<Volume> volume) {
+  if (impl_->leads()) throw Error("SceneSession::set_volume: a leading session has no given volume");
   impl_->given = std::move(volume);
   ++impl_->given_generation;
 }
 
-void SceneSession::reload_transfer_function() { impl_->tf_key.clear(); }
-
-void SceneSession::commit(const Scene& scene) { impl_->commit(scene); }
-
-Renderer& SceneSession::renderer(const Scene& scene) {
-  impl_->commit(scene);
-  return impl_->prepare_renderer(scene);
+void SceneSession::reload_transfer_function() {
+  impl_->announce(Call::ReloadTransferFunction, nullptr);
+  impl_->tf_key.clear();
 }
 
-Image SceneSession::render(const Scene& scene) {
+void SceneSession::commit(const Scene& scene) {
+  impl_->announce(Call::Commit, &scene);
+  impl_->commit(scene);
+}
+
+std::optional<Image> SceneSession::render(const Scene& scene) {
+  impl_->announce(Call::Render, &scene);
+  return impl_->render(scene);
+}
+
+void SceneSession::follow() {
   Impl& s = *impl_;
-  s.commit(scene);
-  if (scene.output.slice) {
-    s.stats = RenderStats{};
-    return render_slice(*s.volumes.front().volume, *s.tf, slice_settings(scene));
+  if (!s.cluster || !s.options.lead || s.cluster->rank() == 0) {
+    throw Error("SceneSession::follow: only ranks other than 0 of a leading session follow");
   }
-  Renderer& r = s.prepare_renderer(scene);
-  Image image = r.render(scene.camera, scene.settings, scene.tuning);
-  s.stats = r.last_stats();
-  ++s.counters.renders;
-  if (s.stats.table_rebuilt) ++s.counters.table_builds;
-  return image;
+  for (;;) {
+    std::uint64_t header[2] = {0, 0};
+    s.cluster->wait_broadcast(header, sizeof header, 0);
+    const Call call = Call(header[0]);
+    if (call == Call::Stop) return;
+    std::string text(header[1], '\0');
+    if (!text.empty()) s.cluster->broadcast(text.data(), text.size(), 0);
+    try {
+      if (call == Call::ReloadTransferFunction) {
+        s.tf_key.clear();
+        continue;
+      }
+      const Scene scene = parse_scene(text, "the scene from rank 0", "");
+      if (call == Call::Commit) s.commit(scene);
+      if (call == Call::Render) (void)s.render(scene);
+    } catch (const std::exception&) {
+      // Every rank met the same error (the calls agree); rank 0 reports it.
+    }
+  }
 }
 
 const Volume& SceneSession::volume() const {
@@ -245,6 +384,12 @@ std::uint64_t SceneSession::transfer_function_version() const { return impl_->tf
 bool SceneSession::volume_given() const { return bool(impl_->given); }
 
 const RenderStats& SceneSession::last_stats() const { return impl_->stats; }
+
+const SortLastTiming& SceneSession::last_timing() const { return impl_->timing; }
+
+bool SceneSession::box_reads() const {
+  return impl_->volumes.empty() || impl_->volumes.front().box_reads;
+}
 
 const SessionCounters& SceneSession::counters() const { return impl_->counters; }
 

@@ -19,10 +19,12 @@
 /// holding only them) is the resource's key. A key added to the format is
 /// counted without anyone remembering to.
 
+#include <clrender/cluster.hpp>
 #include <clrender/device.hpp>
 #include <clrender/image.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/scene.hpp>
+#include <clrender/sort_last.hpp>
 #include <clrender/transfer_function.hpp>
 #include <clrender/volume.hpp>
 #include <cstdint>
@@ -63,6 +65,16 @@ struct SceneSessionOptions {
   /// Volumes kept loaded, most recent first (the viewer keeps 2, so two
   /// tabs on two volumes do not reload on every frame). At least 1.
   int kept_volumes = 1;
+  /// Render over the ranks of this cluster (sort-last, one brick a rank,
+  /// each rank holding only its part of the volume and marching it on the
+  /// first device the scene names): every rank makes the same calls with
+  /// the same scenes, and rank 0 gets the images. Null: this process alone.
+  std::shared_ptr<Cluster> cluster;
+  /// With a cluster: rank 0 leads, announcing every call to the other
+  /// ranks, which follow() it (the viewer: only rank 0 serves). False:
+  /// every rank makes the calls itself (a script or command run by mpirun
+  /// on every rank).
+  bool lead = false;
 };
 
 class SceneSession {
@@ -74,33 +86,38 @@ class SceneSession {
   SceneSession(DeviceOpener open, Options options);
   /// Renders on these devices whatever the scenes' device keys say.
   explicit SceneSession(std::vector<std::shared_ptr<Device>> devices, Options options = {});
+  /// A leading session tells its followers to stop.
   ~SceneSession();
   SceneSession(SceneSession&&) noexcept;
   SceneSession& operator=(SceneSession&&) noexcept;
 
   /// A volume given by the caller (an array from Python) instead of the
   /// scenes' volume source; their spacing-scale still applies. nullopt: the
-  /// scenes' source again. The next commit takes it.
+  /// scenes' source again. The next commit takes it. Over a cluster every
+  /// rank gives the same volume (and crops its part of it).
   void set_volume(std::optional<Volume> volume);
   /// The next commit reloads the transfer function (its file changed).
   void reload_transfer_function();
 
   /// Validates `scene` and loads what changed (the volume, the transfer
   /// function); no device is touched. Throws InputError (one line) and
-  /// leaves the session as it was.
+  /// leaves the session as it was (over a cluster: every rank throws the
+  /// same error).
   void commit(const Scene& scene);
 
   /// commit(scene), then its image: the slice view (output.slice, drawn on
-  /// the CPU; no device), else a render on the scene's devices with the
-  /// volume and transfer function uploaded where they changed.
-  Image render(const Scene& scene);
+  /// the CPU; no device; not over a cluster), else a render on the scene's
+  /// devices with the volume and transfer function uploaded where they
+  /// changed. Over a cluster: the image on rank 0, nullopt elsewhere.
+  std::optional<Image> render(const Scene& scene);
 
-  /// commit(scene), then the renderer on the scene's devices with the
-  /// session's volume and transfer function set: for what render() does
-  /// not cover (begin_march and march, say). Valid until the next call.
-  Renderer& renderer(const Scene& scene);
+  /// A follower (a rank other than 0 of a leading session's cluster): does
+  /// what rank 0's session is asked, until it is destroyed. Waits without
+  /// a bound between calls (the viewer may sit idle).
+  void follow();
 
-  /// After a commit: the volume and transfer function it holds.
+  /// After a commit: the volume and transfer function it holds (over a
+  /// cluster, this rank's part of the volume, with the whole's ranges).
   const Volume& volume() const;
   const TransferFunction& transfer_function() const;
   /// Bumped by every commit that changed the volume, the transfer function
@@ -111,8 +128,13 @@ class SceneSession {
   /// Whether the volume was given (set_volume) rather than loaded.
   bool volume_given() const;
 
-  /// The last render's statistics (zero for a slice view).
+  /// The last render's statistics (zero for a slice view; over a cluster,
+  /// kernel time and samples summed over the ranks).
   const RenderStats& last_stats() const;
+  /// Over a cluster: this rank's part of the last frame, and whether each
+  /// rank read its own box of the volume (else rank 0 sent them).
+  const SortLastTiming& last_timing() const;
+  bool box_reads() const;
   const SessionCounters& counters() const;
   /// "platform / device" of each device, comma-separated ("" before the first render).
   std::string device_description() const;

@@ -17,11 +17,14 @@
 /// at once (docs/scaling.md).
 
 #include <clrender/camera.hpp>
+#include <clrender/cluster.hpp>
+#include <clrender/device.hpp>
 #include <clrender/image.hpp>
 #include <clrender/renderer.hpp>
 #include <clrender/settings.hpp>
 #include <clrender/volume.hpp>
 #include <glm/vec3.hpp>
+#include <memory>
 #include <vector>
 
 namespace clrender {
@@ -72,6 +75,34 @@ void store_ray_states(const RayStates& states, Image& image);
 /// The sample count of every ray of `states`, summed.
 std::uint64_t ray_samples(const RayStates& states);
 
+/// What one participant's part of a sort-last frame cost.
+struct SortLastTiming {
+  double kernel_ms = 0.0;     ///< its ray-march kernels' time
+  double march_ms = 0.0;      ///< wall time in Renderer::march
+  double wait_ms = 0.0;       ///< wall time waiting for rays
+  std::uint64_t samples = 0;  ///< samples its rays took
+  /// Bytes of rays it handed on (finished rays: the image's floats only).
+  std::uint64_t bytes_sent = 0;
+};
+
+/// Participant `me`'s part of one sort-last frame: the bricks b with
+/// owner[b] == me of the grid tuning.bricks, marched on `renderer` (which
+/// holds the volume, or a part storing them, and the transfer function;
+/// begin_march is called here) piece by piece, each piece's rays taken
+/// from the transport where another participant marched the run of its
+/// chain in front and handed on after. Participant 0 also puts every
+/// piece's finished rays into `image` (plan.width x plan.height, with a
+/// value plane for blend modes; others pass nullptr). Written once for
+/// threads (render_sort_last) and ranks (SceneSession over a Cluster).
+SortLastTiming march_sort_last(Renderer& renderer, int me, const std::vector<int>& owner,
+                               const SortLastPlan& plan, const Camera& camera,
+                               const RenderSettings& settings, const RenderTuning& tuning,
+                               RayTransport& transport, Image* image);
+
+/// The image march_sort_last's participant 0 fills: no ray has met anything
+/// yet (a miss everywhere).
+Image sort_last_image(const RenderSettings& settings);
+
 /// One frame over several renderers, one thread each: brick b of
 /// `tuning.bricks` is marched by renderers[owner[b]], which must all hold
 /// the volume (set_volume) and the transfer function. Equals
@@ -81,5 +112,30 @@ std::uint64_t ray_samples(const RayStates& states);
 Image render_sort_last(const std::vector<Renderer*>& renderers, const std::vector<int>& owner,
                        const Camera& camera, const RenderSettings& settings,
                        const RenderTuning& tuning, RenderStats* stats = nullptr);
+
+/// One render over several devices of this process: sort-last, the grid
+/// RenderTuning::bricks (or, left at 1, 1, 1, sort_last_grid of one brick a
+/// device) dealt out to the devices in runs of consecutive bricks, one
+/// thread a device. The same image as one device, up to float rounding.
+/// The devices must outlive it. Not thread-safe (as Renderer).
+class MultiDeviceRenderer {
+ public:
+  explicit MultiDeviceRenderer(const std::vector<Device*>& devices);
+  ~MultiDeviceRenderer();
+  MultiDeviceRenderer(MultiDeviceRenderer&&) noexcept;
+  MultiDeviceRenderer& operator=(MultiDeviceRenderer&&) noexcept;
+
+  void set_volume(const Volume& volume);
+  void set_transfer_function(const TransferFunction& tf);
+  Image render(const Camera& camera, const RenderSettings& settings,
+               const RenderTuning& tuning = {});
+  /// The devices' kernel time and samples, summed; the table statistics
+  /// of the first device's.
+  const RenderStats& last_stats() const;
+
+ private:
+  std::vector<std::unique_ptr<Renderer>> renderers_;
+  RenderStats stats_;
+};
 
 }  // namespace clrender

@@ -68,7 +68,7 @@ struct TempFile {
 TEST(Session, ACameraOrSettingsChangeLoadsNothingAndUploadsNothing) {
   SceneSession session(test_devices);
   Scene s = small_scene();
-  const Image first = session.render(s);
+  const Image first = *session.render(s);
   EXPECT_EQ(session.counters().volume_loads, 1);
   EXPECT_EQ(session.counters().volume_uploads, 1);
   EXPECT_EQ(session.counters().transfer_function_loads, 1);
@@ -94,7 +94,7 @@ TEST(Session, ATransferFunctionChangeLoadsOnlyTheTransferFunction) {
   Scene s = small_scene();
   (void)session.render(s);
   s.tf.iso = {{0.5, 0.6, {1.0, 0.5, 0.2}}};
-  const Image with_iso = session.render(s);
+  const Image with_iso = *session.render(s);
   EXPECT_EQ(session.counters().volume_loads, 1);
   EXPECT_EQ(session.counters().volume_uploads, 1);
   EXPECT_EQ(session.counters().transfer_function_loads, 2);
@@ -113,7 +113,7 @@ TEST(Session, AVolumeChangeLoadsAndUploadsItAndItsDefaultTransferFunction) {
   Scene s = small_scene("builtin:sphere:24");
   (void)session.render(s);
   s.volume.spec = "builtin:coulomb:24";  // its default transfer function differs
-  const Image coulomb = session.render(s);
+  const Image coulomb = *session.render(s);
   EXPECT_EQ(session.counters().volume_loads, 2);
   EXPECT_EQ(session.counters().volume_uploads, 2);
   EXPECT_EQ(session.counters().transfer_function_loads, 2);
@@ -132,7 +132,7 @@ TEST(Session, KeptVolumesAreNotReloadedButAreUploadedAgain) {
   Scene a = small_scene("builtin:sphere:24"), b = small_scene("builtin:ramp:24");
   (void)session.render(a);
   (void)session.render(b);
-  const Image again = session.render(a);
+  const Image again = *session.render(a);
   EXPECT_EQ(session.counters().volume_loads, 2);
   EXPECT_EQ(session.counters().volume_uploads, 3);
   expect_same_pixels(again, direct_render(a));
@@ -147,7 +147,7 @@ TEST(Session, KeptVolumesAreNotReloadedButAreUploadedAgain) {
 TEST(Session, AFailedCommitLeavesTheSessionAsItWas) {
   SceneSession session(test_devices);
   Scene s = small_scene();
-  const Image before = session.render(s);
+  const Image before = *session.render(s);
   Scene bad = s;
   bad.volume.spec = "/nonexistent/volume.nrrd";
   EXPECT_THROW(session.render(bad), InputError);
@@ -156,7 +156,7 @@ TEST(Session, AFailedCommitLeavesTheSessionAsItWas) {
   EXPECT_THROW(session.render(bad_tf), InputError);
   EXPECT_EQ(session.volume_version(), 1u);
   EXPECT_EQ(session.transfer_function_version(), 1u);
-  expect_same_pixels(session.render(s), before);
+  expect_same_pixels(*session.render(s), before);
   EXPECT_EQ(session.counters().volume_uploads, 1);
   EXPECT_EQ(session.counters().transfer_function_sets, 1);
 }
@@ -167,11 +167,11 @@ TEST(Session, ReloadTransferFunctionRereadsItsFile) {
   SceneSession session(test_devices);
   Scene s = small_scene();
   s.tf.path = file.path;
-  const Image red = session.render(s);
+  const Image red = *session.render(s);
   std::ofstream(file.path) << R"({"colors": [[0, 0, 0, 1], [1, 0, 0, 1]], "attenuation": [[0, 0], [1, 20]]})";
-  expect_same_pixels(session.render(s), red);  // the keys did not change
+  expect_same_pixels(*session.render(s), red);  // the keys did not change
   session.reload_transfer_function();
-  const Image blue = session.render(s);
+  const Image blue = *session.render(s);
   EXPECT_EQ(session.counters().transfer_function_loads, 2);
   EXPECT_EQ(session.counters().volume_loads, 1);
   expect_same_pixels(blue, direct_render(s));
@@ -227,7 +227,7 @@ TEST(Session, TheSliceViewNeedsNoDevice) {
   });
   Scene s = small_scene();
   s.output.slice = SliceView{};
-  const Image slice = session.render(s);
+  const Image slice = *session.render(s);
   EXPECT_EQ(slice.width, s.settings.width);
   EXPECT_EQ(session.counters().device_opens, 0);
   EXPECT_EQ(session.counters().renders, 0);
@@ -238,6 +238,6 @@ TEST(Session, ImagesEqualARendererGivenTheSameInputs) {
   Scene s = small_scene("builtin:coulomb:24");
   s.settings.classification = Classification::Post;
   s.tuning.bricks = {2, 1, 1};
-  expect_same_pixels(session.render(s), direct_render(s));
+  expect_same_pixels(*session.render(s), direct_render(s));
   EXPECT_EQ(session.last_stats().bricks, glm::ivec3(2, 1, 1));
 }

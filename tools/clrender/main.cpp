@@ -7,12 +7,15 @@
 // result is rendered and written. `clrender serve` takes the same flags and
 // serves the scene to the browser viewer (tools/serve, docs/viewer.md).
 #include <pthread.h>
+#include <sys/resource.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
+#include <clrender/cluster.hpp>
 #include <clrender/error.hpp>
 #include <clrender/io.hpp>
 #include <clrender/log.hpp>
@@ -20,10 +23,13 @@
 #include <clrender/scene.hpp>
 #include <clrender/session.hpp>
 #include <clrender/slice.hpp>
+#include <clrender/sort_last.hpp>
 #include <filesystem>
+#include <memory>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <optional>
 #include <string>
 #include <thread>
@@ -32,7 +38,7 @@
 #include "server.hpp"
 #include "turntable.hpp"
 #ifdef CLRENDER_MPI
-#include "mpi_render.hpp"
+#include <clrender/mpi.hpp>
 #endif
 
 using namespace clrender;
@@ -44,9 +50,7 @@ struct Command {
   std::string scene, save_scene;
   bool list_devices = false, list_presets = false, quiet = false;
   bool output_given = false;  // an image is written even with --frames
-#ifdef CLRENDER_MPI
-  cli::MpiSession* mpi = nullptr;  // started by mpirun: render over the ranks
-#endif
+  std::shared_ptr<Cluster> cluster;  // started by mpirun: render over the ranks
 };
 
 // One CLI11 option per key of the scene format, its value kept as text for
@@ -148,7 +152,7 @@ void print_timing(const Scene& scene, SceneSession& session, Image& image) {
   std::vector<double> kernel_ms, wall_ms;
   for (int f = 0; f < scene.output.frames; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
-    image = session.render(scene);
+    image = *session.render(scene);
     const auto t1 = std::chrono::steady_clock::now();
     kernel_ms.push_back(session.last_stats().kernel_ms);
     wall_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
@@ -171,6 +175,80 @@ void print_timing(const Scene& scene, SceneSession& session, Image& image) {
   std::cout << j.dump() << std::endl;
 }
 
+// Resident memory at its peak, in MiB.
+double peak_resident_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / 1024.0;  // kB on Linux
+}
+
+// `mpirun -np N clrender`: one image over the N ranks (docs/scaling.md),
+// each holding one brick; rank 0 writes it. --frames N: N timed frames and
+// one JSON line from rank 0.
+void render_over_ranks(const Scene& scene, Cluster& cluster, std::shared_ptr<Cluster> shared,
+                       bool write_output) {
+  const SceneOutput& out = scene.output;
+  if (out.slice || out.turntable > 0) {
+    throw InputError(std::string(out.slice ? "--slice" : "--turntable") +
+                     ": not with mpirun (one image, rendered over the ranks)");
+  }
+  SceneSessionOptions options;
+  options.cluster = std::move(shared);
+  SceneSession session(open_scene_devices, options);
+  cluster.barrier();
+  std::optional<Image> image = session.render(scene);  // also builds the programs
+  if (out.frames > 0) {
+    std::vector<double> wall, march_max, wait_max;
+    std::uint64_t bytes = 0;
+    for (int f = 0; f < out.frames; ++f) {
+      cluster.barrier();
+      const auto t0 = std::chrono::steady_clock::now();
+      image = session.render(scene);
+      const SortLastTiming& t = session.last_timing();
+      std::vector<double> maxima = {t.march_ms, t.wait_ms};
+      cluster.all_reduce(maxima, Reduction::Max);
+      std::vector<double> sent = {double(t.bytes_sent)};
+      cluster.all_reduce(sent, Reduction::Sum);
+      wall.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      march_max.push_back(maxima[0]);
+      wait_max.push_back(maxima[1]);
+      bytes = std::uint64_t(sent[0]);
+    }
+    // Every rank's peak memory, against its share of the volume.
+    const std::vector<double> peaks = cluster.gather(peak_resident_mb());
+    if (cluster.rank() == 0) {
+      const Volume& v = session.volume();
+      const glm::ivec3 grid = session.last_stats().bricks, d = v.dims();
+      const double wall_med = median(wall);
+      const int pieces = ((scene.settings.width + kPieceColumns - 1) / kPieceColumns) *
+                         ((scene.settings.height + kPieceRows - 1) / kPieceRows);
+      nlohmann::json j = {
+          {"ranks", cluster.size()},
+          {"bricks", {grid.x, grid.y, grid.z}},
+          {"frames", out.frames},
+          {"wall_ms_median", wall_med},
+          {"march_ms_max_median", median(march_max)},
+          {"wait_ms_max_median", median(wait_max)},
+          {"samples", session.last_stats().samples},
+          {"msamples_per_s", double(session.last_stats().samples) / (wall_med * 1e3)},
+          {"bytes_sent_per_frame", bytes},
+          {"pieces", pieces},
+          {"width", scene.settings.width},
+          {"height", scene.settings.height},
+          {"volume_bytes", double(d.x) * d.y * d.z * double(voxel_size(v.type()))},
+          {"peak_resident_mb", peaks},
+          {"box_reads", session.box_reads()},
+          {"volume", scene.volume.spec}};
+      std::cout << j.dump() << std::endl;
+    }
+  }
+  // A failed write fails every rank.
+  cluster.agree([&] {
+    if (image && write_output) write_image(out.path, *image, scene.background, metadata_for(scene));
+  });
+}
+
 void render(const Scene& scene, const Command& c) {
   const SceneOutput& out = scene.output;
   if (out.turntable > 0 && (out.frames > 0 || out.slice)) {
@@ -179,24 +257,16 @@ void render(const Scene& scene, const Command& c) {
   // Timing runs write an image only when asked to.
   const bool write_output = out.frames == 0 || c.output_given;
   if (write_output && out.turntable == 0) check_image_path(out.path);
-#ifdef CLRENDER_MPI
-  if (c.mpi && c.mpi->active()) {
-    if (out.slice || out.turntable > 0) {
-      throw InputError(std::string(out.slice ? "--slice" : "--turntable") +
-                       ": not with mpirun (one image, rendered over the ranks)");
-    }
-    cli::render_distributed(scene, *c.mpi, [&](const Image& image) {
-      if (write_output) write_image(out.path, image, scene.background, metadata_for(scene));
-    });
+  if (c.cluster) {
+    render_over_ranks(scene, *c.cluster, c.cluster, write_output);
     return;
   }
-#endif
   SceneSession session;
   if (out.turntable > 0) {
     cli::render_turntable(session, scene, c.quiet);
     return;
   }
-  Image image = session.render(scene);  // also warms the program cache
+  Image image = *session.render(scene);  // also warms the program cache
   if (out.slice) {
     // A slice view with isolines, drawn on the CPU; no device needed.
     write_image(out.path, image, std::nullopt, metadata_for(scene));
@@ -222,8 +292,9 @@ bool save_folder_writable(const std::string& save_scene) {
 
 // `clrender serve [render flags | --scene FILE] [--port N] [--host ADDR]
 // [--data-dir DIR]`: prints one line with the page's address and serves
-// until SIGINT or SIGTERM.
-int serve_main(int argc, char** argv) {
+// until SIGINT or SIGTERM. Under mpirun rank 0 serves and renders every
+// frame over all the ranks, which follow its session.
+int serve_main(int argc, char** argv, const std::shared_ptr<Cluster>& cluster) {
   CLI::App app{"clrender serve: the interactive viewer in a browser (docs/viewer.md)",
                "clrender serve"};
   std::string scene_file;
@@ -251,17 +322,29 @@ int serve_main(int argc, char** argv) {
     return 2;
   }
   // Every thread the server starts inherits the blocked signals; this one
-  // waits for them.
+  // waits for them. (Followers block them too: they end when rank 0 does.)
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  options.cluster = cluster;
+  if (cluster && cluster->rank() > 0) {
+    try {
+      serve::follow_server(options);
+      return 0;
+    } catch (const std::exception& e) {
+      std::cerr << "clrender serve: " << e.what() << std::endl;
+      return 1;
+    }
+  }
   std::unique_ptr<serve::Server> server;
   try {
     server = std::make_unique<serve::Server>(std::move(options));
   } catch (const std::exception& e) {
     std::cerr << "clrender serve: " << e.what() << std::endl;
+    // The other ranks follow a session that will never lead them.
+    if (cluster) cluster->abort(std::string("serve: ") + e.what());
     return 1;
   }
   std::cout << "clrender: serving " << server->url() << std::endl;
@@ -274,25 +357,48 @@ int serve_main(int argc, char** argv) {
   return 0;
 }
 
+// Under mpirun with several ranks, MPI for the whole run (MPI_Finalize at
+// the end) and the ranks as the Cluster the sessions render over; ranks
+// other than 0 keep their standard error to themselves (errors every rank
+// meets alike, flags and files, are rank 0's to print). Otherwise nothing.
+struct Ranks {
+  std::shared_ptr<Cluster> cluster;
+  std::ostringstream quiet;
+  std::streambuf* cerr = nullptr;
+
+  Ranks(int* argc, char*** argv) {
+#ifdef CLRENDER_MPI
+    if (!launched_by_mpirun()) return;
+    cluster = std::make_shared<MpiCluster>(argc, argv, [](const std::string& line) {
+      std::fprintf(stderr, "clrender: %s\n", line.c_str());
+      std::fflush(stderr);
+    });
+    if (cluster->rank() > 0) cerr = std::cerr.rdbuf(quiet.rdbuf());
+#else
+    (void)argc;
+    (void)argv;
+#endif
+  }
+  ~Ranks() {
+    if (cerr) std::cerr.rdbuf(cerr);
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   // The library's warnings (e.g. a rotated grid) on stderr, "PATH: warning: ...".
   set_log_callback([](const LogMessage& m) { std::cerr << to_string(m) << '\n'; });
-  if (argc >= 2 && std::string(argv[1]) == "serve") return serve_main(argc - 1, argv + 1);
-#ifdef CLRENDER_MPI
-  cli::MpiSession mpi(&argc, &argv);  // MPI_Init under mpirun, else nothing
-#endif
+  Ranks ranks(&argc, &argv);
+  if (argc >= 2 && std::string(argv[1]) == "serve") {
+    return serve_main(argc - 1, argv + 1, ranks.cluster);
+  }
   CLI::App app{
       "clrender: scale-invariant volume rendering (Kraus 2005) with OpenCL\n"
       "`clrender serve [flags]` opens the viewer in a browser (clrender serve --help)"};
   Command c;
-#ifdef CLRENDER_MPI
-  c.mpi = &mpi;
-  const bool rank0 = mpi.rank() == 0;
-#else
-  const bool rank0 = true;
-#endif
+  c.cluster = ranks.cluster;
+  const bool rank0 = !c.cluster || c.cluster->rank() == 0;
   SceneFlags flags(app);
   app.add_option("--scene", c.scene,
                  "read a JSON scene file, or the scene an image records (flags given here "

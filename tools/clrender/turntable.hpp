@@ -62,7 +62,7 @@ inline void render_turntable(SceneSession& session, const Scene& scene, bool qui
     Scene frame = scene;
     frame.camera = turntable_camera(scene.camera, i, t.turntable);
     frame.output.turntable = 0;
-    const Image image = session.render(frame);
+    const Image image = *session.render(frame);
     if (!gif_only) {
       const std::string meta = session.metadata_json(frame);
       write_image(numbered_path(t.path, i, t.turntable), image, scene.background, {meta, meta});

@@ -29,10 +29,11 @@ std::string histogram_json(const Volume& volume, int bins) {
   std::vector<std::uint64_t> counts(std::size_t(bins), 0);
   const double lo = volume.value_min(), hi = volume.value_max();
   const double scale = hi > lo ? bins / (hi - lo) : 0.0;
-  const glm::ivec3 d = volume.dims();
-  for (int k = 0; k < d.z; ++k) {
-    for (int j = 0; j < d.y; ++j) {
-      for (int i = 0; i < d.x; ++i) {
+  // The voxels held: all of them, or (over ranks) rank 0's part.
+  const glm::ivec3 held = volume.stored().dims, d = volume.dims();
+  for (int k = 0; k < held.z; ++k) {
+    for (int j = 0; j < held.y; ++j) {
+      for (int i = 0; i < held.x; ++i) {
         const int b = int((volume.voxel(i, j, k) - lo) * scale);
         ++counts[std::size_t(std::clamp(b, 0, bins - 1))];
       }
@@ -48,17 +49,7 @@ std::string histogram_json(const Volume& volume, int bins) {
 }
 
 struct RenderWorker::Loaded {
-  explicit Loaded(std::vector<Device> d) : session(shared(std::move(d)), options()) {}
-  static std::vector<std::shared_ptr<Device>> shared(std::vector<Device> devices) {
-    std::vector<std::shared_ptr<Device>> out;
-    for (Device& d : devices) out.push_back(std::make_shared<Device>(std::move(d)));
-    return out;
-  }
-  static SceneSession::Options options() {
-    SceneSession::Options o;
-    o.kept_volumes = 2;  // two tabs on two volumes do not reload on every frame
-    return o;
-  }
+  explicit Loaded(SceneSession s) : session(std::move(s)) {}
   SceneSession session;
   // What the stream's "state" message is made of, by the session's
   // versions of the volume and transfer function they were made from.
@@ -92,11 +83,22 @@ struct RenderWorker::Loaded {
   }
 };
 
-RenderWorker::RenderWorker(std::vector<Device> devices) {
+SceneSession RenderWorker::make_session(std::vector<Device> devices,
+                                        std::shared_ptr<Cluster> cluster) {
+  std::vector<std::shared_ptr<Device>> shared;
+  for (Device& d : devices) shared.push_back(std::make_shared<Device>(std::move(d)));
+  SceneSessionOptions o;
+  o.kept_volumes = 2;  // two tabs on two volumes do not reload on every frame
+  o.cluster = std::move(cluster);
+  o.lead = true;
+  return SceneSession(std::move(shared), o);
+}
+
+RenderWorker::RenderWorker(std::vector<Device> devices, std::shared_ptr<Cluster> cluster) {
   for (const Device& d : devices) {
     device_description_ += (device_description_.empty() ? "" : ", ") + d.description();
   }
-  loaded_ = std::make_unique<Loaded>(std::move(devices));
+  loaded_ = std::make_unique<Loaded>(make_session(std::move(devices), std::move(cluster)));
   thread_ = std::thread([this] { loop(); });
 }
 
@@ -173,7 +175,8 @@ JobResult RenderWorker::run(const Job& job) {
       r.body = L.histogram;
       return r;
     }
-    const Image image = L.session.render(scene);
+    // Over ranks the image is rank 0's: this one's.
+    const Image image = *L.session.render(scene);
     if (!scene.output.slice) {
       r.kernel_ms = L.session.last_stats().kernel_ms;
       r.samples = L.session.last_stats().samples;

@@ -6,7 +6,9 @@
 // connection) has at most one job waiting, and a newer one replaces it, so a
 // drag never queues stale frames. Requesters are served in turn.
 #include <clrender/device.hpp>
+#include <clrender/cluster.hpp>
 #include <clrender/scene.hpp>
+#include <clrender/session.hpp>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -52,8 +54,12 @@ struct Job {
 class RenderWorker {
  public:
   /// Takes the devices (open_devices; several render sort-last) and
-  /// starts the thread.
-  explicit RenderWorker(std::vector<Device> devices);
+  /// starts the thread. `cluster`: render every frame over its ranks, rank 0
+  /// (this one) leading the others' sessions (follow_server).
+  explicit RenderWorker(std::vector<Device> devices, std::shared_ptr<Cluster> cluster = nullptr);
+  /// The session a render thread uses on these devices (and the one a
+  /// follower rank mirrors it with).
+  static SceneSession make_session(std::vector<Device> devices, std::shared_ptr<Cluster> cluster);
   ~RenderWorker();
   RenderWorker(const RenderWorker&) = delete;
   RenderWorker& operator=(const RenderWorker&) = delete;

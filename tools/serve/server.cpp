@@ -4,6 +4,8 @@
 // state needs no locks; the render thread posts its results back to it.
 #include "server.hpp"
 
+#include <clrender/session.hpp>
+
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -434,7 +436,7 @@ Server::Server(ServeOptions options) : impl_(std::make_unique<Impl>()) {
     p.allowed_hosts.push_back("[::1]:" + port);
   }
 
-  m.worker = std::make_unique<RenderWorker>(open_devices(start));
+  m.worker = std::make_unique<RenderWorker>(open_devices(start), m.options.cluster);
   // The starting scene must render: a missing file fails here, not later.
   std::promise<JobResult> loaded;
   Job job;
@@ -475,6 +477,12 @@ void Server::stop() {
     m->ioc.stop();
   });
   impl_->ioc.stop();
+}
+
+void follow_server(const ServeOptions& options) {
+  // The same devices and options as rank 0's render thread (RenderWorker).
+  SceneSession session = RenderWorker::make_session(open_devices(options.scene), options.cluster);
+  session.follow();
 }
 
 }  // namespace clrender::serve

@@ -4,6 +4,7 @@
 /// (docs/viewer.md). A front end: requests become Scenes (parse_scene) and
 /// the library renders them on one render thread. It writes nothing to the
 /// standard streams; the caller prints url().
+#include <clrender/cluster.hpp>
 #include <clrender/scene.hpp>
 #include <memory>
 #include <string>
@@ -16,7 +17,14 @@ struct ServeOptions {
   int port = 8080;                 ///< 0: a free port
   std::string data_dir;            ///< scenes may name files under it (empty: none)
   std::string token;               ///< empty: a fresh random one (256 bits)
+  /// Under mpirun: every frame is rendered over these ranks (rank 0 serves;
+  /// the others run follow_server).
+  std::shared_ptr<Cluster> cluster;
 };
+
+/// A rank other than 0 under mpirun: follows rank 0's renders until its
+/// server stops.
+void follow_server(const ServeOptions& options);
 
 class Server {
  public:
