@@ -1,13 +1,14 @@
 #include "cl/program_cache.hpp"
 
 #include <clrender/error.hpp>
-#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "cl/embedded_files.hpp"
+#include "core/warn.hpp"
 
 namespace clrender::detail {
 namespace {
@@ -52,6 +53,23 @@ void flatten(const std::string& name, std::set<std::string>& seen, std::ostrings
   }
 }
 
+// A build log as log messages about `file`: a first line naming the build
+// options, then one message per non-blank line of the log (a message is one
+// line).
+void warn_build_log(const std::string& file, const std::string& options, const std::string& log) {
+  std::istringstream in(log);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find_first_not_of(" \t\r") != std::string::npos) lines.push_back(line);
+  }
+  detail::warn(nullptr, file,
+               "build log with options '" + options + "': " +
+                   (lines.empty() ? std::string("empty")
+                                  : std::to_string(lines.size()) + " line" +
+                                        (lines.size() > 1 ? "s" : "")));
+  for (const std::string& line : lines) detail::warn(nullptr, file, "build log: " + line);
+}
+
 }  // namespace
 
 std::string ProgramCache::flattened_source(const std::string& file) {
@@ -87,11 +105,10 @@ const cl::Program& ProgramCache::get(const std::string& file, const std::string&
                          "': " + cl_error_name(e.err()) + "\n" + log,
                      e.err());
   }
-  // For kernel work: the compiler's warnings of every successful build.
+  // For kernel work: the compiler's warnings of every successful build, to
+  // the process-wide log callback (the CLI prints them on stderr).
   if (const char* show = std::getenv("CLRENDER_BUILD_LOG"); show && *show) {
-    const std::string log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_);
-    std::fprintf(stderr, "clrender: build log of %s (%s):\n%s\n", file.c_str(),
-                 full_options.c_str(), log.c_str());
+    warn_build_log(file, full_options, program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_));
   }
   return programs_.emplace(key, std::move(program)).first->second;
 }

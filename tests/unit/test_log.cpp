@@ -1,17 +1,25 @@
 // The log sink (include/clrender/log.hpp): readers' warnings reach the Log
-// they are given, or the process-wide callback, and never stderr; and
-// warnings on some threads never disturb MetaImage reads on others (the
-// MetaIO reader of before captured std::cerr while it read).
+// they are given, or the process-wide callback, and never stderr; so do the
+// kernel build logs of CLRENDER_BUILD_LOG; and warnings on some threads never
+// disturb MetaImage reads on others (the MetaIO reader of before captured
+// std::cerr while it read).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <clrender/io.hpp>
 #include <clrender/log.hpp>
 #include <cstdint>
+#include <cstdlib>
+#include <optional>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "cl/device_impl.hpp"
+#include "cl/program_cache.hpp"
+#include "device_fixture.hpp"
 #include "volume_test_util.hpp"
 
 using namespace clrender;
@@ -46,6 +54,28 @@ const char* const kTail = "tail";
 // Restores the default (no process-wide callback) when a test ends.
 struct ResetLogCallback {
   ~ResetLogCallback() { set_log_callback(nullptr); }
+};
+
+// Sets an environment variable for a test's lifetime, then restores it.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const std::string& value) : name_(name) {
+    if (const char* old = std::getenv(name)) saved_ = old;
+    setenv(name, value.c_str(), 1);
+  }
+  ~ScopedEnv() {
+    if (saved_) {
+      setenv(name_, saved_->c_str(), 1);
+    } else {
+      unsetenv(name_);
+    }
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> saved_;
 };
 
 }  // namespace
@@ -117,6 +147,55 @@ TEST(Log, CallsWithoutALogWarnThroughTheProcessCallbackOrNowhere) {
   read_volume(path);
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
   EXPECT_EQ(seen.size(), 1u);
+}
+
+// `text` less the lines "N warning(s) generated." that PoCL's compiler
+// itself prints on stderr (not clrender: it does so without CLRENDER_BUILD_LOG).
+static std::string without_compiler_counts(const std::string& text) {
+  static const std::regex count("[0-9]+ warnings? generated\\.");
+  std::istringstream in(text);
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    if (!std::regex_match(line, count)) out += line + "\n";
+  }
+  return out;
+}
+
+// CLRENDER_BUILD_LOG: the compiler's log of a successful build goes to the
+// process-wide callback, a line per message, and nothing to stderr. The
+// kernel, from CLRENDER_KERNEL_DIR, has a #warning, so its log is not empty;
+// a fresh ProgramCache builds it (the device's own cache may hold programs).
+TEST(Log, KernelBuildLogReachesTheProcessCallbackNotStderr) {
+  const ResetLogCallback reset;
+  TempDir dir;
+  write_file(dir.file("log_test.cl"),
+             "#warning clrender log test\n__kernel void fill(__global int* out) { out[0] = 1; }\n");
+  const ScopedEnv kernels("CLRENDER_KERNEL_DIR", dir.path().string());
+  const ScopedEnv show("CLRENDER_BUILD_LOG", "1");
+  std::vector<LogMessage> seen;
+  set_log_callback([&](const LogMessage& m) { seen.push_back(m); });
+  detail::DeviceImpl& device = test::shared_device().impl();
+  detail::ProgramCache cache(device.context, device.device);
+  testing::internal::CaptureStderr();
+  cache.get("log_test.cl", "-DLOG_TEST=1");
+  EXPECT_EQ(without_compiler_counts(testing::internal::GetCapturedStderr()), "");
+  ASSERT_GE(seen.size(), 2u) << "no build log line";
+  EXPECT_EQ(seen[0].source, "log_test.cl");
+  EXPECT_NE(seen[0].text.find("build log with options '"), std::string::npos) << seen[0].text;
+  EXPECT_NE(seen[0].text.find("-DLOG_TEST=1"), std::string::npos) << seen[0].text;
+  bool warning_seen = false;
+  for (const LogMessage& m : seen) {
+    EXPECT_EQ(m.source, "log_test.cl");
+    EXPECT_EQ(m.text.find('\n'), std::string::npos) << "a message is one line: " << m.text;
+    warning_seen = warning_seen || m.text.find("clrender log test") != std::string::npos;
+  }
+  EXPECT_TRUE(warning_seen) << "the #warning is not in the log";
+  // Without CLRENDER_BUILD_LOG, nothing.
+  unsetenv("CLRENDER_BUILD_LOG");
+  seen.clear();
+  detail::ProgramCache quiet(device.context, device.device);
+  quiet.get("log_test.cl", "");
+  EXPECT_TRUE(seen.empty());
 }
 
 // Before the log sink, NRRD warnings went to std::cerr, and a MetaImage read
