@@ -511,45 +511,43 @@ void load_pixels(const FileInfo& info, std::size_t pixels, unsigned frames, unsi
   }
 }
 
-}  // namespace
+// read_dicom's steps, in the order it takes them.
 
-bool io::looks_like_dicom(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char magic[132];
-  return in.read(magic, sizeof magic) && std::memcmp(magic + 128, "DICM", 4) == 0;
+// The given file's header (when `path` is a file): it must be a DICOM image.
+std::optional<FileInfo> given_file(const std::string& path, bool is_dir) {
+  if (is_dir) return std::nullopt;
+  std::optional<FileInfo> given = read_header(path);
+  if (!given) io::fail(path, "not a DICOM file (no \"DICM\" after a 128-byte preamble)");
+  if (!given->image) io::fail(path, "DICOM object with " + given->not_image);
+  return given;
 }
 
-Volume read_dicom(const std::string& path, const ReadOptions& options) {
-  std::error_code ec;
-  const bool is_dir = fs::is_directory(path, ec);
-  if (!is_dir) io::check_readable_file(path);
-  std::unique_lock<std::mutex> lock(gdcm_mutex());
-  quiet_gdcm();
-
-  // The files: the folder's, or the given file and the other files of its
-  // folder (for its series), in name order for stable messages.
+// The files to look at: the folder's, or the given file and the other files
+// of its folder (for its series; a multi-frame file alone), in name order
+// for stable messages.
+std::vector<std::string> gather_files(const std::string& path, bool is_dir,
+                                      const std::optional<FileInfo>& given) {
+  if (!is_dir && given->frames != 1) return {path};
   const fs::path folder = is_dir ? fs::path(path) : fs::path(path).parent_path();
   std::vector<std::string> names;
-  std::optional<FileInfo> given;
-  if (!is_dir) {
-    given = read_header(path);
-    if (!given) io::fail(path, "not a DICOM file (no \"DICM\" after a 128-byte preamble)");
-    if (!given->image) io::fail(path, "DICOM object with " + given->not_image);
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(folder.empty() ? fs::path(".") : folder, ec)) {
+    std::error_code fec;
+    if (!e.is_regular_file(fec) || fs::file_size(e.path(), fec) == 0) continue;
+    const std::string name = e.path().filename().string();
+    if (io::lower(name) == "dicomdir") continue;
+    names.push_back(e.path().string());
+    if (names.size() > kMaxFiles) io::fail(path, "more than 100000 files");
   }
-  if (is_dir || (given->frames == 1)) {
-    for (const auto& e : fs::directory_iterator(folder.empty() ? fs::path(".") : folder, ec)) {
-      std::error_code fec;
-      if (!e.is_regular_file(fec) || fs::file_size(e.path(), fec) == 0) continue;
-      const std::string name = e.path().filename().string();
-      if (io::lower(name) == "dicomdir") continue;
-      names.push_back(e.path().string());
-      if (names.size() > kMaxFiles) io::fail(path, "more than 100000 files");
-    }
-    if (ec) io::fail(path, "cannot read the folder: " + ec.message());
-    std::sort(names.begin(), names.end());
-  } else {
-    names.push_back(path);
-  }
+  if (ec) io::fail(path, "cannot read the folder: " + ec.message());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// Pass 1: the headers of the DICOM files among `names` (the given file's is
+// read already), with a warning naming the others.
+std::vector<FileInfo> read_headers(const std::vector<std::string>& names, const std::string& path,
+                                   const std::optional<FileInfo>& given, Log* log) {
   std::vector<FileInfo> infos;
   std::vector<std::string> not_dicom;
   for (const std::string& name : names) {
@@ -564,15 +562,22 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
     }
     infos.push_back(std::move(*info));
   }
-  Log* log = options.log;
   if (!not_dicom.empty()) {
     detail::warn(log, path,
                  std::to_string(not_dicom.size()) + " file" + (not_dicom.size() > 1 ? "s" : "") +
                      " skipped, not DICOM: " + fs::path(not_dicom[0]).filename().string() +
                      (not_dicom.size() > 1 ? ", ..." : ""));
   }
+  return infos;
+}
 
-  // Series by SeriesInstanceUID, non-image objects set aside.
+// The image files of one series by SeriesInstanceUID: the one asked for
+// (`wanted`, or the given file's), else the only one; with a warning naming
+// the series' objects that are no image.
+std::vector<const FileInfo*> choose_series(const std::vector<FileInfo>& infos,
+                                           const std::string& path, bool is_dir,
+                                           const std::optional<FileInfo>& given,
+                                           std::string wanted, Log* log) {
   std::map<std::string, std::vector<const FileInfo*>> series;
   std::vector<const FileInfo*> others;
   for (const FileInfo& f : infos) (f.image ? series[f.series_uid] : others).push_back(&f);
@@ -582,7 +587,6 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
                                     (others.size() > 1 ? "; and no image in the folder" : ""));
     io::fail(path, is_dir ? "no DICOM files in the folder" : "not a DICOM file");
   }
-  std::string wanted = options.series;
   if (given) {
     if (!wanted.empty() && wanted != given->series_uid) {
       io::fail(path,
@@ -611,7 +615,6 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
                        (series.size() == 1 ? std::string("is ") : std::string("are ")) + list() +
                        ")");
   }
-  const std::vector<const FileInfo*>& files = chosen->second;
   std::vector<const FileInfo*> skipped;
   for (const FileInfo* o : others) {
     if (o->series_uid == chosen->first || o->series_uid.empty()) skipped.push_back(o);
@@ -623,8 +626,13 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
             " without an image skipped: " + fs::path(skipped[0]->file).filename().string() + ", " +
             skipped[0]->not_image + (skipped.size() > 1 ? ", ..." : ""));
   }
+  return chosen->second;
+}
 
-  // One geometry for the whole series.
+// The series' pixel format, the first file's, which the reader must
+// support: one greyscale sample of 8, 16 or 32 bits, in one file when it
+// has several frames.
+void check_pixel_format(const std::vector<const FileInfo*>& files, const std::string& path) {
   const FileInfo& ref = *files.front();
   const std::size_t multi = std::size_t(
       std::count_if(files.begin(), files.end(), [](const FileInfo* f) { return f->frames > 1; }));
@@ -669,6 +677,17 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
     io::fail(ref.file, "PhotometricInterpretation " + ref.photometric +
                            " (only greyscale, MONOCHROME1 or MONOCHROME2, is supported)");
   }
+}
+
+// The directions of a slice's rows and columns and its normal, in patient
+// coordinates.
+struct SliceAxes {
+  Vec row, col, normal;
+};
+
+// The first file's orientation and pixel spacing, which must be there and
+// make sense.
+SliceAxes slice_axes(const FileInfo& ref) {
   if (!ref.orientation) io::fail(ref.file, "no ImageOrientationPatient: cannot place the slices");
   if (!ref.pixel_spacing) {
     io::fail(ref.file, "no PixelSpacing: the in-plane voxel size is unknown");
@@ -683,6 +702,15 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
   for (const auto& s : *ref.pixel_spacing) {
     if (!(s > 0.0)) io::fail(ref.file, "PixelSpacing is not positive");
   }
+  return {row, col, normal};
+}
+
+// Every file of the series has the first one's size, pixel format,
+// photometric interpretation, orientation and pixel spacing.
+void check_files_agree(const std::vector<const FileInfo*>& files) {
+  const FileInfo& ref = *files.front();
+  const Format& pf = ref.format;
+  const auto& o = *ref.orientation;
   for (const FileInfo* f : files) {
     const auto& fp = f->format;
     if (f->rows != ref.rows || f->columns != ref.columns) {
@@ -691,7 +719,7 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
                             std::to_string(ref.columns) + "x" + std::to_string(ref.rows) +
                             " (mixed sizes in series " + ref.series_uid + ")");
     }
-    if (fp.GetBitsAllocated() != bits ||
+    if (fp.GetBitsAllocated() != pf.GetBitsAllocated() ||
         fp.GetPixelRepresentation() != pf.GetPixelRepresentation() ||
         fp.GetSamplesPerPixel() != 1 || fp.stored != pf.stored || fp.high_bit != pf.high_bit) {
       io::fail(f->file, "pixel format differs from " + fs::path(ref.file).filename().string() +
@@ -728,8 +756,20 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
                             "'s (mixed pixel sizes in series " + ref.series_uid + ")");
     }
   }
+}
 
-  // The slices in position order along the normal.
+// What a slice is called in messages: "frame" of a multi-frame file, else
+// "slice"; and one slice's name, its frame number or file name.
+std::string slice_unit(const FileInfo& ref) { return ref.frames > 1 ? "frame" : "slice"; }
+std::string slice_name(const FileInfo& ref, const Slice& s) {
+  return ref.frames > 1 ? "frame " + std::to_string(s.frame + 1)
+                        : fs::path(s.file).filename().string();
+}
+
+// The series' slices (or frames), each with a position, two or more.
+std::vector<Slice> series_slices(const std::vector<const FileInfo*>& files,
+                                 const std::string& path, bool is_dir) {
+  const FileInfo& ref = *files.front();
   std::vector<Slice> slices;
   for (const FileInfo* f : files) {
     if (f->frames > 1 && f->slices.size() != f->frames) {
@@ -746,15 +786,18 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
       slices.push_back(s);
     }
   }
-  const std::string unit = ref.frames > 1 ? "frame" : "slice";
-  const auto name_of = [&](const Slice& s) {
-    return ref.frames > 1 ? "frame " + std::to_string(s.frame + 1)
-                          : fs::path(s.file).filename().string();
-  };
   if (slices.size() < 2) {
-    io::fail(is_dir ? path : slices[0].file, "series " + ref.series_uid + " has one " + unit +
+    io::fail(is_dir ? path : slices[0].file, "series " + ref.series_uid + " has one " +
+                                                 slice_unit(ref) +
                                                  " (a 2-D image; a volume needs two or more)");
   }
+  return slices;
+}
+
+// The slices in position order along the normal, uniformly spaced: no two
+// at one position, none missing. `where` names the series in messages.
+void sort_slices(std::vector<Slice>& slices, const FileInfo& ref, const Vec& normal,
+                 const std::string& where) {
   std::stable_sort(slices.begin(), slices.end(), [&](const Slice& a, const Slice& b) {
     return glm::dot(*a.position, normal) < glm::dot(*b.position, normal);
   });
@@ -765,10 +808,10 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
   std::vector<double> sorted_gaps = gaps;
   std::sort(sorted_gaps.begin(), sorted_gaps.end());
   const double typical = sorted_gaps[sorted_gaps.size() / 2];
-  const std::string where = ref.frames > 1 ? ref.file : path;
+  const std::string unit = slice_unit(ref);
   for (std::size_t k = 0; k < gaps.size(); ++k) {
     const double g = gaps[k];
-    const std::string pair = name_of(slices[k]) + " and " + name_of(slices[k + 1]);
+    const std::string pair = slice_name(ref, slices[k]) + " and " + slice_name(ref, slices[k + 1]);
     if (g < 1e-4 * std::max(1.0, typical)) {
       io::fail(where, "two " + unit + "s at the same position: " + pair +
                           " (several acquisitions, echoes or time points in one series)");
@@ -786,34 +829,46 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
       io::fail(where, m.str());
     }
   }
-  // Gantry tilt: the stack runs off the normal.
+}
+
+// The distance between sorted slices along the normal; the stack must run
+// along it (no gantry tilt).
+double slice_step(const std::vector<Slice>& slices, const FileInfo& ref, const Vec& normal,
+                  const std::string& where) {
   const Vec step = (*slices.back().position - *slices.front().position) / double(slices.size() - 1);
   const double along = glm::dot(step, normal);
   const double sideways = glm::length(step - along * normal);
   if (sideways > 1e-3 * along) {
     std::ostringstream m;
     m.precision(3);
-    m << "the " << unit << "s are offset sideways as they stack (a gantry tilt of "
+    m << "the " << slice_unit(ref) << "s are offset sideways as they stack (a gantry tilt of "
       << std::atan2(sideways, along) * 57.29577951308232
       << " degrees); not supported: resample the series first";
     io::fail(where, m.str());
   }
+  return along;
+}
 
-  // The voxel type: as stored (as for NRRD: uint8, int16, uint16 kept,
-  // others float32), unless a rescale makes other values: then float32,
-  // made int16 at the end when every value is an integer in int16's range
-  // (CT in Hounsfield units).
-  bool rescaled = false;
+// The voxel type: as stored (as for NRRD: uint8, int16, uint16 kept,
+// others float32), unless a rescale makes other values (`rescaled`): then
+// float32, made int16 at the end when every value is an integer in int16's
+// range (CT in Hounsfield units; narrow_rescaled).
+VoxelType voxel_type(const std::vector<Slice>& slices, const Format& pf, bool& rescaled) {
+  rescaled = false;
   for (const Slice& s : slices) rescaled = rescaled || s.slope != 1.0 || s.intercept != 0.0;
+  const unsigned bits = pf.GetBitsAllocated();
   const bool is_signed = pf.GetPixelRepresentation() == 1;
   const SampleType stored_as = bits == 8    ? (is_signed ? SampleType::Int8 : SampleType::UInt8)
                                : bits == 16 ? (is_signed ? SampleType::Int16 : SampleType::UInt16)
                                             : (is_signed ? SampleType::Int32 : SampleType::UInt32);
-  const VoxelType type = rescaled ? VoxelType::Float32 : io::stored_type(stored_as);
-  const std::uint64_t dims[3] = {ref.columns, ref.rows, slices.size()};
-  io::check_volume_size(where, dims, bits / 8, voxel_size(type), pf.name());
-  // The pixel data must hold the frames (raw), or some bytes (compressed),
-  // before GDCM decodes it.
+  return rescaled ? VoxelType::Float32 : io::stored_type(stored_as);
+}
+
+// The pixel data must hold the frames (raw), or some bytes (compressed),
+// before GDCM decodes it.
+void check_pixel_data_sizes(const std::vector<const FileInfo*>& files) {
+  const FileInfo& ref = *files.front();
+  const unsigned bits = ref.format.GetBitsAllocated();
   for (const FileInfo* f : files) {
     const std::uint64_t need = std::uint64_t(ref.columns) * ref.rows * f->frames * (bits / 8);
     if (f->layout.encapsulated ? f->layout.pixel_bytes == 0 : f->layout.pixel_bytes < need) {
@@ -822,72 +877,141 @@ Volume read_dicom(const std::string& path, const ReadOptions& options) {
                             (f->layout.encapsulated ? std::string("some") : std::to_string(need)));
     }
   }
+}
 
-  // Pass 2: the pixels, file by file in position order, straight into the
-  // volume's type.
-  const std::size_t per_slice = std::size_t(ref.columns) * ref.rows;
-  std::vector<std::byte> data(per_slice * slices.size() * voxel_size(type));
+// The voxels of a volume as decoded: `data` in the voxel type; for float32,
+// whether every value is an integer, and their range.
+struct Voxels {
+  std::vector<std::byte> data;
   bool integral = true;
   double lo = std::numeric_limits<double>::max(), hi = std::numeric_limits<double>::lowest();
-  {
-    std::vector<char> buffer;
-    std::string loaded;
-    std::vector<double> frame;
-    for (std::size_t k = 0; k < slices.size(); ++k) {
-      const Slice& s = slices[k];
-      if (loaded != s.file) {
-        const FileInfo& info = **std::find_if(files.begin(), files.end(),
-                                              [&](const FileInfo* f) { return f->file == s.file; });
-        load_pixels(info, per_slice, ref.frames, bits, buffer);
-        loaded = s.file;
-      }
-      frame_values(s.file, buffer, std::size_t(s.frame), per_slice, pf, frame);
-      std::byte* out = data.data() + k * per_slice * voxel_size(type);
-      for (std::size_t i = 0; i < per_slice; ++i) {
-        const double v = s.slope * frame[i] + s.intercept;
-        if (type == VoxelType::UInt8) {
-          out[i] = std::byte(std::uint8_t(v));
-        } else if (type == VoxelType::Int16) {
-          const std::int16_t t = std::int16_t(v);
-          std::memcpy(out + 2 * i, &t, 2);
-        } else if (type == VoxelType::UInt16) {
-          const std::uint16_t t = std::uint16_t(v);
-          std::memcpy(out + 2 * i, &t, 2);
-        } else {
-          const float t = float(v);
-          std::memcpy(out + 4 * i, &t, 4);
-          integral = integral && v == std::floor(v);
-          lo = std::min(lo, v);
-          hi = std::max(hi, v);
-        }
-      }
-    }
-  }
-  lock.unlock();
-  VoxelType out_type = type;
-  if (rescaled && integral && lo >= -32768.0 && hi <= 32767.0) {
-    out_type = VoxelType::Int16;
-    std::vector<std::byte> narrow(data.size() / 2);
-    for (std::size_t i = 0; i < narrow.size() / 2; ++i) {
-      float f;
-      std::memcpy(&f, data.data() + 4 * i, 4);
-      const std::int16_t t = std::int16_t(f);
-      std::memcpy(narrow.data() + 2 * i, &t, 2);
-    }
-    data = std::move(narrow);
-  }
+};
 
-  // Voxel (i, j, k): i along a row (the row direction, spaced by the
-  // distance between columns, PixelSpacing[1]), j down a column
-  // (PixelSpacing[0]), k along the normal.
+// One slice's values, rescaled (slope, intercept), into `out` in `type`.
+void rescale_slice(const std::vector<double>& frame, const Slice& s, VoxelType type,
+                   std::byte* out, Voxels& voxels) {
+  for (std::size_t i = 0; i < frame.size(); ++i) {
+    const double v = s.slope * frame[i] + s.intercept;
+    if (type == VoxelType::UInt8) {
+      out[i] = std::byte(std::uint8_t(v));
+    } else if (type == VoxelType::Int16) {
+      const std::int16_t t = std::int16_t(v);
+      std::memcpy(out + 2 * i, &t, 2);
+    } else if (type == VoxelType::UInt16) {
+      const std::uint16_t t = std::uint16_t(v);
+      std::memcpy(out + 2 * i, &t, 2);
+    } else {
+      const float t = float(v);
+      std::memcpy(out + 4 * i, &t, 4);
+      voxels.integral = voxels.integral && v == std::floor(v);
+      voxels.lo = std::min(voxels.lo, v);
+      voxels.hi = std::max(voxels.hi, v);
+    }
+  }
+}
+
+// Pass 2: the pixels, file by file in position order, straight into the
+// volume's type.
+Voxels decode_slices(const std::vector<const FileInfo*>& files, const std::vector<Slice>& slices,
+                     VoxelType type) {
+  const FileInfo& ref = *files.front();
+  const Format& pf = ref.format;
+  const unsigned bits = pf.GetBitsAllocated();
+  const std::size_t per_slice = std::size_t(ref.columns) * ref.rows;
+  Voxels voxels;
+  voxels.data.resize(per_slice * slices.size() * voxel_size(type));
+  std::vector<char> buffer;
+  std::string loaded;
+  std::vector<double> frame;
+  for (std::size_t k = 0; k < slices.size(); ++k) {
+    const Slice& s = slices[k];
+    if (loaded != s.file) {
+      const FileInfo& info = **std::find_if(files.begin(), files.end(),
+                                            [&](const FileInfo* f) { return f->file == s.file; });
+      load_pixels(info, per_slice, ref.frames, bits, buffer);
+      loaded = s.file;
+    }
+    frame_values(s.file, buffer, std::size_t(s.frame), per_slice, pf, frame);
+    rescale_slice(frame, s, type, voxels.data.data() + k * per_slice * voxel_size(type), voxels);
+  }
+  return voxels;
+}
+
+// Rescaled float32 voxels made int16 when every value is an integer in
+// int16's range; returns the voxels' type.
+VoxelType narrow_rescaled(Voxels& voxels, VoxelType type, bool rescaled) {
+  if (!(rescaled && voxels.integral && voxels.lo >= -32768.0 && voxels.hi <= 32767.0)) return type;
+  std::vector<std::byte> narrow(voxels.data.size() / 2);
+  for (std::size_t i = 0; i < narrow.size() / 2; ++i) {
+    float f;
+    std::memcpy(&f, voxels.data.data() + 4 * i, 4);
+    const std::int16_t t = std::int16_t(f);
+    std::memcpy(narrow.data() + 2 * i, &t, 2);
+  }
+  voxels.data = std::move(narrow);
+  return VoxelType::Int16;
+}
+
+// The volume, placed in patient coordinates. Voxel (i, j, k): i along a row
+// (the row direction, spaced by the distance between columns,
+// PixelSpacing[1]), j down a column (PixelSpacing[0]), k along the normal.
+Volume build_volume(const std::string& where, const FileInfo& ref, const SliceAxes& axes,
+                    double along, const std::vector<Slice>& slices, VoxelType type,
+                    std::vector<std::byte> data, Log* log) {
   io::GridPlacement placement;
-  placement.axes[0] = row * (*ref.pixel_spacing)[1];
-  placement.axes[1] = col * (*ref.pixel_spacing)[0];
-  placement.axes[2] = normal * along;
+  placement.axes[0] = axes.row * (*ref.pixel_spacing)[1];
+  placement.axes[1] = axes.col * (*ref.pixel_spacing)[0];
+  placement.axes[2] = axes.normal * along;
   placement.origin = *slices.front().position;
   const glm::ivec3 grid{int(ref.columns), int(ref.rows), int(slices.size())};
-  return io::place_volume(where, "ImageOrientationPatient", grid, placement, out_type,
+  return io::place_volume(where, "ImageOrientationPatient", grid, placement, type,
                           std::move(data), log);
+}
+
+}  // namespace
+
+bool io::looks_like_dicom(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[132];
+  return in.read(magic, sizeof magic) && std::memcmp(magic + 128, "DICM", 4) == 0;
+}
+
+Volume read_dicom(const std::string& path, const ReadOptions& options) {
+  std::error_code ec;
+  const bool is_dir = fs::is_directory(path, ec);
+  if (!is_dir) io::check_readable_file(path);
+  std::unique_lock<std::mutex> lock(gdcm_mutex());
+  quiet_gdcm();
+  Log* log = options.log;
+
+  const std::optional<FileInfo> given = given_file(path, is_dir);
+  const std::vector<FileInfo> infos =
+      read_headers(gather_files(path, is_dir, given), path, given, log);
+  const std::vector<const FileInfo*> files =
+      choose_series(infos, path, is_dir, given, options.series, log);
+
+  // One geometry for the whole series.
+  const FileInfo& ref = *files.front();
+  check_pixel_format(files, path);
+  const SliceAxes axes = slice_axes(ref);
+  check_files_agree(files);
+
+  std::vector<Slice> slices = series_slices(files, path, is_dir);
+  const std::string where = ref.frames > 1 ? ref.file : path;
+  sort_slices(slices, ref, axes.normal, where);
+  const double along = slice_step(slices, ref, axes.normal, where);
+
+  bool rescaled = false;
+  const VoxelType type = voxel_type(slices, ref.format, rescaled);
+  const std::uint64_t dims[3] = {ref.columns, ref.rows, slices.size()};
+  io::check_volume_size(where, dims, ref.format.GetBitsAllocated() / 8, voxel_size(type),
+                        ref.format.name());
+  check_pixel_data_sizes(files);
+  Voxels voxels = decode_slices(files, slices, type);
+  lock.unlock();
+
+  const VoxelType out_type = narrow_rescaled(voxels, type, rescaled);
+  return build_volume(where, ref, axes, along, slices, out_type, std::move(voxels.data), log);
 }
 
 }  // namespace clrender
