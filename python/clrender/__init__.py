@@ -13,14 +13,13 @@ option is reachable and a new one appears here by itself. The API reference
 is docs/python.md.
 """
 
-import difflib
-import inspect
-import json
-import os
-import tempfile
-import threading
+import difflib as _difflib
+import inspect as _inspect
+import json as _json
+import os as _os
+import tempfile as _tempfile
 
-import numpy as np
+import numpy as _np
 
 from . import _clrender
 from ._clrender import BuildError, DeviceError, Error, InputError, Volume
@@ -62,21 +61,21 @@ def scene_keys():
 # --- Python values to the keys' text form ---------------------------------------
 
 def _is_number(v):
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+    return isinstance(v, (int, float, _np.integer, _np.floating)) and not isinstance(v, (bool, _np.bool_))
 
 
 def _number(v):
-    if isinstance(v, (int, np.integer)):
+    if isinstance(v, (int, _np.integer)):
         return str(int(v))
     return repr(float(v))  # the shortest text that reads back to the same double
 
 
 def _part(v):
-    if isinstance(v, (str, os.PathLike)):
-        return os.fspath(v)
+    if isinstance(v, (str, _os.PathLike)):
+        return _os.fspath(v)
     if _is_number(v):
         return _number(v)
-    if isinstance(v, (tuple, list, np.ndarray)):
+    if isinstance(v, (tuple, list, _np.ndarray)):
         return ",".join(_part(p) for p in v)
     raise TypeError(f"cannot use {type(v).__name__} {v!r} here")
 
@@ -84,7 +83,7 @@ def _part(v):
 def _item(v):
     """One value: a flat sequence of numbers is R,G,B or X,Y,Z; another
     sequence is the ':'-separated parts of the text form ("VALUE:OPACITY:COLOR")."""
-    if isinstance(v, (tuple, list, np.ndarray)):
+    if isinstance(v, (tuple, list, _np.ndarray)):
         if all(_is_number(p) for p in v):
             return ",".join(_number(p) for p in v)
         return ":".join(_part(p) for p in v)
@@ -95,13 +94,13 @@ def _is_list_of_items(value):
     """A list key's value: a sequence of items, or one item given alone (a
     string, or a sequence with a number in it or both strings and
     sequences: (0.5, 0.4, "#ff8800"), ((0, 0, 1), "#ffffff"))."""
-    if isinstance(value, (str, os.PathLike)):
+    if isinstance(value, (str, _os.PathLike)):
         return False
     parts = list(value)
     if any(_is_number(p) for p in parts):
         return False
-    strings = any(isinstance(p, (str, os.PathLike)) for p in parts)
-    sequences = any(isinstance(p, (tuple, list, np.ndarray)) for p in parts)
+    strings = any(isinstance(p, (str, _os.PathLike)) for p in parts)
+    sequences = any(isinstance(p, (tuple, list, _np.ndarray)) for p in parts)
     return not (strings and sequences)
 
 
@@ -125,7 +124,7 @@ def _texts(key, value):
         return _reset(key)
     try:
         if key.kind == "switch":
-            if not isinstance(value, (bool, np.bool_)):
+            if not isinstance(value, (bool, _np.bool_)):
                 raise TypeError(f"{label}: expects True or False, got {value!r}")
             return ["true" if value else "false"]
         if key.kind == "list":
@@ -146,7 +145,7 @@ def _texts(key, value):
 
 
 def _unknown(name, where):
-    close = difflib.get_close_matches(name, list(_BY_PYTHON) + ["volume", "tf", "spacing", "origin"], 1)
+    close = _difflib.get_close_matches(name, list(_BY_PYTHON) + ["volume", "tf", "spacing", "origin"], 1)
     hint = f" (did you mean '{close[0]}'?)" if close else ""
     return TypeError(f"{where}() got an unexpected keyword argument '{name}'{hint}")
 
@@ -195,19 +194,19 @@ class TransferFunction:
         if isosurfaces:
             doc["isosurfaces"] = [{"value": float(v), "opacity": float(a), "color": color(c)}
                                   for v, a, c in isosurfaces]
-        self._json = json.dumps(doc)
+        self._json = _json.dumps(doc)
         _clrender.check_transfer_function(self._json, "TransferFunction")
 
     @classmethod
     def from_dict(cls, doc):
         """One from a dict in the JSON format (or a ParaView preset list)."""
         tf = cls.__new__(cls)
-        tf._json = json.dumps(doc)
+        tf._json = _json.dumps(doc)
         _clrender.check_transfer_function(tf._json, "TransferFunction")
         return tf
 
     def to_dict(self):
-        return json.loads(self._json)
+        return _json.loads(self._json)
 
     def __repr__(self):
         return f"clrender.TransferFunction.from_dict({self._json})"
@@ -220,10 +219,10 @@ def _tf_values(tf):
     if isinstance(tf, TransferFunction):
         return [("tf-preset", [""]), ("tf", [tf._json])]
     if isinstance(tf, (dict, list)):
-        return [("tf-preset", [""]), ("tf", [json.dumps(tf)])]
-    if isinstance(tf, (str, os.PathLike)):
-        text = os.fspath(tf)
-        if text in presets() and not os.path.exists(text):
+        return [("tf-preset", [""]), ("tf", [_json.dumps(tf)])]
+    if isinstance(tf, (str, _os.PathLike)):
+        text = _os.fspath(tf)
+        if text in presets() and not _os.path.exists(text):
             return [("tf", [""]), ("tf-preset", [text])]
         return [("tf-preset", [""]), ("tf", [text])]
     raise TypeError(f"tf: expects a path, a preset name, a dict or a clrender.TransferFunction, "
@@ -234,17 +233,17 @@ def _tf_values(tf):
 
 def _volume_of(volume, spacing, origin):
     """(a Volume or None, [scene values]) for render's `volume` argument."""
-    if isinstance(volume, (str, os.PathLike)):
+    if isinstance(volume, (str, _os.PathLike)):
         if spacing is not None or origin is not None:
             raise InputError("spacing, origin: only for arrays (a file has its own; raw files: "
                              "raw_spacing; any volume: spacing_scale)")
-        return None, [("volume", [os.fspath(volume)])]
+        return None, [("volume", [_os.fspath(volume)])]
     if isinstance(volume, Volume):
         if spacing is not None or origin is not None:
             raise InputError("spacing, origin: a clrender.Volume has its own")
         return volume, []
-    if isinstance(volume, np.ndarray) or hasattr(volume, "__array__"):
-        array = np.asarray(volume)
+    if isinstance(volume, _np.ndarray) or hasattr(volume, "__array__"):
+        array = _np.asarray(volume)
         return Volume(array, (1, 1, 1) if spacing is None else tuple(spacing),
                       (0, 0, 0) if origin is None else tuple(origin)), []
     raise TypeError(f"volume: expects a numpy array [z, y, x], a path, 'builtin:NAME[:N]' or a "
@@ -260,13 +259,13 @@ def read_volume(path, **raw_options):
         if not (name.startswith("raw_") or name == "spacing_scale") or name not in _BY_PYTHON:
             raise _unknown(name, "read_volume")
     scene = _clrender.Scene()
-    scene.apply([("volume", [os.fspath(path)])] + _values(raw_options, "read_volume"))
+    scene.apply([("volume", [_os.fspath(path)])] + _values(raw_options, "read_volume"))
     return Volume._load(scene)
 
 
 # --- Images --------------------------------------------------------------------------------
 
-class Image(np.ndarray):
+class Image(_np.ndarray):
     """A rendered image: float32 (height, width, 4), linear premultiplied RGBA,
     row 0 at the top. A numpy array (use it as one) that also carries
     .scene (the scene that made it, a dict), .stats (the render's costs),
@@ -285,14 +284,14 @@ class Image(np.ndarray):
     def __array_wrap__(self, out, context=None, *args):
         # Arithmetic and reductions make other pixels: a plain array (or
         # scalar), without the scene that save_image would record.
-        out = np.asarray(out)
+        out = _np.asarray(out)
         return out[()] if out.ndim == 0 else out
 
     def _repr_png_(self):
         if self.ndim != 3 or self.shape[2] != 4:
             return None
-        with tempfile.TemporaryDirectory() as folder:
-            path = os.path.join(folder, "image.png")
+        with _tempfile.TemporaryDirectory() as folder:
+            path = _os.path.join(folder, "image.png")
             save_image(path, self)
             with open(path, "rb") as f:
                 return f.read()
@@ -300,7 +299,7 @@ class Image(np.ndarray):
 
 def _image(rgba, planes, stats, scene_json):
     image = rgba.view(Image)
-    image.scene = json.loads(scene_json)
+    image.scene = _json.loads(scene_json)
     image.stats = stats
     image.value = planes.get("value")
     image.depth = planes.get("depth")
@@ -318,12 +317,12 @@ def save_image(path, image, background=None):
     scene = getattr(image, "scene", None)
     if background is None and scene and scene.get("background"):
         background = [float(c) for c in str(scene["background"]).split(",")]
-    rgba = np.asarray(image)
+    rgba = _np.asarray(image)
     if rgba.dtype.kind not in "fiub":
         raise TypeError(f"image: expects real numbers, got {rgba.dtype}")
     planes = {name: getattr(image, name, None) for name in ("value", "depth")}
-    _clrender.write_image(os.fspath(path), rgba, planes, background,
-                          json.dumps(scene, separators=(",", ":")) if scene else "")
+    _clrender.write_image(_os.fspath(path), rgba, planes, background,
+                          _json.dumps(scene, separators=(",", ":")) if scene else "")
 
 
 # --- Rendering ---------------------------------------------------------------------------------
@@ -393,7 +392,7 @@ class Renderer:
     @property
     def scene(self):
         """The renderer's scene as a dict of the scene format."""
-        return json.loads(self._scene.to_json())
+        return _json.loads(self._scene.to_json())
 
     @property
     def volume(self):
@@ -432,7 +431,7 @@ class Renderer:
             if scene.value_text("turntable") not in ("", "0"):
                 raise InputError("output: not with turntable (write the frames with save_image)")
             scene = scene.copy()
-            scene.apply([("output", [os.fspath(output)])])
+            scene.apply([("output", [_os.fspath(output)])])
         frames = [_image(*f) for f in self._core.render(scene)]
         self._last = dict(frames[-1].stats)
         kernel_ms, wall_ms = self._core.take_timings()
@@ -458,9 +457,9 @@ def render_scene(scene, **keys):
     working directory); `keys` override it as flags override --scene. A scene's
     own `output` is not written; output=PATH is."""
     if isinstance(scene, dict):
-        parsed = _clrender.Scene.parse(json.dumps(scene), "scene", "")
-    elif isinstance(scene, (str, os.PathLike)):
-        parsed = _clrender.Scene.read(os.fspath(scene))
+        parsed = _clrender.Scene.parse(_json.dumps(scene), "scene", "")
+    elif isinstance(scene, (str, _os.PathLike)):
+        parsed = _clrender.Scene.read(_os.fspath(scene))
     else:
         raise TypeError(f"scene: expects a path or a dict, got {type(scene).__name__}")
     return Renderer._from_scene(parsed).render(**keys)
@@ -484,7 +483,7 @@ def _default(key):
 
 
 def _keyword_parameters(skip=()):
-    P = inspect.Parameter
+    P = _inspect.Parameter
     return [P(k.python, P.KEYWORD_ONLY, default=_default(k))
             for k in _KEYS if k.python not in skip]
 
@@ -498,8 +497,8 @@ def _keys_help():
     return "\n".join(lines)
 
 
-_P = inspect.Parameter
-render.__signature__ = inspect.Signature(
+_P = _inspect.Parameter
+render.__signature__ = _inspect.Signature(
     [_P("volume", _P.POSITIONAL_OR_KEYWORD), _P("tf", _P.POSITIONAL_OR_KEYWORD, default=None),
      _P("spacing", _P.KEYWORD_ONLY, default=None), _P("origin", _P.KEYWORD_ONLY, default=None)]
     + _keyword_parameters(skip=("volume", "tf")))
@@ -526,5 +525,5 @@ clrender.DeviceError (a RuntimeError).
 Keys and their defaults:
 {_keys_help()}
 """
-render_scene.__signature__ = inspect.Signature(
+render_scene.__signature__ = _inspect.Signature(
     [_P("scene", _P.POSITIONAL_OR_KEYWORD)] + _keyword_parameters(skip=("volume", "tf")))
