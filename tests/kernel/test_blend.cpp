@@ -34,12 +34,9 @@ const TransferFunction& test_tf() {
 Image render_blend(const Volume& volume, const Camera& camera, RenderSettings settings, Blend blend,
                    int lanes, const TransferFunction& tf = test_tf()) {
   settings.blend = blend;
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
   RenderTuning tuning;
   tuning.rays_per_item = lanes;
-  return renderer.render(camera, settings, tuning);
+  return test::render_image(volume, tf, camera, settings, tuning);
 }
 
 // An orbit camera off the axes.
@@ -292,9 +289,7 @@ TEST(BlendSkipping, MaxMinSkipCellsAndKeepTheValues) {
   const Camera camera = oblique(30.0, 20.0);
   RenderSettings settings;
   settings.width = settings.height = 37;
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(test_tf());
+  Renderer renderer = test::make_renderer(volume, test_tf());
   for (Blend blend : {Blend::Max, Blend::Min}) {
     settings.blend = blend;
     for (int lanes : {1, 16}) {
@@ -328,9 +323,7 @@ TEST(BlendSkipping, AverageAfterCompositeOnOneRendererIsUnchanged) {
   RenderSettings settings;
   settings.width = settings.height = 37;
   const Image fresh = render_blend(volume, camera, settings, Blend::Average, 16, sparse);
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(sparse);
+  Renderer renderer = test::make_renderer(volume, sparse);
   renderer.render(camera, settings);
   settings.blend = Blend::Average;
   const Image after = renderer.render(camera, settings);

@@ -50,9 +50,8 @@ TEST_P(BrickedRender, EqualsTheUnbrickedRender) {
   double worst = 0.0;
   for (const View& view : views) {
     const Volume volume = coulomb_uint16(view.spacing / 40.0);
-    Renderer renderer(test::shared_device());
-    renderer.set_volume(volume);
-    renderer.set_transfer_function(transfer_function(volume, mode.isosurfaces, mode.dense));
+    Renderer renderer =
+        test::make_renderer(volume, transfer_function(volume, mode.isosurfaces, mode.dense));
     const Camera camera = view_camera(view.projection, view.azimuth, view.elevation);
     RenderSettings settings;
     settings.width = 48;
@@ -93,9 +92,7 @@ INSTANTIATE_TEST_SUITE_P(Modes, BrickedRender,
 TEST(Bricks, SegmentsStartingOnABrickFaceAreCountedOnce) {
   const Volume volume = coulomb_uint16({0.025, 0.025, 0.025});
   for (const Classification c : {Classification::Preintegrated, Classification::Post}) {
-    Renderer renderer(test::shared_device());
-    renderer.set_volume(volume);
-    renderer.set_transfer_function(transfer_function(volume, true, true));
+    Renderer renderer = test::make_renderer(volume, transfer_function(volume, true, true));
     RenderSettings settings;
     settings.width = settings.height = 32;
     settings.classification = c;

@@ -31,13 +31,10 @@ constexpr double kRadius = 0.5;
 
 Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
              const RenderSettings& settings, int lanes = 0, bool skipping = true) {
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
   RenderTuning tuning;
   tuning.rays_per_item = lanes;
   tuning.empty_space_skipping = skipping;
-  return renderer.render(camera, settings, tuning);
+  return test::render_image(volume, tf, camera, settings, tuning);
 }
 
 Camera view(double azimuth, double elevation, Projection projection) {
@@ -199,9 +196,7 @@ TEST(UniformMediumDepth, IsWhereTheOpacityReachesTheThreshold) {
   settings.termination_opacity = 1.0;
   const Camera camera = view(0.0, 0.0, Projection::Orthographic);  // down -z
   const RayFrame frame = make_ray_frame(camera, volume.box_min(), volume.box_max(), 1.0);
-  Renderer renderer(test::shared_device());  // one standard 3D table for all
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
+  Renderer renderer = test::make_renderer(volume, tf);  // one standard 3D table for all
   for (Classification c : {Classification::Post, Classification::Preintegrated}) {
     settings.classification = c;
     for (bool clipped : {false, true}) {

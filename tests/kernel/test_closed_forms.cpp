@@ -29,14 +29,6 @@ Camera along_x(bool from_plus_x) {
   return c;
 }
 
-Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera,
-             const RenderSettings& settings) {
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  return renderer.render(camera, settings);
-}
-
 // The largest difference of any channel of any pixel from `expected`.
 double worst_against(const Image& img, glm::dvec4 expected) {
   double worst = 0.0;
@@ -88,13 +80,13 @@ TEST(Orientation, ColourOrderAlongTheRayMatchesTheClosedForm) {
     for (double step : {2.0, 3.0, 4.0}) {
       settings.step_voxels = step;
       settings.classification = Classification::Preintegrated;
-      const Image pre = render(volume, tf, along_x(from_plus_x), settings);
+      const Image pre = test::render_image(volume, tf, along_x(from_plus_x), settings);
       // The 1024-entry table's interpolation: measured 2.2e-4.
       EXPECT_LT(worst_against(pre, expected), 5e-4) << describe(settings.classification, from_plus_x, step);
       // Post-classification takes each segment's colour at its midpoint:
       // second order in the step, 0.01 at 4 voxels here.
       settings.classification = Classification::Post;
-      const Image post = render(volume, tf, along_x(from_plus_x), settings);
+      const Image post = test::render_image(volume, tf, along_x(from_plus_x), settings);
       EXPECT_LT(worst_against(post, expected), 1.5e-2) << describe(settings.classification, from_plus_x, step);
     }
   }
@@ -122,7 +114,7 @@ TEST(PartialSegment, AlphaOfTheWholeRayMatchesTheClosedForm) {
       for (double step : {3.0, 3.3}) {
         settings.step_voxels = step;
         for (bool from_plus_x : {false, true}) {
-          const Image img = render(volume, tf, along_x(from_plus_x), settings);
+          const Image img = test::render_image(volume, tf, along_x(from_plus_x), settings);
           EXPECT_LT(worst_against(img, glm::dvec4(alpha, alpha, alpha, alpha)), 2e-4)
               << to_string(integral) << ", " << describe(c, from_plus_x, step);
         }
@@ -155,7 +147,7 @@ TEST(ExitSegment, IsosurfacesInTheFirstAndLastSegmentsCountOnce) {
           const glm::dvec3 back = from_plus_x ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 0, 1);
           const glm::dvec3 rgb = front * a_front + back * a_back * (1.0 - a_front);
           const glm::dvec4 expected(rgb, 1.0 - (1.0 - a_front) * (1.0 - a_back));
-          const Image img = render(volume, tf, along_x(from_plus_x), settings);
+          const Image img = test::render_image(volume, tf, along_x(from_plus_x), settings);
           EXPECT_LT(worst_against(img, expected), 2e-6)
               << "isosurfaces " << lo << ", " << hi << "; " << describe(c, from_plus_x, step);
         }
@@ -206,8 +198,8 @@ TEST_P(AffineInvariance, MappedValuesAndDomainRenderTheSameImage) {
   Camera camera;
   camera.azimuth_deg = 28.0;
   camera.elevation_deg = 21.0;
-  const Image one = render(original, tf, camera, settings);
-  const Image two = render(scaled_values, tf_mapped, camera, settings);
+  const Image one = test::render_image(original, tf, camera, settings);
+  const Image two = test::render_image(scaled_values, tf_mapped, camera, settings);
   ASSERT_GT(test::max_alpha(one), 0.1) << "blank test scene";
   // Float rounding of a s + b and of the normalisation: measured 4.8e-4
   // with approximate silhouettes post-classified (min(1, alpha g) near its

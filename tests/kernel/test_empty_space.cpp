@@ -28,9 +28,7 @@ struct WithAndWithout {
 // The same render without empty-space skipping and with it.
 WithAndWithout render_both(const Volume& volume, const TransferFunction& tf, const Camera& camera,
                            RenderSettings settings, int lanes = 0) {
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
+  Renderer renderer = test::make_renderer(volume, tf);
   RenderTuning tuning;
   tuning.rays_per_item = lanes;
   tuning.empty_space_skipping = false;

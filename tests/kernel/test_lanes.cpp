@@ -57,9 +57,7 @@ TEST_P(LanesMatchOneRayPerItem, SameImageAndSampleCount) {
   settings.field_evaluation = c.eval;
   settings.termination_opacity = 0.9;
 
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
+  Renderer renderer = test::make_renderer(volume, tf);
   for (bool skipping : {false, true}) {
     RenderTuning tuning;
     tuning.empty_space_skipping = skipping;
@@ -73,8 +71,7 @@ TEST_P(LanesMatchOneRayPerItem, SameImageAndSampleCount) {
       const auto samples = renderer.last_stats().samples;
       const std::string what =
           std::to_string(lanes) + " lanes, skipping " + (skipping ? "on" : "off");
-      const test::Difference d = test::compare(fast, plain, 1e-5);
-      EXPECT_LT(d.max_abs, 1e-5) << what << ": " << d.describe();
+      EXPECT_TRUE(test::matches(fast, plain, {1e-5, 1e-5})) << what;
       if (skipping) {
         EXPECT_GE(samples, plain_samples) << what;
         EXPECT_LE(double(samples), 1.25 * double(plain_samples)) << what;

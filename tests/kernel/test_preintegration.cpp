@@ -190,9 +190,7 @@ TEST(Preintegration, StandardTableDependsOnTheStepScaleInvariantDoesNot) {
 
 TEST(PreintegrationCache, ScaleInvariantTableSurvivesStepChangesStandardIsRebuilt) {
   const Volume volume = Volume::from_field(ProceduralField{FieldKind::MarschnerLobb}, 24);
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(test_tfs()[0].tf);
+  Renderer renderer = test::make_renderer(volume, test_tfs()[0].tf);
   Camera camera;
   RenderSettings s;
   s.width = s.height = 8;

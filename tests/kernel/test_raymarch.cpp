@@ -37,11 +37,10 @@ using RaymarchCase = std::tuple<FieldKind, FieldEvaluation, Integral, Classifica
 // measured max |diff| about 1e-3 (scale-invariant, n = 1024) and 3.5e-3
 // (standard, n = 256, on the hydrogen field whose steps are half a world
 // unit long).
-struct Tolerance {
-  double max_abs, mean_abs;
-};
-Tolerance tolerance(Classification c) {
-  return c == Classification::Post ? Tolerance{5e-4, 5e-6} : Tolerance{5e-3, 1.5e-4};
+// The share above max_abs / 2 is not bounded here.
+test::ImageTolerance tolerance(Classification c) {
+  return c == Classification::Post ? test::ImageTolerance{5e-4 / 2, 5e-4, 5e-6}
+                                   : test::ImageTolerance{5e-3 / 2, 5e-3, 1.5e-4};
 }
 
 class RaymarchVsReference : public ::testing::TestWithParam<RaymarchCase> {};
@@ -64,19 +63,14 @@ TEST_P(RaymarchVsReference, AgreesWithinTolerance) {
   settings.table_size = integral == Integral::ScaleInvariant ? 1024 : 256;
   settings.termination_opacity = 1.0;
 
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  const Image gpu = renderer.render(camera, settings);
-  const Image ref = render_reference(volume, tf, camera, settings);
+  const test::RenderedAndReference r = test::render_and_reference(volume, tf, camera, settings);
 
-  ASSERT_GT(test::max_alpha(ref), 0.05) << "test scene is blank";
-  const Tolerance tol = tolerance(classification);
-  const test::Difference d = test::compare(gpu, ref, tol.max_abs / 2);
-  EXPECT_LT(d.max_abs, tol.max_abs) << d.describe();
-  EXPECT_LT(d.mean_abs, tol.mean_abs) << d.describe();
-  EXPECT_LT(d.fail_fraction, 0.01) << d.describe();
-  EXPECT_GT(renderer.last_stats().samples, 0u);
+  ASSERT_GT(test::max_alpha(r.reference), 0.05) << "test scene is blank";
+  test::ImageTolerance tol = tolerance(classification);
+  tol.fail_fraction = 0.01;
+  const test::Difference d = test::compare(r.image, r.reference, tol.threshold);
+  EXPECT_TRUE(test::within(d, tol));
+  EXPECT_GT(r.stats.samples, 0u);
   RecordProperty("difference", d.describe());
 }
 
@@ -126,17 +120,13 @@ TEST(RaymarchVoxelTypes, IntegerVolumesMatchTheReference) {
     settings.width = settings.height = 32;
     settings.termination_opacity = 1.0;
     settings.table_size = 1024;
-    Renderer renderer(test::shared_device());
-    renderer.set_volume(volume);
-    renderer.set_transfer_function(tf);
+    Renderer renderer = test::make_renderer(volume, tf);
     for (Classification c : {Classification::Post, Classification::Preintegrated}) {
       settings.classification = c;
       const Image gpu = renderer.render(camera, settings);
       const Image ref = render_reference(volume, tf, camera, settings);
       ASSERT_GT(test::max_alpha(ref), 0.05);
-      const test::Difference d = test::compare(gpu, ref, tolerance(c).max_abs / 2);
-      EXPECT_LT(d.max_abs, tolerance(c).max_abs) << to_string(type) << ": " << d.describe();
-      EXPECT_LT(d.mean_abs, tolerance(c).mean_abs) << to_string(type) << ": " << d.describe();
+      EXPECT_TRUE(test::matches(gpu, ref, tolerance(c))) << to_string(type);
     }
   }
 }
@@ -147,15 +137,12 @@ TEST(RaymarchTermination, StopsEarlyAndStaysWithinTheThreshold) {
   Camera camera;
   RenderSettings settings;
   settings.width = settings.height = 24;
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
+  Renderer renderer = test::make_renderer(volume, tf);
   settings.termination_opacity = 1.0;
   const Image full = renderer.render(camera, settings);
   const auto full_samples = renderer.last_stats().samples;
   settings.termination_opacity = 0.95;
   const Image early = renderer.render(camera, settings);
   EXPECT_LT(renderer.last_stats().samples, full_samples / 2);
-  const test::Difference d = test::compare(early, full);
-  EXPECT_LT(d.max_abs, 0.05 + 1e-6) << d.describe();  // at most the remaining 1 - 0.95
+  EXPECT_TRUE(test::matches(early, full, {1e-3, 0.05 + 1e-6}));  // at most the remaining 1 - 0.95
 }

@@ -37,18 +37,12 @@ TEST_P(ShadingVsReference, AgreesWithinTolerance) {
   // both occur.
   settings.lights = {{{0.4, 0.5, 1.0}, {1.0, 1.0, 1.0}, 0.8, true},
                      {{-0.3, 0.2, -1.0}, {1.0, 0.9, 0.8}, 0.6, true}};
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
-  const Image gpu = renderer.render(camera, settings);
-  const Image ref = render_reference(volume, tf, camera, settings);
-  ASSERT_GT(test::max_alpha(ref), 0.3);
+  const test::RenderedAndReference r = test::render_and_reference(volume, tf, camera, settings);
+  ASSERT_GT(test::max_alpha(r.reference), 0.3);
   // Tolerances as for unshaded rendering (test_raymarch.cpp), widened for
   // the float pow() of specular terms and silhouettes.
   const double max_abs = classification == Classification::Post ? 2e-3 : 6e-3;
-  const test::Difference d = test::compare(gpu, ref, max_abs / 2);
-  EXPECT_LT(d.max_abs, max_abs) << d.describe();
-  EXPECT_LT(d.mean_abs, max_abs / 20) << d.describe();
+  EXPECT_TRUE(test::matches(r.image, r.reference, {max_abs / 2, max_abs, max_abs / 20}));
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -70,15 +64,12 @@ TEST(ShadingVsReference, StandardIntegralShadedAgrees) {
   settings.shading = Shading::Transmissive;
   settings.field_evaluation = FieldEvaluation::Analytic;
   settings.termination_opacity = 1.0;
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(tf);
+  Renderer renderer = test::make_renderer(volume, tf);
   for (Classification c : {Classification::Post, Classification::Preintegrated}) {
     settings.classification = c;
     const Image gpu = renderer.render(camera, settings);
     const Image ref = render_reference(volume, tf, camera, settings);
     ASSERT_GT(test::max_alpha(ref), 0.2);
-    const test::Difference d = test::compare(gpu, ref);
-    EXPECT_LT(d.max_abs, 6e-3) << to_string(c) << ": " << d.describe();
+    EXPECT_TRUE(test::matches(gpu, ref, {1e-3, 6e-3})) << to_string(c);
   }
 }

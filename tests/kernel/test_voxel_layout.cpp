@@ -61,10 +61,7 @@ Image render_as(Renderer& renderer, const Camera& camera, const RenderSettings& 
 // A renderer of `volume` with the brick tests' transfer function and
 // isosurfaces, and small settings.
 Renderer isosurface_renderer(const Volume& volume) {
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(transfer_function(volume, true));
-  return renderer;
+  return test::make_renderer(volume, transfer_function(volume, true));
 }
 RenderSettings small_settings() {
   RenderSettings settings;
@@ -86,9 +83,8 @@ TEST_P(LayoutRender, BlockedAndPrefetchedEqualLinear) {
   // 41 x 37 x 33 voxels: 40 x 36 x 32 cells in blocks of 32, so two blocks
   // along x and y, the second partial, and one exactly full along z.
   const Volume volume = coulomb_uint16(glm::dvec3(1.0, 1.3, 0.8) / 40.0);
-  Renderer renderer(test::shared_device());
-  renderer.set_volume(volume);
-  renderer.set_transfer_function(transfer_function(volume, mode.isosurfaces, mode.dense));
+  Renderer renderer =
+      test::make_renderer(volume, transfer_function(volume, mode.isosurfaces, mode.dense));
   RenderSettings settings;
   settings.width = 48;
   settings.height = 40;

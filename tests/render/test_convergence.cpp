@@ -107,9 +107,7 @@ TEST(Convergence, SecondOrderTowardsTheContinuousIntegral) {
       settings.table_size = integral == Integral::ScaleInvariant ? 4096 : 512;
       settings.integral = integral;
       settings.classification = c;
-      Renderer renderer(test::shared_device());
-      renderer.set_volume(volume);
-      renderer.set_transfer_function(tf);
+      Renderer renderer = test::make_renderer(volume, tf);
       std::vector<Errors> errors;
       const std::vector<double> steps = {2.0, 1.0, 0.5, 0.25};
       for (double step : steps) {

@@ -1,8 +1,10 @@
 #include "image_compare.hpp"
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 namespace clrender::test {
 
@@ -34,6 +36,28 @@ Difference compare(const Image& a, const Image& b, double threshold) {
   d.mean_abs = sum / double(a.rgba.size());
   d.fail_fraction = double(failing) / double(a.rgba.size());
   return d;
+}
+
+::testing::AssertionResult within(const Difference& d, const ImageTolerance& tolerance) {
+  std::ostringstream broken;
+  const auto bound = [&](const std::string& name, double value,
+                         const std::optional<double>& limit) {
+    if (limit && !(value < *limit)) {
+      broken << (broken.tellp() > 0 ? ", " : "") << name << " " << value << " not below " << *limit;
+    }
+  };
+  bound("max |diff|", d.max_abs, tolerance.max_abs);
+  bound("mean |diff|", d.mean_abs, tolerance.mean_abs);
+  std::ostringstream share;
+  share << "share above " << tolerance.threshold;
+  bound(share.str(), d.fail_fraction, tolerance.fail_fraction);
+  if (broken.tellp() == 0) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << broken.str() << " (" << d.describe() << ")";
+}
+
+::testing::AssertionResult matches(const Image& image, const Image& other,
+                                   const ImageTolerance& tolerance) {
+  return within(compare(image, other, tolerance.threshold), tolerance);
 }
 
 double max_alpha(const Image& image) {
