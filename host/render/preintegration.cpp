@@ -4,6 +4,7 @@
 #include <clrender/error.hpp>
 #include <cmath>
 
+#include "cl/buffers.hpp"
 #include "cl/device_limits.hpp"
 #include "render/kernel_params.hpp"
 
@@ -77,23 +78,6 @@ std::vector<Float4> prefix_sums(const TransferFunction& tf, int count) {
     sums[std::size_t(i)] = {float(running.r), float(running.g), float(running.b), float(running.a)};
   }
   return sums;
-}
-
-double event_ms(const cl::Event& e) {
-  const cl_ulong start = e.getProfilingInfo<CL_PROFILING_COMMAND_START>();
-  const cl_ulong end = e.getProfilingInfo<CL_PROFILING_COMMAND_END>();
-  return double(end - start) * 1e-6;
-}
-
-cl::Buffer make_buffer(cl::Context& ctx, const void* data, std::size_t bytes, const char* what) {
-  static const Float4 zero{};
-  if (bytes == 0) {
-    data = &zero;
-    bytes = sizeof(zero);
-  }
-  return cl_call(what, [&] {
-    return cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes, const_cast<void*>(data));
-  });
 }
 
 PreintegratedTable build_scale_invariant_table(DeviceImpl& dev, const TransferFunction& tf, int n) {

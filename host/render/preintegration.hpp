@@ -52,13 +52,6 @@ inline std::size_t si_table_entries(int n) { return std::size_t(n) * std::size_t
 /// Reads a device table back (for tests and tools).
 std::vector<Float4> read_table(DeviceImpl& dev, const cl::Buffer& buffer, std::size_t entries);
 
-/// A read-only buffer holding a copy of `data`; an empty one still gets 16
-/// bytes, since OpenCL has no empty buffers.
-cl::Buffer make_buffer(cl::Context& ctx, const void* data, std::size_t bytes, const char* what);
-
-/// Kernel time of a profiled event, in milliseconds.
-double event_ms(const cl::Event& e);
-
 /// Front-to-back compositing in double, for the CPU references.
 void composite_reference(glm::dvec4& acc, glm::dvec3 assoc, double alpha);
 

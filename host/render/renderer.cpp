@@ -10,6 +10,7 @@
 #include <optional>
 #include <tuple>
 
+#include "cl/buffers.hpp"
 #include "cl/device_impl.hpp"
 #include "cl/device_limits.hpp"
 #include "cl/kernel_args.hpp"
