@@ -57,6 +57,40 @@ std::vector<Brick> split_bricks(glm::ivec3 dims, glm::ivec3 grid, int ghost) {
   return out;
 }
 
+std::vector<Brick> stored_bricks(const Volume& volume, glm::ivec3 grid, int ghost) {
+  std::vector<Brick> all = split_bricks(volume.dims(), grid, ghost);
+  if (!volume.is_part()) return all;
+  const VoxelBox box = volume.stored();
+  for (Brick& b : all) {
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) {
+      inside &= b.origin[a] >= box.lo[a] && b.origin[a] + b.dims[a] <= box.lo[a] + box.dims[a];
+    }
+    if (!inside) continue;
+    b.origin = box.lo;
+    b.dims = box.dims;
+  }
+  return all;
+}
+
+void check_stored(const Volume& volume, const Brick& b) {
+  const VoxelBox box = volume.stored();
+  for (int a = 0; a < 3; ++a) {
+    if (b.origin[a] < box.lo[a] || b.origin[a] + b.dims[a] > box.lo[a] + box.dims[a]) {
+      throw Error("Renderer: the volume part holds voxels " + std::to_string(box.lo[a]) + " to " +
+                  std::to_string(box.lo[a] + box.dims[a] - 1) + " of axis " + std::to_string(a) +
+                  ", not all of its brick's " + std::to_string(b.origin[a]) + " to " +
+                  std::to_string(b.origin[a] + b.dims[a] - 1));
+    }
+  }
+}
+
+bool stored_slab(const Volume& volume, const Brick& b) {
+  const VoxelBox box = volume.stored();
+  return b.origin.x == box.lo.x && b.origin.y == box.lo.y && b.dims.x == box.dims.x &&
+         b.dims.y == box.dims.y;
+}
+
 std::size_t brick_bytes(const Brick& b, VoxelType type) {
   return std::size_t(b.dims.x) * std::size_t(b.dims.y) * std::size_t(b.dims.z) * voxel_size(type);
 }

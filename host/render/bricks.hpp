@@ -44,6 +44,19 @@ constexpr std::size_t kMaxBrickVoxels = (std::size_t(1) << 31) - 1;
 glm::ivec3 fitting_bricks(const Volume& volume, glm::ivec3 requested, int ghost,
                           unsigned long long max_bytes, bool slabs);
 
+/// The bricks of `grid` with `ghost` voxels of ghost layer (split_bricks)
+/// as `volume` stores them: of a part of a volume (Volume::part), those it
+/// holds are stored as the part's whole box (its voxels as they are), which
+/// holds their ghost layers.
+std::vector<Brick> stored_bricks(const Volume& volume, glm::ivec3 grid, int ghost);
+
+/// Throws Error unless `volume` (a part of one: Volume::part) stores brick `b`.
+void check_stored(const Volume& volume, const Brick& b);
+
+/// Whether brick `b` is a contiguous slab of the stored voxels of `volume`
+/// (which a CPU device may use in place).
+bool stored_slab(const Volume& volume, const Brick& b);
+
 /// Bytes of brick `b`'s stored voxels.
 std::size_t brick_bytes(const Brick& b, VoxelType type);
 
