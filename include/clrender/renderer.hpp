@@ -72,7 +72,8 @@ class Renderer {
 
   void set_volume(const Volume& volume);
   void set_transfer_function(const TransferFunction& tf);
-  /// The volume set, or nullptr.
+  /// The volume set, or nullptr; valid until the next set_volume (which
+  /// replaces the volume's device copy whole).
   const Volume* volume() const;
 
   /// One image of the volume; `tuning` chooses how it is computed (code

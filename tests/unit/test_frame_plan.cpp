@@ -61,6 +61,18 @@ RenderSettings settings(Blend blend = Blend::Composite) {
   return s;
 }
 
+// A closed-form field, and settings that evaluate it (no voxels read).
+const Volume& coulomb_field() {
+  static const Volume v = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 17);
+  return v;
+}
+
+RenderSettings analytic_settings() {
+  RenderSettings s = settings();
+  s.field_evaluation = FieldEvaluation::Analytic;
+  return s;
+}
+
 std::size_t count_of(const FramePlan& plan, const std::string& what) {
   std::size_t n = 0;
   for (const detail::Allocation& a : plan.buffers) n += what == a.what;
@@ -116,9 +128,8 @@ TEST(FramePlan, PrefetchOnCpusFrom64MiBOrAsAsked) {
   t.prefetch_distance = 0;
   EXPECT_EQ(plan_frame(large_volume(), settings(), t, device(DeviceType::CPU)).march.prefetch, 0);
   // A closed-form field reads no voxels: nothing to prefetch.
-  const Volume field = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 17);
-  RenderSettings analytic = settings();
-  analytic.field_evaluation = FieldEvaluation::Analytic;
+  const Volume& field = coulomb_field();
+  const RenderSettings analytic = analytic_settings();
   t.prefetch_distance = 2;
   EXPECT_EQ(plan_frame(field, analytic, t, device(DeviceType::CPU)).march.prefetch, 0);
 }
@@ -146,9 +157,8 @@ TEST(FramePlan, BlockedLayoutWhereAskedAndItFits) {
   EXPECT_EQ(linear.buffers[0].bytes, small_volume().bytes().size());
 
   // Refused: a closed-form field reads no voxels.
-  const Volume field = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 17);
-  RenderSettings analytic = settings();
-  analytic.field_evaluation = FieldEvaluation::Analytic;
+  const Volume& field = coulomb_field();
+  const RenderSettings analytic = analytic_settings();
   EXPECT_EQ(plan_frame(field, analytic, t, device(DeviceType::CPU)).march.voxel_block, 0);
 
   // Bricks are always linear.
@@ -243,9 +253,8 @@ TEST(FramePlan, SortLastMarchesTheGridAskedAndNeverStreams) {
   EXPECT_TRUE(
       plan_frame(small_volume(), settings(), t, device(DeviceType::CPU), &one).march.bricked);
   // Of a closed-form field: refused.
-  const Volume field = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 17);
-  RenderSettings analytic = settings();
-  analytic.field_evaluation = FieldEvaluation::Analytic;
+  const Volume& field = coulomb_field();
+  const RenderSettings analytic = analytic_settings();
   EXPECT_THROW(plan_frame(field, analytic, t, device(DeviceType::CPU), &one), InputError);
 }
 
@@ -286,9 +295,8 @@ TEST(FramePlan, EmptySpaceSkippingByBlendModeAndEmptyFraction) {
   EXPECT_FALSE(none.skip_cells || none.skip_ranges);
   EXPECT_FALSE(detail::compile_skipping(none, 1.0));
   // A closed-form field has no macro-cells.
-  const Volume field = Volume::from_field(ProceduralField{FieldKind::Coulomb}, 17);
-  RenderSettings analytic = settings();
-  analytic.field_evaluation = FieldEvaluation::Analytic;
+  const Volume& field = coulomb_field();
+  const RenderSettings analytic = analytic_settings();
   const FramePlan closed = plan_frame(field, analytic, {}, cpu);
   EXPECT_FALSE(closed.skip_cells || closed.skip_ranges);
 }
