@@ -59,20 +59,17 @@ struct RendererImpl;
 /// one Device each (tests/render/test_concurrency.cpp).
 class Renderer {
  public:
+  /// One device; several render together through MultiDeviceRenderer
+  /// (sort_last.hpp), a scene's through SceneSession (session.hpp).
   explicit Renderer(Device& device);
-  /// Several devices: each render is sort-last (sort_last.hpp), the grid
-  /// RenderTuning::bricks (or, left at 1, 1, 1, sort_last_grid of one
-  /// brick a device) dealt out to the devices in runs of consecutive
-  /// bricks. The same image as one device, up to float rounding. One
-  /// device: as Renderer(Device&). The devices must outlive the Renderer.
-  explicit Renderer(const std::vector<Device*>& devices);
   ~Renderer();
   Renderer(Renderer&&) noexcept;
   Renderer& operator=(Renderer&&) noexcept;
 
   void set_volume(const Volume& volume);
   void set_transfer_function(const TransferFunction& tf);
-  /// The volume set, or nullptr.
+  /// The volume set, or nullptr; valid until the next set_volume (which
+  /// replaces the volume's device copy whole).
   const Volume* volume() const;
 
   /// One image of the volume; `tuning` chooses how it is computed (code
@@ -100,10 +97,7 @@ class Renderer {
   void march(RayStates& states, const std::vector<int>& bricks = {});
 
  private:
-  Image render_on_devices(const Camera& camera, const RenderSettings& settings,
-                          const RenderTuning& tuning);
   std::unique_ptr<detail::RendererImpl> impl_;
-  std::vector<std::unique_ptr<Renderer>> others_;  // devices 2.. (several devices)
 };
 
 /// The CPU reference: the same mathematics in double precision, written
