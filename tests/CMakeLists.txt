@@ -89,6 +89,15 @@ if(CLRENDER_HAVE_MPI AND CLRENDER_SYSTEM_PYTHON)
                    ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi.py)
   set_tests_properties(mpi.test_mpi PROPERTIES TIMEOUT 900 ENVIRONMENT
                        "CLRENDER_CLI=$<TARGET_FILE:clrender_cli>;MPIRUN=${MPIEXEC_EXECUTABLE}")
+  # The session over ranks from Python and the viewer (needs the module).
+  if(TARGET clrender_python)
+    add_test(NAME mpi.test_mpi_session
+             COMMAND ${CLRENDER_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
+                     --rootdir=${CMAKE_CURRENT_SOURCE_DIR}/mpi
+                     ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_session.py)
+    set_tests_properties(mpi.test_mpi_session PROPERTIES TIMEOUT 900 ENVIRONMENT
+                         "CLRENDER_CLI=$<TARGET_FILE:clrender_cli>;MPIRUN=${MPIEXEC_EXECUTABLE};PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  endif()
 endif()
 # The Python module's tests (tests/python), when the module is built.
 if(TARGET clrender_python)

@@ -26,7 +26,7 @@ from ._clrender import BuildError, DeviceError, Error, InputError, Volume
 
 __all__ = [
     "render", "render_scene", "read_volume", "save_image", "devices", "presets",
-    "scene_keys", "Renderer", "TransferFunction", "Image", "Volume",
+    "scene_keys", "ranks", "Renderer", "TransferFunction", "Image", "Volume",
     "Error", "InputError", "DeviceError", "BuildError",
 ]
 
@@ -327,6 +327,13 @@ def save_image(path, image, background=None):
 
 # --- Rendering ---------------------------------------------------------------------------------
 
+def ranks():
+    """(rank, ranks) of this process: under `mpirun -np N python3 script.py`
+    (N > 1) every render is sort-last over the N ranks, each holding its part
+    of the volume; rank 0 gets the image and the others None. (0, 1) alone."""
+    return _clrender.ranks()
+
+
 def devices():
     """Every OpenCL device: [{platform, name, type, version, compute_units, ...}]."""
     return _clrender.list_devices()
@@ -432,7 +439,12 @@ class Renderer:
                 raise InputError("output: not with turntable (write the frames with save_image)")
             scene = scene.copy()
             scene.apply([("output", [_os.fspath(output)])])
-        frames = [_image(*f) for f in self._core.render(scene)]
+        rendered = self._core.render(scene)
+        if rendered is None:
+            # Under mpirun this rank helped render; rank 0 has the image.
+            self._core.take_timings()
+            return None
+        frames = [_image(*f) for f in rendered]
         self._last = dict(frames[-1].stats)
         kernel_ms, wall_ms = self._core.take_timings()
         if kernel_ms:
