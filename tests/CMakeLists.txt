@@ -83,21 +83,19 @@ endif()
 # mpirun -np N clrender (tests/mpi): a real mpirun, oversubscribed, as root
 # in CI; the system Python's numpy and OpenImageIO read the images.
 if(CLRENDER_HAVE_MPI AND CLRENDER_SYSTEM_PYTHON)
-  add_test(NAME mpi.test_mpi
-           COMMAND ${CLRENDER_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
-                   --rootdir=${CMAKE_CURRENT_SOURCE_DIR}/mpi
-                   ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi.py)
-  set_tests_properties(mpi.test_mpi PROPERTIES TIMEOUT 900 ENVIRONMENT
-                       "CLRENDER_CLI=$<TARGET_FILE:clrender_cli>;MPIRUN=${MPIEXEC_EXECUTABLE}")
-  # The session over ranks from Python and the viewer (needs the module).
+  set(_mpi_tests test_mpi)
+  # The session over ranks from Python and the viewer needs the module.
   if(TARGET clrender_python)
-    add_test(NAME mpi.test_mpi_session
+    list(APPEND _mpi_tests test_mpi_session)
+  endif()
+  foreach(_name IN LISTS _mpi_tests)
+    add_test(NAME mpi.${_name}
              COMMAND ${CLRENDER_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
                      --rootdir=${CMAKE_CURRENT_SOURCE_DIR}/mpi
-                     ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_session.py)
-    set_tests_properties(mpi.test_mpi_session PROPERTIES TIMEOUT 900 ENVIRONMENT
+                     ${CMAKE_CURRENT_SOURCE_DIR}/mpi/${_name}.py)
+    set_tests_properties(mpi.${_name} PROPERTIES TIMEOUT 900 ENVIRONMENT
                          "CLRENDER_CLI=$<TARGET_FILE:clrender_cli>;MPIRUN=${MPIEXEC_EXECUTABLE};PYTHONPATH=${PROJECT_BINARY_DIR}/python")
-  endif()
+  endforeach()
 endif()
 # The Python module's tests (tests/python), when the module is built.
 if(TARGET clrender_python)

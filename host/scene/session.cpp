@@ -14,10 +14,14 @@
 namespace clrender {
 namespace {
 
-// The text of the scene keys that decide a resource: the scene format's
-// compact JSON of a scene holding only them (every other key at its
-// default, which is not written), absolute paths.
-std::string keys_text(const Scene& probe) {
+// The text of the scene keys that decide a resource: `take` copies them
+// from `s` into a default scene, whose compact JSON in the scene format
+// (every other key at its default, which is not written; absolute paths)
+// is the resource's key.
+template <typename Take>
+std::string keys_text(const Scene& s, Take take) {
+  Scene probe;
+  take(probe, s);
   SceneWriteOptions o;
   o.defaults = false;
   o.pretty = false;
@@ -27,36 +31,32 @@ std::string keys_text(const Scene& probe) {
 
 // What load_volume reads.
 std::string volume_key(const Scene& s) {
-  Scene probe;
-  probe.volume = s.volume;
-  return keys_text(probe);
+  return keys_text(s, [](Scene& p, const Scene& s) { p.volume = s.volume; });
 }
 
 // What load_transfer_function reads besides the volume.
 std::string transfer_function_key(const Scene& s) {
-  Scene probe;
-  probe.tf = s.tf;
-  return keys_text(probe);
+  return keys_text(s, [](Scene& p, const Scene& s) { p.tf = s.tf; });
 }
 
 // What decides a rank's box of the volume besides the volume: the brick
 // grid and the ghost layer (from the step; sort_last_box).
 std::string part_key(const Scene& s) {
-  Scene probe;
-  probe.tuning.bricks = s.tuning.bricks;
-  probe.settings.step_voxels = s.settings.step_voxels;
-  probe.settings.field_evaluation = s.settings.field_evaluation;
-  return keys_text(probe);
+  return keys_text(s, [](Scene& p, const Scene& s) {
+    p.tuning.bricks = s.tuning.bricks;
+    p.settings.step_voxels = s.settings.step_voxels;
+    p.settings.field_evaluation = s.settings.field_evaluation;
+  });
 }
 
 // What open_devices reads: the device keys, and the environment variables
 // a device choice falls back to when they are empty (DeviceSelector).
 std::string device_key(const Scene& s) {
-  Scene probe;
-  probe.output.device = s.output.device;
-  probe.output.device_type = s.output.device_type;
-  probe.output.sub_devices = s.output.sub_devices;
-  std::string key = keys_text(probe);
+  std::string key = keys_text(s, [](Scene& p, const Scene& s) {
+    p.output.device = s.output.device;
+    p.output.device_type = s.output.device_type;
+    p.output.sub_devices = s.output.sub_devices;
+  });
   for (const char* name : {"CLRENDER_DEVICE", "CLRENDER_DEVICE_TYPE"}) {
     const char* v = std::getenv(name);
     key += '\n' + std::string(v ? v : "");

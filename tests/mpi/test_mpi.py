@@ -19,33 +19,15 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
+from mpi_launch import launch, mpi_env
+
 CLI = os.environ["CLRENDER_CLI"]
-MPIRUN = os.environ.get("MPIRUN", "mpirun")
 TIMEOUT = 300  # seconds a run may take before the test calls it a hang
-
-
-def mpi_env(extra=None):
-    env = dict(os.environ)
-    # Root in CI containers; shared memory between the ranks only (no
-    # network probing); no CMA (containers often forbid ptrace).
-    env.update({
-        "OMPI_ALLOW_RUN_AS_ROOT": "1",
-        "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-        "OMPI_MCA_btl": "self,vader",
-        "OMPI_MCA_btl_vader_single_copy_mechanism": "none",
-        "OMPI_MCA_rmaps_base_oversubscribe": "1",
-        "OMPI_MCA_hwloc_base_binding_policy": "none",
-    })
-    env.update(extra or {})
-    return env
 
 
 def run(ranks, args, extra_env=None, timeout=TIMEOUT):
     """The command on `ranks` ranks (1: without mpirun)."""
-    cmd = [CLI] + args
-    if ranks > 1:
-        cmd = [MPIRUN, "--oversubscribe", "-np", str(ranks)] + cmd
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+    return subprocess.run(launch(ranks, [CLI] + args), capture_output=True, text=True, timeout=timeout,
                           env=mpi_env(extra_env))
 
 

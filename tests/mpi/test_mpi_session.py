@@ -27,26 +27,10 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
+from mpi_launch import launch, mpi_env
+
 CLI = os.environ["CLRENDER_CLI"]
-MPIRUN = os.environ.get("MPIRUN", "mpirun")
 TIMEOUT = 300
-
-
-def mpi_env():
-    env = dict(os.environ)
-    env.update({
-        "OMPI_ALLOW_RUN_AS_ROOT": "1",
-        "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-        "OMPI_MCA_btl": "self,vader",
-        "OMPI_MCA_btl_vader_single_copy_mechanism": "none",
-        "OMPI_MCA_rmaps_base_oversubscribe": "1",
-        "OMPI_MCA_hwloc_base_binding_policy": "none",
-    })
-    return env
-
-
-def launch(ranks, cmd):
-    return ([MPIRUN, "--oversubscribe", "-np", str(ranks)] if ranks > 1 else []) + cmd
 
 
 # Run on every rank: each saves what its calls returned (None: rank > 0).
