@@ -1,6 +1,8 @@
-"""`mpirun -np N clrender`: sort-last rendering over N ranks
-(tools/clrender/mpi_render.cpp, docs/scaling.md), run with a real mpirun
-(OpenMPI) on this machine, oversubscribed.
+"""`mpirun -np N clrender`: sort-last rendering over N ranks (the library's
+SceneSession over an MpiCluster, include/clrender/session.hpp and
+include/clrender/mpi.hpp in clrender_mpi; docs/scaling.md), run with a real
+mpirun (OpenMPI) on this machine, oversubscribed. Python and the viewer
+under mpirun are tests/mpi/test_mpi_session.py.
 
 The image of N ranks must equal the one-process image within 1e-5 (RGBA,
 depth, the blend value) for N = 2, 3, 4 and 8, through both ways a rank gets
