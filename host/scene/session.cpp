@@ -2,6 +2,7 @@
 // Scene becomes loaded volumes, a transfer function, open devices and a
 // renderer holding them, each redone only when the keys deciding it change;
 // in one process, or over the ranks of a Cluster.
+#include <algorithm>
 #include <clrender/error.hpp>
 #include <clrender/session.hpp>
 #include <clrender/slice.hpp>
@@ -9,6 +10,7 @@
 #include <cstdlib>
 #include <utility>
 
+#include "render/bricks.hpp"
 #include "scene/distributed.hpp"
 
 namespace clrender {
@@ -66,7 +68,23 @@ std::string device_key(const Scene& s) {
 
 // A leading session's announcements to its followers: what to do, then the
 // scene's JSON.
-enum class Call : std::uint64_t { Stop = 0, Commit, Render, ReloadTransferFunction };
+enum class Call : std::uint64_t { Stop = 0, Commit, Render, ReloadTransferFunction, Histogram };
+
+// Counts of the voxels [lo, hi) of `v` (grid indices) into `counts` bins
+// over [vmin, vmax].
+void count_values(const Volume& v, glm::ivec3 lo, glm::ivec3 hi, std::vector<double>& counts) {
+  const double vmin = v.value_min(), vmax = v.value_max();
+  const int bins = int(counts.size());
+  const double scale = vmax > vmin ? bins / (vmax - vmin) : 0.0;
+  for (int k = lo.z; k < hi.z; ++k) {
+    for (int j = lo.y; j < hi.y; ++j) {
+      for (int i = lo.x; i < hi.x; ++i) {
+        const int b = int((v.voxel(i, j, k) - vmin) * scale);
+        counts[std::size_t(std::clamp(b, 0, bins - 1))] += 1.0;
+      }
+    }
+  }
+}
 
 }  // namespace
 
@@ -133,12 +151,34 @@ struct SceneSession::Impl {
     }
   }
 
-  void announce(Call call, const Scene* scene) {
+  void announce(Call call, const Scene* scene, std::uint64_t value = 0) {
     if (!leads()) return;
     std::string text = scene ? scene_to_json(*scene) : "";
-    std::uint64_t header[2] = {std::uint64_t(call), text.size()};
+    std::uint64_t header[3] = {std::uint64_t(call), text.size(), value};
     cluster->broadcast(header, sizeof header, 0);
     if (!text.empty()) cluster->broadcast(text.data(), text.size(), 0);
+  }
+
+  std::vector<std::uint64_t> histogram(int bins) {
+    if (volumes.empty()) throw Error("SceneSession::histogram: nothing committed yet");
+    if (bins < 1) throw Error("SceneSession::histogram: " + std::to_string(bins) + " bins");
+    const Loaded& loaded = volumes.front();
+    const Volume& v = *loaded.volume;
+    // The voxels this process counts: all, or those its brick owns (the
+    // bricks' owned voxels partition the grid; ghost layers overlap).
+    glm::ivec3 lo(0), hi = v.dims();
+    if (cluster) {
+      const detail::Brick b =
+          detail::split_bricks(v.dims(), loaded.grid, 0).at(std::size_t(cluster->rank()));
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = b.open_lo[a] ? 0 : b.own_lo[a];
+        hi[a] = b.open_hi[a] ? v.dims()[a] : b.own_hi[a];
+      }
+    }
+    std::vector<double> counts(std::size_t(bins), 0.0);
+    count_values(v, lo, hi, counts);
+    if (cluster) cluster->all_reduce(counts, Reduction::Sum);
+    return std::vector<std::uint64_t>(counts.begin(), counts.end());
   }
 
   std::string current_volume_key(const Scene& s) const {
@@ -345,7 +385,7 @@ void SceneSession::follow() {
     throw Error("SceneSession::follow: only ranks other than 0 of a leading session follow");
   }
   for (;;) {
-    std::uint64_t header[2] = {0, 0};
+    std::uint64_t header[3] = {0, 0, 0};
     s.cluster->wait_broadcast(header, sizeof header, 0);
     const Call call = Call(header[0]);
     if (call == Call::Stop) return;
@@ -356,6 +396,10 @@ void SceneSession::follow() {
         s.tf_key.clear();
         continue;
       }
+      if (call == Call::Histogram) {
+        (void)s.histogram(int(header[2]));
+        continue;
+      }
       const Scene scene = parse_scene(text, "the scene from rank 0", "");
       if (call == Call::Commit) s.commit(scene);
       if (call == Call::Render) (void)s.render(scene);
@@ -363,6 +407,11 @@ void SceneSession::follow() {
       // Every rank met the same error (the calls agree); rank 0 reports it.
     }
   }
+}
+
+std::vector<std::uint64_t> SceneSession::histogram(int bins) {
+  impl_->announce(Call::Histogram, nullptr, std::uint64_t(bins));
+  return impl_->histogram(bins);
 }
 
 const Volume& SceneSession::volume() const {

@@ -204,7 +204,8 @@ SliceSettings slice_settings(const Scene& scene);
 /// The devices the scene names: one per comma-separated name of
 /// `output.device` (an empty name: the default choice), of type
 /// `output.device_type`, each split into `output.sub_devices` sub-devices
-/// when that is above 1. Render on them all with Renderer(devices).
+/// when that is above 1. Render on them all with MultiDeviceRenderer
+/// (sort_last.hpp), or let a SceneSession (session.hpp) open them.
 std::vector<Device> open_devices(const Scene& scene);
 
 /// Frame `k` of an `n`-frame turntable: the camera turned by 360 k / n

@@ -116,6 +116,12 @@ class SceneSession {
   /// a bound between calls (the viewer may sit idle).
   void follow();
 
+  /// The histogram of the volume's values: `bins` counts of voxels over
+  /// [value_min, value_max] (the top value in the last bin), of the whole
+  /// volume also over a cluster (each rank counts the voxels its brick
+  /// owns; every rank calls it, or a leading session's followers do).
+  std::vector<std::uint64_t> histogram(int bins);
+
   /// After a commit: the volume and transfer function it holds (over a
   /// cluster, this rank's part of the volume, with the whole's ranges).
   const Volume& volume() const;

@@ -1,7 +1,8 @@
 #pragma once
 /// \file sort_last.hpp
 /// Sort-last rendering: a volume's bricks spread over several renderers
-/// (devices in one process, or MPI ranks, tools/clrender/mpi_render.cpp),
+/// (devices in one process, MultiDeviceRenderer; or MPI ranks, a
+/// SceneSession over a Cluster: cluster.hpp, mpi.hpp),
 /// with the image composited exactly in visibility order.
 ///
 /// Every ray marches the bricks it meets front to back, as one renderer

@@ -408,8 +408,9 @@ class Renderer:
 
     @property
     def stats(self):
-        """Counts since the renderer was made (volume_uploads, volume_loads,
-        transfer_function_sets, table_builds, renders), the device, and the last
+        """Counts since the renderer was made (volume_loads, volume_uploads,
+        transfer_function_loads, transfer_function_sets, device_opens,
+        table_builds, renders), the device, and the last
         frame's kernel_ms, samples, table_ms, table_rebuilt, voxel_layout,
         wall_ms."""
         out = dict(self._core.counters())

@@ -8,7 +8,8 @@ ranks.
   a Renderer loads its volume once for all its frames.
 * `mpirun -np 2 clrender serve`: rank 0 serves, every frame is rendered over
   both ranks, and /api/render gives the one-process pixels, also after a PUT
-  of a new scene; the job ends when rank 0 is told to stop.
+  of a new scene, and /api/histogram the one-process counts of the whole
+  volume; the job ends when rank 0 is told to stop.
 
 Environment: CLRENDER_CLI (the command), MPIRUN (mpirun), PYTHONPATH (the
 build's Python module).
@@ -180,6 +181,8 @@ def test_the_viewer_under_mpirun_serves_the_one_process_pixels(work):
         served = Served(ranks)
         try:
             frames[ranks, "start"] = png_pixels(served.request("/api/render"), work, "s%d" % ranks)
+            # The whole volume's, counted over the ranks.
+            frames[ranks, "histogram"] = json.loads(served.request("/api/histogram"))
             scene = json.loads(served.request("/api/scene"))
             scene.update({"azimuth": 130, "elevation": -25, "shading": "phong", "step": 0.7})
             served.request("/api/scene", json.dumps(scene).encode(), "PUT")
@@ -192,6 +195,9 @@ def test_the_viewer_under_mpirun_serves_the_one_process_pixels(work):
         # SIGKILL) and exits 1 however its ranks did. No rank failed.
         assert code == (0 if ranks == 1 else 1), errors
         assert "clrender" not in errors, errors
+    histogram = frames[1, "histogram"]
+    assert sum(histogram["bins"]) == 40 ** 3
+    assert frames[2, "histogram"] == histogram
     for what in ("start", "put"):
         a, b = frames[1, what], frames[2, what]
         assert a.shape == b.shape

@@ -25,20 +25,11 @@ Json vec3(const glm::dvec3& v) { return Json::array({v.x, v.y, v.z}); }
 
 }  // namespace
 
-std::string histogram_json(const Volume& volume, int bins) {
-  std::vector<std::uint64_t> counts(std::size_t(bins), 0);
+std::string histogram_json(SceneSession& session, int bins) {
+  const std::vector<std::uint64_t> counts = session.histogram(bins);
+  const Volume& volume = session.volume();
   const double lo = volume.value_min(), hi = volume.value_max();
-  const double scale = hi > lo ? bins / (hi - lo) : 0.0;
-  // The voxels held: all of them, or (over ranks) rank 0's part.
-  const glm::ivec3 held = volume.stored().dims, d = volume.dims();
-  for (int k = 0; k < held.z; ++k) {
-    for (int j = 0; j < held.y; ++j) {
-      for (int i = 0; i < held.x; ++i) {
-        const int b = int((volume.voxel(i, j, k) - lo) * scale);
-        ++counts[std::size_t(std::clamp(b, 0, bins - 1))];
-      }
-    }
-  }
+  const glm::ivec3 d = volume.dims();
   return Json{{"bins", counts},
               {"min", lo},
               {"max", hi},
@@ -66,7 +57,7 @@ struct RenderWorker::Loaded {
     if (key == state_key) return;
     const Volume& volume = session.volume();
     if (histogram_version != session.volume_version()) {
-      histogram = histogram_json(volume);
+      histogram = histogram_json(session);
       histogram_version = session.volume_version();
     }
     Json presets = Json::array();

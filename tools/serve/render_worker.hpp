@@ -88,7 +88,8 @@ class RenderWorker {
   std::thread thread_;
 };
 
-/// The histogram of a volume's values: `bins` counts over [min, max].
-std::string histogram_json(const Volume& volume, int bins = 256);
+/// The histogram of the session's volume: `bins` counts over [min, max]
+/// (SceneSession::histogram; over ranks, of the whole volume).
+std::string histogram_json(SceneSession& session, int bins = 256);
 
 }  // namespace clrender::serve
