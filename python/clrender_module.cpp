@@ -234,7 +234,8 @@ py::dict device_dict(const DeviceInfo& d) {
 
 // --- The renderer --------------------------------------------------------------
 
-struct Frame {
+// One rendered image with its stats, its scene as JSON and its wall time.
+struct RenderedFrame {
   Image image;
   RenderStats stats;
   std::string scene_json;
@@ -284,9 +285,9 @@ class SceneRenderer {
   }
 
   /// One image, or the scene's turntable frames. Called without the GIL.
-  std::vector<Frame> render(const Scene& scene) {
+  std::vector<RenderedFrame> render(const Scene& scene) {
     std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<Frame> frames;
+    std::vector<RenderedFrame> frames;
     if (scene.output.slice) {
       std::optional<Image> image = session_.render(scene);
       if (image) frames.push_back({std::move(*image), {}, session_.metadata_json(scene)});
@@ -304,7 +305,7 @@ class SceneRenderer {
     if (n == 0) {
       // --frames N: N more renders, timed (as the CLI's timing run).
       for (int f = 0; f < scene.output.frames; ++f) {
-        const Frame timed = render_one(scene);
+        const RenderedFrame timed = render_one(scene);
         timed_kernel_ms_.push_back(timed.stats.kernel_ms);
         timed_wall_ms_.push_back(timed.wall_ms);
       }
@@ -345,7 +346,7 @@ class SceneRenderer {
 
  private:
   /// One frame; over ranks, with no image but on rank 0.
-  Frame render_one(const Scene& frame) {
+  RenderedFrame render_one(const Scene& frame) {
     const auto t0 = std::chrono::steady_clock::now();
     std::optional<Image> image = session_.render(frame);
     const auto t1 = std::chrono::steady_clock::now();
@@ -358,7 +359,7 @@ class SceneRenderer {
   std::vector<double> timed_kernel_ms_, timed_wall_ms_;
 };
 
-py::dict stats_dict(const Frame& f) {
+py::dict stats_dict(const RenderedFrame& f) {
   py::dict d;
   d["kernel_ms"] = f.stats.kernel_ms;
   d["samples"] = f.stats.samples;
@@ -539,7 +540,7 @@ change while the volume is in use); other layouts and types are copied
       .def(
           "render",
           [](SceneRenderer& r, const Scene& scene) {
-            std::vector<Frame> frames;
+            std::vector<RenderedFrame> frames;
             {
               py::gil_scoped_release unlocked;
               frames = r.render(scene);
@@ -547,7 +548,7 @@ change while the volume is in use); other layouts and types are copied
             // Over ranks, only rank 0 has images.
             if (frames.empty() || frames[0].image.width == 0) return py::object(py::none());
             py::list out;
-            for (Frame& f : frames) {
+            for (RenderedFrame& f : frames) {
               py::dict stats = stats_dict(f);
               std::string json = std::move(f.scene_json);
               auto [rgba, planes] = image_arrays(std::move(f.image));
