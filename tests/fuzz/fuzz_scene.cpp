@@ -1,4 +1,4 @@
-// Scene JSON (host/scene/scene.cpp) read by the library's parser from
+// Scene JSON (host/scene/scene_json.cpp) read by the library's parser from
 // memory, as `clrender --scene`, the viewer and the bindings read it. A
 // scene that parses must also write out and read back (the writer's output
 // is the format); a refusal is an InputError, nothing else may escape.
