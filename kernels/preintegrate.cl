@@ -16,6 +16,7 @@
 #ifdef CLR_LANES
 #error "the table builders are single-lane code"
 #endif
+#include "options.clh"
 #include "classify.clh"
 #include "shared_types.h"
 

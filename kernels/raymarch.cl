@@ -8,13 +8,18 @@
  *   - one TRAVERSAL (march_ray): clip the ray to the box, cut it into
  *     segments of the step d from where it enters, the last one ending
  *     exactly where it leaves (the lengths sum to the path length), jump
- *     over empty macro-cells, stop at full opacity. It knows nothing of
- *     transfer functions.
- *   - INTEGRATORS that consume the segments through three calls,
- *     integrate_begin (the ray's entry), integrate_segment ([xa, xb]) and
- *     integrate_end (the exit), plus what the traversal must know of them
- *     to skip empty space (the sample they carry from one segment to the
- *     next, carried_sample_back). Two exist:
+ *     over macro-cells the integrator may skip, stop at full opacity. It
+ *     knows nothing of transfer functions and never touches an
+ *     integrator's state: it asks the integrator, through CLR_INTEGRATE.
+ *   - INTEGRATORS, each one set of functions with its own prefix:
+ *       _begin (the ray's entry), _segment ([xa, xb]), _end (the exit);
+ *       _resume (bricks: the march goes on at segment i in a later pass)
+ *       and _restart (it goes on at boundary i after a jump), which re-take
+ *       whatever the integrator carries from one segment to the next;
+ *       _sample_back (how far before a boundary that carried sample lies)
+ *       and _may_skip (which macro-cells it may skip: Open VKL's interval
+ *       value range against the consumer's value ranges).
+ *     Three exist:
  *       pre-integrated (pre_*): samples the segment ends and looks
  *         (s_f, s_b) up: scale-invariant in the one 2D table that serves
  *         every length; standard in the 3D table (s_f, s_b, len), whose
@@ -22,63 +27,24 @@
  *       post-classified (post_*): samples each segment at its midpoint:
  *         standard:        alpha = 1 - exp(-tau_p(s) len)
  *         scale-invariant: alpha = 1 - exp(-tau_d(s) |grad s . u| len) (K 8-11)
- *     each for both integrals. Isosurfaces (scale-invariant only) are delta
- *     peaks composited exactly at each crossing, in traversal order, by the
- *     shared composite_segment. Every contribution goes through
- *     shade_composite (silhouettes, illumination, compositing).
+ *       each for both integrals; and the blend modes (blend_*: the max, min
+ *       or mean of the field along the ray). Isosurfaces (scale-invariant
+ *       only) are delta peaks composited exactly at each crossing, in
+ *       traversal order, by the shared composite_segment. Every
+ *       contribution goes through shade_composite (silhouettes,
+ *       illumination, compositing).
  *
- * A new mode is a new integrator (three functions and a case in each
- * dispatch below), never a new copy of the loop. Values are normalised to
- * the transfer-function domain throughout.
- *
- * Build options (host/render/kernel_params.cpp). Those that change no type
- * are read by plain `if` on the constant, so every variant is compiled and
- * type-checked by every build and the choice folds away:
- *   CLR_LANES                        rays per work-item: 1, 4, 8 or 16 (types)
- *   CLR_FIELD                        CLR_FIELD_GRID or a procedural field id
- *   CLR_VOXEL_T, CLR_VOXEL_KIND      uchar, short, ushort or float (types)
- *   CLR_INTEGRAL_SCALE_INVARIANT     1: data-space integral, 0: standard
- *   CLR_CLASSIFICATION_PREINTEGRATED 1: table lookups per segment, 0: per sample
- *   CLR_STANDARD_ALWAYS_3D           1: standard lookups always in the 3D
- *                                    table (for comparisons), 0: 2D for full steps
- *   CLR_SHADING, CLR_SILHOUETTE      see shade.clh
- *   CLR_EMPTY_SPACE_SKIP             1: skip whole segments inside macro-cells
- *                                    that cannot contribute (grid only)
- *   CLR_BLEND                        CLR_BLEND_COMPOSITE (the integrals above),
- *                                    or the max, min or average of the field
- *                                    along the ray (blend_*; max and min skip
- *                                    cells that cannot change the extreme)
- *   CLR_VOXEL_BLOCK                  0: linear voxels, B: blocks of B^3 cells
- *                                    (sampling.clh)
- *   CLR_PREFETCH                     segments ahead to prefetch cells (CPUs),
- *                                    0: none (sampling.clh) */
+ * A new mode is a new integrator (its seven functions, and a case in
+ * CLR_INTEGRATE and CLR_INTEGRATOR), never a new copy of the loop. Values
+ * are normalised to the transfer-function domain throughout. The build
+ * options, their defaults and the flags derived from them are in
+ * options.clh. */
 
-#ifndef CLR_INTEGRAL_SCALE_INVARIANT
-#define CLR_INTEGRAL_SCALE_INVARIANT 1
-#endif
-#ifndef CLR_CLASSIFICATION_PREINTEGRATED
-#define CLR_CLASSIFICATION_PREINTEGRATED 0
-#endif
-#ifndef CLR_STANDARD_ALWAYS_3D
-#define CLR_STANDARD_ALWAYS_3D 0
-#endif
-#ifndef CLR_EMPTY_SPACE_SKIP
-#define CLR_EMPTY_SPACE_SKIP 0
-#endif
-
+#include "options.clh"
 #include "classify.clh"
 #include "lanes.clh"
 #include "shade.clh"
 #include "shared_types.h"
-#ifndef CLR_BLEND
-#define CLR_BLEND CLR_BLEND_COMPOSITE
-#endif
-/* Read by sampling.clh: scale-invariant post-classification needs the
- * gradient for the projected gradient, shading and silhouettes for |grad s|
- * and the normal. */
-#define CLR_NEED_GRADIENT                                                                   \
-  ((CLR_INTEGRAL_SCALE_INVARIANT && !CLR_CLASSIFICATION_PREINTEGRATED) || CLR_NEED_SHAPE || \
-   CLR_BLEND != CLR_BLEND_COMPOSITE)
 #include "sampling.clh"
 
 /* ------------------------------------------------------------------------
@@ -95,7 +61,7 @@ typedef struct {
   __global const float4* iso;
   int iso_count;
   __global const float4* lights; /* shade.clh */
-  __global const uchar* skip;    /* empty-space skipping (skip_empty) */
+  __global const uchar* skip;    /* empty-space skipping (transparent_cells) */
   /* Blend max, min: each macro-cell's value range (lo, hi), data units. */
   __global const float* cell_range;
   /* Clipping: P->clip_count half-spaces n . x <= D as (unit n, D), world. */
@@ -263,6 +229,34 @@ CLR_INLINE void composite_segment(March* m, const Inputs* in, const Ray* r, vi a
 }
 
 /* ------------------------------------------------------------------------
+ * What the two compositing integrators (pre_*, post_*) share. */
+
+/* The sample carried into the next segment (S.s_b, g_b, x_b), re-taken at
+ * x in the lanes `active`: where the march goes on after a jump or in a
+ * later brick pass. */
+CLR_INLINE void retake_sample(March* m, const Inputs* in, const Ray* r, vf x, vi active) {
+  v3 g;
+  const vf s = sample_at(in, r, x, &g);
+  m->S.s_b = select(m->S.s_b, s, active);
+  m->S.g_b = v3_select(m->S.g_b, g, active);
+  m->S.x_b = select(m->S.x_b, x, active);
+  m->count += mask_to_01(active);
+}
+
+/* The macro-cells around `cell` whose segments contribute exactly nothing,
+ * in either integral: those holding values only where the transfer
+ * function has zero attenuation, with a margin for table interpolation,
+ * and no isosurface. skip[c] is cell c's chessboard distance to the
+ * nearest cell that is not (0 for those; host/render/empty_space.hpp):
+ * for k = skip[c] >= 1 the cube of cells c - (k - 1) .. c + (k - 1) may be
+ * skipped (the answer every _may_skip gives, march_ray). */
+CLR_INLINE vi transparent_cells(const Inputs* in, vi cell) {
+  vi k;
+  CLR_FOR_LANES(j) { CLR_LANE_I(k, j) = in->skip[CLR_LANE_I(cell, j)]; }
+  return k;
+}
+
+/* ------------------------------------------------------------------------
  * Integrator: pre-integrated classification. Carries the sample at the
  * segment boundary. */
 
@@ -313,6 +307,32 @@ CLR_INLINE void pre_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf 
   note_depth(m, in, a0, xa, xb);
 }
 
+/* The exit adds nothing (the last segment ended there); the depth output. */
+CLR_INLINE void pre_end(March* m, const Inputs* in, const Ray* r, vi open) {
+  (void)r;
+  (void)open;
+  finish_depth(m, in);
+}
+
+/* The carried sample is the one at boundary x_i, where the march resumes
+ * (after a jump or in a later brick pass alike). */
+CLR_INLINE void pre_restart(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
+  if (!CLR_ANY(active)) return;
+  retake_sample(m, in, r, r->x_near + to_vf(i) * in->P->step_world, active);
+}
+CLR_INLINE void pre_resume(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
+  pre_restart(m, in, r, i, active);
+}
+CLR_INLINE float pre_sample_back(const Inputs* in) {
+  (void)in;
+  return 0.0f;
+}
+/* Pre-integration is additive: transparent cells add nothing. */
+CLR_INLINE vi pre_may_skip(const March* m, const Inputs* in, vi cell) {
+  (void)m;
+  return transparent_cells(in, cell);
+}
+
 /* ------------------------------------------------------------------------
  * Integrator: post-classification. Isosurfaces are composited between
  * consecutive samples, so when any exist the entry and exit values are
@@ -360,18 +380,45 @@ CLR_INLINE void post_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf
   note_depth(m, in, a0, xa, xb);
 }
 
-/* The exit's isosurface pass: from the last sample to where the ray leaves. */
+/* The exit's isosurface pass: from the last sample to where the ray
+ * leaves; then the depth output. */
 CLR_INLINE void post_end(March* m, const Inputs* in, const Ray* r, vi open) {
-  if (in->iso_count == 0 || !CLR_ANY(open)) return;
-  Segment* S = &m->S;
-  S->s_f = S->s_b;
-  S->g_f = S->g_b;
-  S->x_f = S->x_b;
-  S->s_b = sample_at(in, r, r->x_far, &S->g_b);
-  S->x_b = r->x_far;
-  S->vn = select((vf)(-1.0f), (vf)(1.0f), S->s_f > S->s_b);
-  m->count += mask_to_01(open);
-  composite_segment(m, in, r, open);
+  if (in->iso_count > 0 && CLR_ANY(open)) {
+    Segment* S = &m->S;
+    S->s_f = S->s_b;
+    S->g_f = S->g_b;
+    S->x_f = S->x_b;
+    S->s_b = sample_at(in, r, r->x_far, &S->g_b);
+    S->x_b = r->x_far;
+    S->vn = select((vf)(-1.0f), (vf)(1.0f), S->s_f > S->s_b);
+    m->count += mask_to_01(open);
+    composite_segment(m, in, r, open);
+  }
+  finish_depth(m, in);
+}
+
+/* With isosurfaces the previous sample is carried: after a jump to
+ * boundary x_i it is re-taken there (the cells from the last sample on
+ * were looked at, post_sample_back, so no crossing lies between); in a
+ * later brick pass, where segment i - 1 left it, its midpoint, from the
+ * same floats as post_segment. Without isosurfaces nothing is carried. */
+CLR_INLINE void post_restart(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
+  if (in->iso_count == 0 || !CLR_ANY(active)) return;
+  retake_sample(m, in, r, r->x_near + to_vf(i) * in->P->step_world, active);
+}
+CLR_INLINE void post_resume(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
+  if (in->iso_count == 0 || !CLR_ANY(active)) return;
+  const float d = in->P->step_world;
+  const vf xa = r->x_near + to_vf(i - 1) * d;
+  const vf xb = fmin(xa + d, r->x_far);
+  retake_sample(m, in, r, mad(0.5f, xb - xa, xa), active);
+}
+CLR_INLINE float post_sample_back(const Inputs* in) {
+  return in->iso_count == 0 ? 0.0f : 0.5f * in->P->step_world;
+}
+CLR_INLINE vi post_may_skip(const March* m, const Inputs* in, vi cell) {
+  (void)m;
+  return transparent_cells(in, cell);
 }
 
 /* 1 / u, with +-1e-30 standing in for a zero component. */
@@ -503,82 +550,64 @@ CLR_INLINE void blend_end(March* m, const Inputs* in, const Ray* r, vi open) {
   m->acc.a = select(m->acc.a, alpha, open);
 }
 
+/* No sample is carried: each segment samples its own pieces. */
+CLR_INLINE void blend_restart(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
+  (void)m;
+  (void)in;
+  (void)r;
+  (void)i;
+  (void)active;
+}
+CLR_INLINE void blend_resume(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
+  blend_restart(m, in, r, i, active);
+}
+CLR_INLINE float blend_sample_back(const Inputs* in) {
+  (void)in;
+  return 0.0f;
+}
+/* Max (min) may skip a cell whose largest (smallest) value cannot raise
+ * (lower) the ray's extreme so far: the cell alone (1), from its value
+ * range in cell_range. The mean sees every cell (0; the host never skips
+ * for it). */
+CLR_INLINE vi blend_may_skip(const March* m, const Inputs* in, vi cell) {
+  if (CLR_BLEND == CLR_BLEND_AVERAGE) return 0;
+  const int end = CLR_BLEND == CLR_BLEND_MAX ? 1 : 0;
+  vf bound;
+  CLR_FOR_LANES(k) { CLR_LANE(bound, k) = in->cell_range[2 * CLR_LANE_I(cell, k) + end]; }
+  bound = (bound - in->P->value_lo) * in->P->value_scale;
+  return mask_to_01(CLR_BLEND == CLR_BLEND_MAX ? bound <= m->value : bound >= m->value);
+}
+
 /* ------------------------------------------------------------------------
- * The integrator interface the traversal calls. */
-
-/* At the ray's entry x_near, in the lanes `active`. */
-CLR_INLINE void integrate_begin(March* m, const Inputs* in, const Ray* r, vi active) {
-  if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
-    blend_begin(m, in, r, active);
-  } else if (CLR_CLASSIFICATION_PREINTEGRATED) {
-    pre_begin(m, in, r, active);
-  } else {
-    post_begin(m, in, r, active);
-  }
-}
-
-/* The segment [xa, xb] of the lanes `active`. */
-CLR_INLINE void integrate_segment(March* m, const Inputs* in, const Ray* r, vf xa, vf xb,
-                                  vi active) {
-  if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
-    blend_segment(m, in, r, xa, xb, active);
-  } else if (CLR_CLASSIFICATION_PREINTEGRATED) {
-    pre_segment(m, in, r, xa, xb, active);
-  } else {
-    post_segment(m, in, r, xa, xb, active);
-  }
-}
-
-/* At the exit x_far, in the lanes `open` (hit and not terminated). */
-CLR_INLINE void integrate_end(March* m, const Inputs* in, const Ray* r, vi open) {
-  if (CLR_BLEND != CLR_BLEND_COMPOSITE) {
-    blend_end(m, in, r, open);
-  } else if (!CLR_CLASSIFICATION_PREINTEGRATED) {
-    post_end(m, in, r, open);
-  }
-}
-
-/* Whether the integrator carries a sample (m->S.s_b, g_b) into the next
- * segment, and how far before the segment boundary it was taken (in world
- * units): a jump over empty space must re-take it at the boundary where
- * the march resumes, and must look the macro-cell up where it was taken,
- * so that a crossing between that sample and the boundary is not lost.
- * Pre-integration carries the boundary sample (the blend modes none);
- * post-classification, with isosurfaces, the previous segment's midpoint.
- * (Blend max and min skip by the cells' value ranges instead, skip_empty;
- * average never skips.) */
-CLR_INLINE int carries_sample(const Inputs* in) {
-  if (CLR_BLEND != CLR_BLEND_COMPOSITE) return 0;
-  return CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count > 0;
-}
-CLR_INLINE float carried_sample_back(const Inputs* in, float d) {
-  return CLR_BLEND != CLR_BLEND_COMPOSITE || CLR_CLASSIFICATION_PREINTEGRATED || in->iso_count == 0
-             ? 0.0f
-             : 0.5f * d;
-}
-
-/* Bricks (CLR_BRICKED): the march resumes at segment i > 0 in the lanes
- * `active`, in a pass after the one that marched segment i - 1: the sample
- * the integrator carries (carries_sample) is re-taken where that segment
- * left it, from the same floats (pre-integration: boundary x_i;
- * post-classification: the previous segment's midpoint, as post_segment
- * places it). */
-CLR_INLINE void integrate_resume(March* m, const Inputs* in, const Ray* r, vi i, vi active) {
-  if (!carries_sample(in) || !CLR_ANY(active)) return;
-  const float d = in->P->step_world;
-  vf x = r->x_near + to_vf(i) * d;
-  if (!CLR_CLASSIFICATION_PREINTEGRATED) {
-    const vf xa = r->x_near + to_vf(i - 1) * d;
-    const vf xb = fmin(xa + d, r->x_far);
-    x = mad(0.5f, xb - xa, xa);
-  }
-  v3 g;
-  const vf s = sample_at(in, r, x, &g);
-  m->S.s_b = select(m->S.s_b, s, active);
-  m->S.g_b = v3_select(m->S.g_b, g, active);
-  m->S.x_b = select(m->S.x_b, x, active);
-  m->count += mask_to_01(active);
-}
+ * The integrator interface the traversal calls: CLR_INTEGRATE(fn, ...)
+ * calls this build's integrator's fn (options.clh: CLR_INTEGRATOR), the one
+ * place the choice is made; a constant condition, so it folds away. Each
+ * integrator has them all:
+ *   begin(m, in, r, active)           at the ray's entry x_near
+ *   segment(m, in, r, xa, xb, active) the segment [xa, xb]
+ *   end(m, in, r, open)               the end of a pass: the exit x_far in
+ *                                     the lanes `open` (hit, not terminated,
+ *                                     their last segment marched), and
+ *                                     every lane's outputs so far
+ *   resume(m, in, r, i, active)       bricks: the march goes on at segment
+ *                                     i > 0, in a pass after the one that
+ *                                     marched segment i - 1
+ *   restart(m, in, r, i, active)      the march goes on at boundary i after
+ *                                     a jump: segments before it added
+ *                                     nothing
+ *   sample_back(in)                   how far before a segment boundary
+ *                                     (world units) the sample carried into
+ *                                     the next segment was taken: a jump
+ *                                     must find the cells from there on
+ *                                     skippable, so it never skips past a
+ *                                     crossing
+ *   may_skip(m, in, cell)             k per lane: the cube of macro-cells
+ *                                     cell - (k - 1) .. cell + (k - 1) may
+ *                                     be skipped (k >= 1), or not (0) */
+#define CLR_INTEGRATE(fn, ...)                                      \
+  (CLR_INTEGRATOR == CLR_INTEGRATOR_BLEND ? blend_##fn(__VA_ARGS__) \
+   : CLR_INTEGRATOR == CLR_INTEGRATOR_PRE ? pre_##fn(__VA_ARGS__)   \
+                                          : post_##fn(__VA_ARGS__))
 
 /* ------------------------------------------------------------------------
  * The traversal. */
@@ -631,26 +660,19 @@ CLR_INLINE vi clip_to_planes(Ray* r, v3 o, const Inputs* in) {
   return (r->x_far > r->x_near) & (outside == 0);
 }
 
-/* Empty-space skipping. A macro-cell (macro_dims.w voxels per axis,
- * sharing its faces' voxels with its neighbours) is empty when it holds
- * values only where the transfer function has zero attenuation, with a
- * margin for table interpolation, and no isosurface: every segment inside
- * it contributes exactly nothing, in either integral. skip[c] is cell c's
- * chessboard distance to the nearest cell that is not empty (0 for those;
- * host/render/empty_space.hpp): for k = skip[c] >= 1 the cube of cells
- * c - (k - 1) .. c + (k - 1) is empty. For the lanes `look`, at segment
- * boundary x_i = x_near + i d, from the point x_look <= x_i (where the
- * front value the march holds was sampled): returns the last boundary
- * inside that cube where the cell that contains x_look is empty (the march
- * resumes there, and nothing from x_look on was missed), else i; and sets
- * `next_check` to the first boundary past the cube (the cell itself where
- * it is not empty), since until then the lane is inside cells already
- * looked at.
- * Blend max (min) skips a cell whose largest (smallest) value cannot
- * raise (lower) the ray's extreme so far, `value` (normalised): the cell
- * alone (k = 1), from its range in cell_range. */
-CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, float d, vi i,
-                         vi look, vi* next_check, vf value) {
+/* Empty-space skipping. The macro-cells (macro_dims.w voxels per axis,
+ * sharing their faces' voxels with their neighbours) that the integrator
+ * may skip (its may_skip: k per lane, the cube of cells c - (k - 1) ..
+ * c + (k - 1) around cell c, none for k = 0). For the lanes `look`, at
+ * segment boundary x_i = x_near + i d, from the point x_look <= x_i (where
+ * the sample the integrator carries was taken): returns the last boundary
+ * inside that cube where the cell that contains x_look may be skipped (the
+ * march resumes there, and nothing from x_look on was missed), else i; and
+ * sets `next_check` to the first boundary past the cube (the cell itself
+ * where it may not be skipped), since until then the lane is inside cells
+ * already looked at. */
+CLR_INLINE vi skip_empty(const March* m, const Inputs* in, const Ray* r, v3 inv_u, vf x_look,
+                         float d, vi i, vi look, vi* next_check) {
   const RenderParams* P = in->P;
   const v3 o = r->o_idx;
   const v3 p = v3_mad(x_look, r->u_idx, o);
@@ -660,16 +682,7 @@ CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, fl
   const vi cy = clamp(to_vi(p.y * inv_cell), 0, P->macro_dims.y - 1);
   const vi cz = clamp(to_vi(p.z * inv_cell), 0, P->macro_dims.z - 1);
   const vi cell = (cz * P->macro_dims.y + cy) * P->macro_dims.x + cx;
-  vi empty;
-  if (CLR_BLEND != CLR_BLEND_COMPOSITE) { /* max or min: average never skips */
-    const int end = CLR_BLEND == CLR_BLEND_MAX ? 1 : 0;
-    vf bound;
-    CLR_FOR_LANES(k) { CLR_LANE(bound, k) = in->cell_range[2 * CLR_LANE_I(cell, k) + end]; }
-    bound = (bound - P->value_lo) * P->value_scale;
-    empty = mask_to_01(CLR_BLEND == CLR_BLEND_MAX ? bound <= value : bound >= value);
-  } else {
-    CLR_FOR_LANES(k) { CLR_LANE_I(empty, k) = in->skip[CLR_LANE_I(cell, k)]; }
-  }
+  const vi empty = CLR_INTEGRATE(may_skip, m, in, cell);
   /* Exit distance from the cube along the ray. It spans cells
    * cx - below .. cx + below on x (likewise y, z): faces at
    * (cx - below) size and (cx + below + 1) size. */
@@ -684,11 +697,10 @@ CLR_INLINE vi skip_empty(const Inputs* in, const Ray* r, v3 inv_u, vf x_look, fl
 }
 
 /* Empty-space skipping at segment i of the `active` lanes (skip_empty):
- * lanes inside an empty macro-cell jump to its last segment boundary
- * (segments i .. resume - 1 add nothing; pre-integration is additive,
- * math.md §8.5) and stop if that is the end; those still marching re-take
- * the integrator's carried sample there (what the next segment, or
- * isosurface crossing, starts from). */
+ * lanes inside a macro-cell the integrator may skip jump to its last
+ * segment boundary (segments i .. resume - 1 add nothing) and stop if that
+ * is the end; for those still marching the integrator restarts there
+ * (re-taking what the next segment, or isosurface crossing, starts from). */
 CLR_INLINE void skip_and_restart(March* m, const Inputs* in, const Ray* r, v3 inv_u, float d,
                                  vi segments, vi* i, vi* active, vi* next_check) {
   /* A look costs about a third of a sample and lanes leave their cells at
@@ -696,22 +708,13 @@ CLR_INLINE void skip_and_restart(March* m, const Inputs* in, const Ray* r, v3 in
    * those marching are due; the rest look early, which only re-reads a
    * known cell. (Every lane due: 2 % slower; any lane: 40 % slower.) */
   if (4 * count_lanes(*active & (*i >= *next_check)) < 3 * count_lanes(*active)) return;
-  const vf x_look = r->x_near + fmax(to_vf(*i) * d - carried_sample_back(in, d), 0.0f);
-  const vi resume = skip_empty(in, r, inv_u, x_look, d, *i, *active, next_check, m->value);
+  const vf x_look = r->x_near + fmax(to_vf(*i) * d - CLR_INTEGRATE(sample_back, in), 0.0f);
+  const vi resume = skip_empty(m, in, r, inv_u, x_look, d, *i, *active, next_check);
   const vi skipped = *active & (resume > *i);
   if (!CLR_ANY(skipped)) return;
   *i = select(*i, resume, skipped);
   *active &= *i < segments;
-  const vi restart = skipped & *active;
-  if (carries_sample(in) && CLR_ANY(restart)) {
-    v3 g;
-    const vf x = r->x_near + to_vf(*i) * d;
-    const vf s = sample_at(in, r, x, &g);
-    m->S.s_b = select(m->S.s_b, s, restart);
-    m->S.g_b = v3_select(m->S.g_b, g, restart);
-    m->S.x_b = select(m->S.x_b, x, restart);
-    m->count += mask_to_01(restart);
-  }
+  CLR_INTEGRATE(restart, m, in, r, *i, skipped & *active);
 }
 
 /* Bricks (CLR_BRICKED): whether this pass's brick owns segment i of the
@@ -778,8 +781,8 @@ CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
     active &= i < segments;
     next_check = i;
   }
-  integrate_begin(m, in, r, active & (i == 0));
-  if (CLR_BRICKED) integrate_resume(m, in, r, i, active & (i > 0));
+  CLR_INTEGRATE(begin, m, in, r, active & (i == 0));
+  if (CLR_BRICKED) CLR_INTEGRATE(resume, m, in, r, i, active & (i > 0));
   while (CLR_ANY(active)) {
     if (CLR_EMPTY_SPACE_SKIP) {
       skip_and_restart(m, in, r, inv_u, d, segments, &i, &active, &next_check);
@@ -792,15 +795,14 @@ CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
     if (CLR_PREFETCH > 0) {
       prefetch_cell(in->volume, in->P, v3_mad(xa + (float)CLR_PREFETCH * d, r->u_idx, r->o_idx));
     }
-    integrate_segment(m, in, r, xa, xb, active);
+    CLR_INTEGRATE(segment, m, in, r, xa, xb, active);
     /* A ray's last segment ends it. */
     i += 1;
     active &= (i < segments) & (m->acc.a < term);
     if (CLR_BRICKED) active &= owns_segment(in, r, i);
   }
   /* The ray's end, in the pass that owns its last segment. */
-  integrate_end(m, in, r, hit & (m->acc.a < term) & owns_segment(in, r, segments - 1));
-  if (CLR_BLEND == CLR_BLEND_COMPOSITE) finish_depth(m, in);
+  CLR_INTEGRATE(end, m, in, r, hit & (m->acc.a < term) & owns_segment(in, r, segments - 1));
 }
 
 /* The carried state's slots (CLR_RAY_STATE_FIELDS, shared_types.h), kind by
