@@ -273,14 +273,23 @@ TEST(EmptySpaceSkipping, TheSampleAfterAJumpIsRetaken) {
   settings.termination_opacity = 1.0;
   settings.depth_threshold = 0.3;
   settings.step_voxels = 1.7;
-  for (Integral integral : {Integral::Standard, Integral::ScaleInvariant}) {
+  struct Mode {
+    Integral integral;
+    Classification classification;
+  };
+  // Post-classification carries its last sample only for the isosurfaces,
+  // which the scale-invariant integral alone has.
+  for (const Mode mode : {Mode{Integral::Standard, Classification::Preintegrated},
+                          Mode{Integral::ScaleInvariant, Classification::Preintegrated},
+                          Mode{Integral::ScaleInvariant, Classification::Post}}) {
     for (Shading shading : {Shading::None, Shading::Phong}) {
-      settings.integral = integral;
+      settings.integral = mode.integral;
       settings.shading = shading;
-      settings.classification = Classification::Preintegrated;
+      settings.classification = mode.classification;
       const auto [plain, plain_samples, skipped, skipped_samples] =
           render_both(volume, tf, camera, settings);
-      const std::string label = std::string(to_string(integral)) + " " + to_string(shading);
+      const std::string label = std::string(to_string(mode.integral)) + " " +
+                                to_string(mode.classification) + " " + to_string(shading);
       ASSERT_GT(test::max_alpha(plain), 0.3) << label;
       EXPECT_LT(skipped_samples, plain_samples) << label << ": nothing was skipped";
       const test::Difference d = test::compare(plain, skipped, 1e-5);
