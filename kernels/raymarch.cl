@@ -807,7 +807,8 @@ CLR_INLINE void march_ray(March* m, const Inputs* in, const Ray* r, vi hit) {
 
 /* The carried state's slots (CLR_RAY_STATE_FIELDS, shared_types.h), kind by
  * kind: the start of a ray that has met nothing (in March m), the load of
- * lane k from a pixel's floats `state` and the store to them. */
+ * lane k from a pixel's floats `state` (a private copy) and the store to
+ * them. */
 #define CLR_RAY_START(slot, member, kind, fresh) CLR_RAY_START_##kind(member, fresh)
 #define CLR_RAY_START_KEPT(member, fresh) m.member = (fresh);
 #define CLR_RAY_START_OWN(member, fresh) m.member = (fresh);
@@ -868,14 +869,19 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
   /* The carried state of a ray that has met nothing; with bricks, as the
    * previous pass left it (the host fills `carry` with the fresh state
    * first). CLR_RAY_FLOATS floats a pixel, slot by slot as
-   * CLR_RAY_STATE_FIELDS (shared_types.h) lists them. */
+   * CLR_RAY_STATE_FIELDS (shared_types.h) lists them, moved as whole
+   * float4s through a private copy: moving the slots one by one to global
+   * memory cost 10 % of a bricked pre-integrated frame (PoCL). */
   CLR_RAY_STATE_FIELDS(CLR_RAY_START)
   if (CLR_BRICKED) {
     CLR_FOR_LANES(k) {
       if (CLR_LANE_I(inside, k)) {
-        __global const float* state =
-            carry + CLR_RAY_FLOATS * ((size_t)CLR_LANE_I(py, k) * (size_t)params.width +
-                                      (size_t)CLR_LANE_I(px, k));
+        __global const float4* from =
+            (__global const float4*)carry +
+            (CLR_RAY_FLOATS / 4) *
+                ((size_t)CLR_LANE_I(py, k) * (size_t)params.width + (size_t)CLR_LANE_I(px, k));
+        float state[CLR_RAY_FLOATS];
+        _Pragma("unroll") for (int q = 0; q < CLR_RAY_FLOATS / 4; ++q) vstore4(from[q], q, state);
         CLR_RAY_STATE_FIELDS(CLR_RAY_LOAD)
       }
     }
@@ -900,8 +906,10 @@ __kernel void raymarch(const RenderParams params, volume_ptr restrict volume,
       /* The state holds the outputs too, so that it alone is the image so
        * far (sort-last: Renderer::march). */
       if (CLR_BRICKED) {
-        __global float* state = carry + CLR_RAY_FLOATS * pixel;
+        float state[CLR_RAY_FLOATS] = {0.0f};
         CLR_RAY_STATE_FIELDS(CLR_RAY_STORE)
+        __global float4* to = (__global float4*)carry + (CLR_RAY_FLOATS / 4) * pixel;
+        _Pragma("unroll") for (int q = 0; q < CLR_RAY_FLOATS / 4; ++q) to[q] = vload4(q, state);
       }
     }
   }
