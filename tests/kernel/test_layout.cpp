@@ -29,16 +29,23 @@ struct Field {
 const Field kFields[] = {CLR_RENDER_PARAMS_FIELDS(CLR_HOST_OFFSET)};
 #undef CLR_HOST_OFFSET
 
-TEST(KernelLayout, RenderParamsMatchesTheHost) {
+namespace {
+// The `count` ints a report kernel of layout.cl writes.
+std::vector<cl_int> device_report(const char* kernel_name, std::size_t count) {
   auto& dev = test::shared_device().impl();
   const cl::Program& program = dev.programs.get("layout.cl", "");
-  cl::Kernel kernel(program, "render_params_layout");
-  const std::size_t count = 1 + std::size(kFields);
+  cl::Kernel kernel(program, kernel_name);
   cl::Buffer out(dev.context, CL_MEM_WRITE_ONLY, count * sizeof(cl_int));
   kernel.setArg(0, out);
   dev.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(1));
   std::vector<cl_int> v(count);
   dev.queue.enqueueReadBuffer(out, CL_TRUE, 0, v.size() * sizeof(cl_int), v.data());
+  return v;
+}
+}  // namespace
+
+TEST(KernelLayout, RenderParamsMatchesTheHost) {
+  const std::vector<cl_int> v = device_report("render_params_layout", 1 + std::size(kFields));
   EXPECT_EQ(v[0], int(sizeof(detail::RenderParams)));
   EXPECT_GE(std::size(kFields), 23u);  // the list as of this test
   for (std::size_t i = 0; i < std::size(kFields); ++i) {
@@ -46,6 +53,7 @@ TEST(KernelLayout, RenderParamsMatchesTheHost) {
   }
 }
 
+namespace {
 // Every slot of CLR_RAY_STATE_FIELDS, in its order, as the host sees it:
 // index, kind and the bits of a fresh ray's float there.
 struct Slot {
@@ -71,19 +79,12 @@ bool same_fresh(std::int32_t a, std::int32_t b) {
        fresh_bits(CLR_RAY_KIND_##kind, fresh)},
 const Slot kSlots[] = {CLR_RAY_STATE_FIELDS(CLR_HOST_SLOT)};
 #undef CLR_HOST_SLOT
+}  // namespace
 
 // The device's report of the list (layout.cl) equals the host's, and the
 // host's fresh state (fresh_ray_states) holds what the list says.
 TEST(KernelLayout, RayStateMatchesTheHost) {
-  auto& dev = test::shared_device().impl();
-  const cl::Program& program = dev.programs.get("layout.cl", "");
-  cl::Kernel kernel(program, "ray_state_layout");
-  const std::size_t count = 2 + 3 * std::size(kSlots);
-  cl::Buffer out(dev.context, CL_MEM_WRITE_ONLY, count * sizeof(cl_int));
-  kernel.setArg(0, out);
-  dev.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(1));
-  std::vector<cl_int> v(count);
-  dev.queue.enqueueReadBuffer(out, CL_TRUE, 0, v.size() * sizeof(cl_int), v.data());
+  const std::vector<cl_int> v = device_report("ray_state_layout", 2 + 3 * std::size(kSlots));
   EXPECT_EQ(v[0], int(RayStates::kFloats));
   EXPECT_EQ(v[1], int(std::size(kSlots)));
   EXPECT_GE(std::size(kSlots), 13u);  // the list as of this test
