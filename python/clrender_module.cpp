@@ -294,21 +294,22 @@ class SceneRenderer {
       return frames;
     }
     const int n = scene.output.turntable;
-    for (int k = 0; k < std::max(n, 1); ++k) {
-      Scene frame = scene;
-      if (n > 0) {
-        frame.camera = turntable_camera(scene.camera, k, n);
-        frame.output.turntable = 0;
-      }
-      frames.push_back(render_one(frame));
+    if (n > 0) {
+      auto last = std::chrono::steady_clock::now();
+      session_.render_turntable(scene, [&](int, const Scene& frame, const Image& image) {
+        const auto now = std::chrono::steady_clock::now();
+        frames.push_back({image, session_.last_stats(), session_.metadata_json(frame),
+                          std::chrono::duration<double, std::milli>(now - last).count()});
+        last = now;
+      });
+      return frames;
     }
-    if (n == 0) {
-      // --frames N: N more renders, timed (as the CLI's timing run).
-      for (int f = 0; f < scene.output.frames; ++f) {
-        const RenderedFrame timed = render_one(scene);
-        timed_kernel_ms_.push_back(timed.stats.kernel_ms);
-        timed_wall_ms_.push_back(timed.wall_ms);
-      }
+    frames.push_back(render_one(scene));
+    // --frames N: N more renders, timed (as the CLI's timing run).
+    for (int f = 0; f < scene.output.frames; ++f) {
+      const RenderedFrame timed = render_one(scene);
+      timed_kernel_ms_.push_back(timed.stats.kernel_ms);
+      timed_wall_ms_.push_back(timed.wall_ms);
     }
     return frames;
   }

@@ -379,6 +379,19 @@ std::optional<Image> SceneSession::render(const Scene& scene) {
   return impl_->render(scene);
 }
 
+void SceneSession::render_turntable(
+    const Scene& scene,
+    const std::function<void(int k, const Scene& frame, const Image& image)>& each) {
+  const int n = scene.output.turntable;
+  for (int k = 0; k < n; ++k) {
+    Scene frame = scene;
+    frame.camera = turntable_camera(scene.camera, k, n);
+    frame.output.turntable = 0;
+    const std::optional<Image> image = render(frame);
+    if (image) each(k, frame, *image);
+  }
+}
+
 void SceneSession::follow() {
   Impl& s = *impl_;
   if (!s.cluster || !s.options.lead || s.cluster->rank() == 0) {

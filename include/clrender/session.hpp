@@ -111,6 +111,14 @@ class SceneSession {
   /// changed. Over a cluster: the image on rank 0, nullopt elsewhere.
   std::optional<Image> render(const Scene& scene);
 
+  /// The scene's turntable (output.turntable = n frames): frame k is the
+  /// scene with its camera turned by 360 k / n degrees about its up axis
+  /// (turntable_camera) and no turntable, handed to `each` with its image
+  /// as it is rendered (over a cluster: on rank 0; the others render).
+  void render_turntable(
+      const Scene& scene,
+      const std::function<void(int k, const Scene& frame, const Image& image)>& each);
+
   /// A follower (a rank other than 0 of a leading session's cluster): does
   /// what rank 0's session is asked, until it is destroyed. Waits without
   /// a bound between calls (the viewer may sit idle).

@@ -35,9 +35,11 @@ def test_four_threads_render_the_sequential_images():
 def test_python_runs_while_a_frame_renders():
     # The worker takes t0 and t1 holding the GIL, just around one render
     # call. Had the call kept the GIL, the main thread could not take a
-    # single time stamp between them; released, it takes one each
-    # millisecond or so.
-    renderer = clrender.Renderer("builtin:marschner-lobb:64", size=(160, 160), step=0.1,
+    # single time stamp between them, however long the frame: no other
+    # thread runs while a C++ call holds the GIL. Released, the main thread
+    # takes one each tenth of a millisecond or so. The test asks for one,
+    # not for any frame time (a frame takes what the machine takes).
+    renderer = clrender.Renderer("builtin:marschner-lobb:64", size=(256, 256), step=0.05,
                                  no_empty_space_skipping=True)
     renderer.render()  # the program is built
     times = {}
@@ -52,14 +54,13 @@ def test_python_runs_while_a_frame_renders():
     t = threading.Thread(target=work)
     t.start()
     while t.is_alive():
-        time.sleep(0.001)
+        time.sleep(0.0001)
         stamps.append(time.perf_counter())
     t.join()
     t0, t1 = times["t0"], times["t1"]
     inside = sum(t0 < s < t1 for s in stamps)
     print(f"frame {1e3 * (t1 - t0):.0f} ms, {inside} of {len(stamps)} time stamps inside it")
-    assert t1 - t0 > 0.03
-    assert inside >= 5
+    assert inside >= 1
 
 
 def test_threads_sharing_one_renderer_take_turns():

@@ -241,3 +241,22 @@ TEST(Session, ImagesEqualARendererGivenTheSameInputs) {
   expect_same_pixels(*session.render(s), direct_render(s));
   EXPECT_EQ(session.last_stats().bricks, glm::ivec3(2, 1, 1));
 }
+
+TEST(Session, ATurntableTurnsTheCameraAndLoadsOnce) {
+  SceneSession session(test_devices);
+  Scene s = small_scene("builtin:coulomb:24");
+  s.output.turntable = 3;
+  std::vector<int> seen;
+  session.render_turntable(s, [&](int k, const Scene& frame, const Image& image) {
+    seen.push_back(k);
+    EXPECT_EQ(frame.output.turntable, 0);
+    Scene expected = s;
+    expected.output.turntable = 0;
+    expected.camera = turntable_camera(s.camera, k, 3);
+    EXPECT_EQ(scene_metadata_json(frame), scene_metadata_json(expected));
+    expect_same_pixels(image, direct_render(expected));
+  });
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(session.counters().volume_loads, 1);
+  EXPECT_EQ(session.counters().renders, 3);
+}

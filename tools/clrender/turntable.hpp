@@ -58,18 +58,14 @@ inline void render_turntable(SceneSession& session, const Scene& scene, bool qui
     std::cerr << "clrender: this OpenImageIO writes no animated GIF; numbered frames only\n";
   }
   const bool progress = !quiet && ::isatty(STDERR_FILENO);
-  for (int i = 0; i < t.turntable; ++i) {
-    Scene frame = scene;
-    frame.camera = turntable_camera(scene.camera, i, t.turntable);
-    frame.output.turntable = 0;
-    const Image image = *session.render(frame);
+  session.render_turntable(scene, [&](int i, const Scene& frame, const Image& image) {
     if (!gif_only) {
       const std::string meta = session.metadata_json(frame);
       write_image(numbered_path(t.path, i, t.turntable), image, scene.background, {meta, meta});
     }
     if (gif) gif->add_frame(image);
     if (progress) show_progress(i + 1, t.turntable);
-  }
+  });
   if (gif) gif->finish();
 }
 
