@@ -17,6 +17,13 @@ source tools/sanitized_build.sh
 # CLI processes that ran PoCL's worker threads, so .ci/run checks the CLI
 # tests without it and everything else with it.
 export ASAN_OPTIONS="detect_leaks=${LEAKS:-1}:use_sigaltstack=0:strict_string_checks=1"
-export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0"
+# use_tls=0: LeakSanitizer (clang 14) misreads glibc 2.36's dynamic TLS
+# vector of a thread that touched a dlopen'd library's TLS (PoCL's LLVM on
+# the thread that builds programs) and its tracer dies of SIGSEGV ("Tracer
+# caught signal 11" after "DTLS N at <garbage>"), in some test binaries and
+# not others as the code moves. Not scanning TLS for roots avoids that
+# code; the third-party per-thread data then read as leaks are suppressed
+# (tools/lsan.supp). clrender keeps nothing in thread_local storage.
+export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp:print_suppressions=0:use_tls=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 ctest --test-dir "$BUILD_DIR" --output-on-failure --no-tests=error -j"$JOBS" "$@"
