@@ -21,6 +21,8 @@
 #include <sstream>
 #include <vector>
 
+#include "core/text.hpp"
+
 namespace clrender {
 namespace {
 
@@ -28,19 +30,14 @@ namespace fs = std::filesystem;
 
 enum class Format { kPng, kExr, kTiff };
 
+// OpenImageIO's messages end in a line break: one line, no trailing space.
 std::string one_line(std::string s) {
-  std::replace(s.begin(), s.end(), '\n', ' ');
-  std::replace(s.begin(), s.end(), '\r', ' ');
+  s = detail::one_line(std::move(s));
   while (!s.empty() && s.back() == ' ') s.pop_back();
   return s;
 }
 
-std::string lower_extension(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
+using detail::lower_extension;
 
 Format format_of(const std::string& path) {
   const std::string ext = lower_extension(path);

@@ -6,6 +6,8 @@
 
 #include "io/transfer_function_json.hpp"
 
+#include "core/text.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -28,11 +30,7 @@ namespace {
 using nlohmann::json;
 
 // JSON library messages may span lines; ours are one line by contract.
-std::string one_line(std::string s) {
-  std::replace(s.begin(), s.end(), '\n', ' ');
-  std::replace(s.begin(), s.end(), '\r', ' ');
-  return s;
-}
+using detail::one_line;
 
 std::string format_number(double v) {
   std::ostringstream m;

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/text.hpp"
 #include "scene/scene_internal.hpp"
 
 namespace clrender {
@@ -22,12 +23,8 @@ using namespace scene_detail;
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string one_line(std::string s) {
-  std::replace(s.begin(), s.end(), '\n', ' ');
-  std::replace(s.begin(), s.end(), '\r', ' ');
-  return s;
-}
+using detail::lower_extension;
+using detail::one_line;
 
 // A JSON value of the format in the text form the keys read.
 Texts texts_of(const std::string& key, const Json& value) {
@@ -54,13 +51,6 @@ Json scene_json(const Scene& scene, const SceneWriteOptions& options) {
     if (std::optional<Json> v = k.get(scene, options.relative_to)) j[k.key.name] = std::move(*v);
   }
   return j;
-}
-
-std::string lower_extension(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
 }
 
 }  // namespace
