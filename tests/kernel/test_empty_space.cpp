@@ -59,6 +59,30 @@ void expect_no_pixel_changes(const Volume& volume, const TransferFunction& tf, c
   }
 }
 
+// Skipping changes no pixel (1e-5) and no depth (1e-4) of a render whose
+// image is not blank (alpha > 0.3), with more than `min_finite` finite
+// depths, and skips something.
+void expect_no_change_with_depth(const Volume& volume, const TransferFunction& tf,
+                                 const Camera& camera, const RenderSettings& settings,
+                                 const std::string& label, int min_finite) {
+  const auto [plain, plain_samples, skipped, skipped_samples] =
+      render_both(volume, tf, camera, settings);
+  ASSERT_GT(test::max_alpha(plain), 0.3) << label;
+  EXPECT_LT(skipped_samples, plain_samples) << label << ": nothing was skipped";
+  const test::Difference d = test::compare(plain, skipped, 1e-5);
+  EXPECT_LT(d.max_abs, 1e-5) << label << ": " << d.describe();
+  int finite = 0;
+  for (std::size_t i = 0; i < plain.depth.size(); ++i) {
+    if (std::isinf(plain.depth[i])) {
+      EXPECT_TRUE(std::isinf(skipped.depth[i])) << label << " pixel " << i;
+      continue;
+    }
+    EXPECT_NEAR(skipped.depth[i], plain.depth[i], 1e-4) << label << " pixel " << i;
+    ++finite;
+  }
+  EXPECT_GT(finite, min_finite) << label;
+}
+
 }  // namespace
 
 using SkipCase = std::tuple<Integral, Classification, Shading>;
@@ -284,24 +308,58 @@ TEST(EmptySpaceSkipping, TheSampleAfterAJumpIsRetaken) {
       settings.integral = mode.integral;
       settings.shading = shading;
       settings.classification = mode.classification;
-      const auto [plain, plain_samples, skipped, skipped_samples] =
-          render_both(volume, tf, camera, settings);
       const std::string label = std::string(to_string(mode.integral)) + " " +
                                 to_string(mode.classification) + " " + to_string(shading);
-      ASSERT_GT(test::max_alpha(plain), 0.3) << label;
-      EXPECT_LT(skipped_samples, plain_samples) << label << ": nothing was skipped";
-      const test::Difference d = test::compare(plain, skipped, 1e-5);
-      EXPECT_LT(d.max_abs, 1e-5) << label << ": " << d.describe();
-      int finite = 0;
-      for (std::size_t i = 0; i < plain.depth.size(); ++i) {
-        if (std::isinf(plain.depth[i])) {
-          EXPECT_TRUE(std::isinf(skipped.depth[i])) << label << " pixel " << i;
-          continue;
-        }
-        EXPECT_NEAR(skipped.depth[i], plain.depth[i], 1e-4) << label << " pixel " << i;
-        ++finite;
-      }
-      EXPECT_GT(finite, 100) << label;
+      expect_no_change_with_depth(volume, tf, camera, settings, label, 100);
     }
   }
+}
+
+// The same re-take where the profile is not a line, so a linear
+// continuation from a stale sample puts the crossing elsewhere. Along +x
+// the value wanders (0.05..0.35, with y too: at the entry its gradient
+// points across the rays) over x 0..17, then climbs as one line,
+// 0.46 + 0.075 (x - 24), from x = 18 through the isosurface at 0.5
+// (x = 24.53) to 1. The macro-cells up to x = 24 are empty (attenuation
+// only from 0.6); for some of the steps (1.7, 2.9) the crossing lies between
+// the boundary where the march resumes and the first sample after it. The
+// line holds that sample, the re-taken one and the last one before them,
+// so skipping changes no pixel and no depth. Left stale, the carried sample
+// is the one where the ray entered (x ~ 0, off the line, its gradient along
+// y): the crossing moves towards the entry (the depth) and its normal tilts
+// (the Phong image) (mutant: post_restart a no-op, which the straight ramp
+// of TheSampleAfterAJumpIsRetaken cannot tell).
+TEST(EmptySpaceSkipping, TheSampleAfterAJumpIsRetakenOffALine) {
+  const int nx = 48, ny = 12, nz = 12;
+  std::vector<float> v(std::size_t(nx) * ny * nz);
+  const double pi = 3.14159265358979;
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const double wander = 0.2 + 0.15 * std::cos(pi * x / 6.0) * y / (ny - 1);
+        const double line = std::min(1.0, 0.46 + 0.075 * (x - 24));
+        v[(std::size_t(z) * ny + y) * nx + x] = float(x < 18 ? wander : line);
+      }
+  const Volume volume = Volume::from_floats({nx, ny, nz}, {1, 1, 1}, {0, 0, 0}, v);
+  ASSERT_EQ(detail::macro_cell_size(volume.dims()), 8);
+  const TransferFunction tf({{0.0, {0.9, 0.2, 0.1}}, {1.0, {0.1, 0.4, 0.9}}},
+                            {{0.0, 0.0}, {0.6, 0.0}, {0.8, 3.0}, {1.0, 3.0}},
+                            {{0.5, 0.6, {1.0, 1.0, 0.2}}}, std::make_pair(0.0, 1.0));
+  Camera camera;
+  camera.projection = Projection::Orthographic;
+  camera.azimuth_deg = -90.0;  // from -x: through the wandering part, then up the line
+  camera.zoom = 4.0;           // the 12 x 12 face fills most of the image
+  RenderSettings settings;
+  settings.width = settings.height = 12;
+  settings.termination_opacity = 1.0;
+  settings.depth_threshold = 0.3;
+  settings.integral = Integral::ScaleInvariant;  // post-classified isosurfaces
+  settings.classification = Classification::Post;
+  for (double step : {1.3, 1.7, 2.1, 2.5, 2.9})
+    for (Shading shading : {Shading::None, Shading::Phong}) {
+      settings.step_voxels = step;
+      settings.shading = shading;
+      const std::string label = "step " + std::to_string(step) + " " + to_string(shading);
+      expect_no_change_with_depth(volume, tf, camera, settings, label, 80);
+    }
 }
