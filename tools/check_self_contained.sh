@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The project explains itself: no file in it may point at notes that live
-# outside the repository, such as a math.md or style.md beside it or a
-# ../shared folder, which whoever clones the project does not have. The
+# outside the repository (the steering notes on the mathematics and on
+# style beside it, or a ../shared folder), which whoever clones the project does not have. The
 # formulas are in docs/theory.md, the code's map and habits in
 # docs/design.md; cite those.
 #
@@ -18,7 +18,8 @@ root=${1:-"$(dirname "$0")/.."}
 cd "$root"
 self=tools/check_self_contained.sh
 
-# math.md or style.md as a name of its own (not some_math.md), a path
+# Those notes' file names (math, style; ".md") as names of their own (not
+# a name that merely ends so), a path
 # through ../shared (not ../shared_types.h), or the absolute folders.
 pattern='(^|[^[:alnum:]_-])(math|style)\.md|\.\./shared([^_[:alnum:]]|$)|/work/shared|shared/(docs|seed)/'
 
