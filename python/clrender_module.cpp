@@ -306,10 +306,9 @@ class SceneRenderer {
     }
     frames.push_back(render_one(scene));
     // --frames N: N more renders, timed (as the CLI's timing run).
-    for (int f = 0; f < scene.output.frames; ++f) {
-      const RenderedFrame timed = render_one(scene);
-      timed_kernel_ms_.push_back(timed.stats.kernel_ms);
-      timed_wall_ms_.push_back(timed.wall_ms);
+    for (const FrameTiming& t : session_.time_frames(scene, scene.output.frames)) {
+      timed_kernel_ms_.push_back(t.kernel_ms);
+      timed_wall_ms_.push_back(t.wall_ms);
     }
     return frames;
   }

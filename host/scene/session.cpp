@@ -3,6 +3,7 @@
 // renderer holding them, each redone only when the keys deciding it change;
 // in one process, or over the ranks of a Cluster.
 #include <algorithm>
+#include <chrono>
 #include <clrender/error.hpp>
 #include <clrender/session.hpp>
 #include <clrender/slice.hpp>
@@ -390,6 +391,35 @@ void SceneSession::render_turntable(
     const std::optional<Image> image = render(frame);
     if (image) each(k, frame, *image);
   }
+}
+
+std::vector<FrameTiming> SceneSession::time_frames(const Scene& scene, int frames,
+                                                   std::optional<Image>* last) {
+  Cluster* cluster = impl_->cluster;
+  std::vector<FrameTiming> out;
+  for (int f = 0; f < frames; ++f) {
+    if (cluster) cluster->barrier();
+    const auto t0 = std::chrono::steady_clock::now();
+    std::optional<Image> image = render(scene);
+    FrameTiming t;
+    t.wall_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    t.kernel_ms = last_stats().kernel_ms;
+    t.samples = last_stats().samples;
+    if (cluster) {
+      const SortLastTiming& mine = last_timing();
+      std::vector<double> maxima = {mine.march_ms, mine.wait_ms};
+      cluster->all_reduce(maxima, Reduction::Max);
+      std::vector<double> sent = {double(mine.bytes_sent)};
+      cluster->all_reduce(sent, Reduction::Sum);
+      t.march_ms_max = maxima[0];
+      t.wait_ms_max = maxima[1];
+      t.bytes_sent = std::uint64_t(sent[0]);
+    }
+    out.push_back(t);
+    if (last) *last = std::move(image);
+  }
+  return out;
 }
 
 void SceneSession::follow() {

@@ -61,6 +61,17 @@ std::string scene_metadata_json(const Scene& scene);
 
 /// See the file comment. Not thread-safe: one thread at a time (front ends
 /// that share one lock it, as the Python module does).
+/// One timed frame (SceneSession::time_frames).
+struct FrameTiming {
+  double wall_ms = 0.0;       ///< the render, on this process (over a cluster: from a barrier)
+  double kernel_ms = 0.0;     ///< RenderStats::kernel_ms (over a cluster: summed over the ranks)
+  std::uint64_t samples = 0;  ///< RenderStats::samples (the same)
+  /// Over a cluster: the slowest rank's time marching and waiting for rays,
+  /// and the bytes of rays every rank handed on.
+  double march_ms_max = 0.0, wait_ms_max = 0.0;
+  std::uint64_t bytes_sent = 0;
+};
+
 struct SceneSessionOptions {
   /// Volumes kept loaded, most recent first (the viewer keeps 2, so two
   /// tabs on two volumes do not reload on every frame). At least 1.
@@ -118,6 +129,12 @@ class SceneSession {
   void render_turntable(
       const Scene& scene,
       const std::function<void(int k, const Scene& frame, const Image& image)>& each);
+
+  /// `frames` renders of `scene`, timed (the first render, which builds
+  /// the programs, is the caller's); over a cluster every rank starts each
+  /// frame together. `last`: the last image (over a cluster, rank 0's).
+  std::vector<FrameTiming> time_frames(const Scene& scene, int frames,
+                                       std::optional<Image>* last = nullptr);
 
   /// A follower (a rank other than 0 of a leading session's cluster): does
   /// what rank 0's session is asked, until it is destroyed. Waits without

@@ -35,6 +35,7 @@
 #include <thread>
 #include <vector>
 
+#include "scene_flags.hpp"
 #include "server.hpp"
 #include "turntable.hpp"
 #ifdef CLRENDER_MPI
@@ -51,71 +52,6 @@ struct Command {
   bool list_devices = false, list_presets = false, quiet = false;
   bool output_given = false;  // an image is written even with --frames
   std::shared_ptr<Cluster> cluster;  // started by mpirun: render over the ranks
-};
-
-// One CLI11 option per key of the scene format, its value kept as text for
-// apply_scene_values.
-class SceneFlags {
- public:
-  explicit SceneFlags(CLI::App& app) {
-    const Scene defaults;
-    for (const SceneKey& k : scene_keys()) {
-      const std::string flag = k.name == "output" ? "-o,--output" : "--" + k.name;
-      CLI::Option* option = nullptr;
-      switch (k.kind) {
-        case SceneKey::Kind::Value:
-          option = app.add_option(flag, values_[k.name], k.help);
-          break;
-        case SceneKey::Kind::List:
-          option = app.add_option(flag, lists_[k.name], k.help);
-          break;
-        case SceneKey::Kind::Vector3:
-          option = app.add_option(flag, lists_[k.name], k.help)->delimiter(',')->expected(3);
-          break;
-        case SceneKey::Kind::Switch:
-          option = app.add_flag(flag, switches_[k.name], k.help);
-          break;
-      }
-      if (!k.value_type.empty()) option->type_name(k.value_type);
-      const std::string shown = scene_value_text(defaults, k.name);
-      if (k.kind == SceneKey::Kind::Value && !shown.empty()) option->default_str(shown);
-      options_.push_back({k, option});
-    }
-  }
-
-  /// The keys given on the command line, as apply_scene_values reads them.
-  SceneValues given() {
-    SceneValues values;
-    for (const auto& [key, option] : options_) {
-      if (option->count() == 0) continue;
-      switch (key.kind) {
-        case SceneKey::Kind::Value:
-          values.push_back({key.name, {values_[key.name]}});
-          break;
-        case SceneKey::Kind::List:
-        case SceneKey::Kind::Vector3:
-          values.push_back({key.name, lists_[key.name]});
-          break;
-        case SceneKey::Kind::Switch:
-          values.push_back({key.name, {switches_[key.name] ? "true" : "false"}});
-          break;
-      }
-    }
-    return values;
-  }
-
-  bool given(const std::string& name) const {
-    for (const auto& [key, option] : options_) {
-      if (key.name == name) return option->count() > 0;
-    }
-    return false;
-  }
-
- private:
-  std::map<std::string, std::string> values_;  // std::map: references stay valid
-  std::map<std::string, std::vector<std::string>> lists_;
-  std::map<std::string, bool> switches_;
-  std::vector<std::pair<SceneKey, CLI::Option*>> options_;
 };
 
 // The scene as image metadata, in ImageDescription and clrender:scene, which
@@ -147,34 +83,6 @@ void list_devices_and_presets(const Command& c) {
   }
 }
 
-void print_timing(const Scene& scene, SceneSession& session, Image& image) {
-  const RenderSettings& settings = scene.settings;
-  std::vector<double> kernel_ms, wall_ms;
-  for (int f = 0; f < scene.output.frames; ++f) {
-    const auto t0 = std::chrono::steady_clock::now();
-    image = *session.render(scene);
-    const auto t1 = std::chrono::steady_clock::now();
-    kernel_ms.push_back(session.last_stats().kernel_ms);
-    wall_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-  }
-  const double med = median(kernel_ms);
-  const auto samples = session.last_stats().samples;
-  nlohmann::json j = {{"frames", scene.output.frames},
-                      {"render_ms_median", med},
-                      {"render_ms_min", *std::min_element(kernel_ms.begin(), kernel_ms.end())},
-                      {"wall_ms_median", median(wall_ms)},
-                      {"samples", samples},
-                      {"msamples_per_s", double(samples) / (med * 1e3)},
-                      {"device", session.device_description()},
-                      {"width", settings.width},
-                      {"height", settings.height},
-                      {"integral", to_string(settings.integral)},
-                      {"classification", to_string(settings.classification)},
-                      {"voxel_layout", to_string(session.last_stats().voxel_layout)},
-                      {"volume", scene.volume.spec}};
-  std::cout << j.dump() << std::endl;
-}
-
 // Resident memory at its peak, in MiB.
 double peak_resident_mb() {
   rusage u{};
@@ -182,98 +90,94 @@ double peak_resident_mb() {
   return double(u.ru_maxrss) / 1024.0;  // kB on Linux
 }
 
-// `mpirun -np N clrender`: one image over the N ranks (docs/scaling.md),
-// each holding one brick; rank 0 writes it. --frames N: N timed frames and
-// one JSON line from rank 0.
-void render_over_ranks(const Scene& scene, Cluster& cluster, std::shared_ptr<Cluster> shared,
-                       bool write_output) {
-  const SceneOutput& out = scene.output;
-  if (out.slice || out.turntable > 0) {
-    throw InputError(std::string(out.slice ? "--slice" : "--turntable") +
-                     ": not with mpirun (one image, rendered over the ranks)");
+// --frames N: N timed frames, one JSON line (from rank 0 under mpirun, with
+// each rank's share: the slowest rank's march and wait, the rays sent,
+// every rank's peak memory).
+void print_timing(const Scene& scene, SceneSession& session, Cluster* cluster,
+                  std::optional<Image>& image) {
+  const RenderSettings& settings = scene.settings;
+  const std::vector<FrameTiming> timed = session.time_frames(scene, scene.output.frames, &image);
+  const auto median_of = [&](double FrameTiming::*field) {
+    std::vector<double> v;
+    for (const FrameTiming& t : timed) v.push_back(t.*field);
+    return median(v);
+  };
+  const std::vector<double> peaks = cluster ? cluster->gather(peak_resident_mb())
+                                            : std::vector<double>{};
+  if (!image) return;  // ranks other than 0
+  const double kernel_med = median_of(&FrameTiming::kernel_ms);
+  const double wall_med = median_of(&FrameTiming::wall_ms);
+  double kernel_min = timed.front().kernel_ms;
+  for (const FrameTiming& t : timed) kernel_min = std::min(kernel_min, t.kernel_ms);
+  const std::uint64_t samples = timed.back().samples;
+  nlohmann::json j = {{"frames", scene.output.frames},
+                      {"render_ms_median", kernel_med},
+                      {"render_ms_min", kernel_min},
+                      {"wall_ms_median", wall_med},
+                      {"samples", samples},
+                      // Over ranks the frame is the pipeline's wall time.
+                      {"msamples_per_s", double(samples) / ((cluster ? wall_med : kernel_med) * 1e3)},
+                      {"device", session.device_description()},
+                      {"width", settings.width},
+                      {"height", settings.height},
+                      {"integral", to_string(settings.integral)},
+                      {"classification", to_string(settings.classification)},
+                      {"voxel_layout", to_string(session.last_stats().voxel_layout)},
+                      {"volume", scene.volume.spec}};
+  if (cluster) {
+    const Volume& v = session.volume();
+    const glm::ivec3 grid = session.last_stats().bricks, d = v.dims();
+    j.update({{"ranks", cluster->size()},
+              {"bricks", {grid.x, grid.y, grid.z}},
+              {"march_ms_max_median", median_of(&FrameTiming::march_ms_max)},
+              {"wait_ms_max_median", median_of(&FrameTiming::wait_ms_max)},
+              {"bytes_sent_per_frame", timed.back().bytes_sent},
+              {"pieces", ((settings.width + kPieceColumns - 1) / kPieceColumns) *
+                             ((settings.height + kPieceRows - 1) / kPieceRows)},
+              {"volume_bytes", double(d.x) * d.y * d.z * double(voxel_size(v.type()))},
+              {"peak_resident_mb", peaks},
+              {"box_reads", session.box_reads()}});
   }
-  SceneSessionOptions options;
-  options.cluster = std::move(shared);
-  SceneSession session(open_scene_devices, options);
-  cluster.barrier();
-  std::optional<Image> image = session.render(scene);  // also builds the programs
-  if (out.frames > 0) {
-    std::vector<double> wall, march_max, wait_max;
-    std::uint64_t bytes = 0;
-    for (int f = 0; f < out.frames; ++f) {
-      cluster.barrier();
-      const auto t0 = std::chrono::steady_clock::now();
-      image = session.render(scene);
-      const SortLastTiming& t = session.last_timing();
-      std::vector<double> maxima = {t.march_ms, t.wait_ms};
-      cluster.all_reduce(maxima, Reduction::Max);
-      std::vector<double> sent = {double(t.bytes_sent)};
-      cluster.all_reduce(sent, Reduction::Sum);
-      wall.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      march_max.push_back(maxima[0]);
-      wait_max.push_back(maxima[1]);
-      bytes = std::uint64_t(sent[0]);
-    }
-    // Every rank's peak memory, against its share of the volume.
-    const std::vector<double> peaks = cluster.gather(peak_resident_mb());
-    if (cluster.rank() == 0) {
-      const Volume& v = session.volume();
-      const glm::ivec3 grid = session.last_stats().bricks, d = v.dims();
-      const double wall_med = median(wall);
-      const int pieces = ((scene.settings.width + kPieceColumns - 1) / kPieceColumns) *
-                         ((scene.settings.height + kPieceRows - 1) / kPieceRows);
-      nlohmann::json j = {
-          {"ranks", cluster.size()},
-          {"bricks", {grid.x, grid.y, grid.z}},
-          {"frames", out.frames},
-          {"wall_ms_median", wall_med},
-          {"march_ms_max_median", median(march_max)},
-          {"wait_ms_max_median", median(wait_max)},
-          {"samples", session.last_stats().samples},
-          {"msamples_per_s", double(session.last_stats().samples) / (wall_med * 1e3)},
-          {"bytes_sent_per_frame", bytes},
-          {"pieces", pieces},
-          {"width", scene.settings.width},
-          {"height", scene.settings.height},
-          {"volume_bytes", double(d.x) * d.y * d.z * double(voxel_size(v.type()))},
-          {"peak_resident_mb", peaks},
-          {"box_reads", session.box_reads()},
-          {"volume", scene.volume.spec}};
-      std::cout << j.dump() << std::endl;
-    }
-  }
-  // A failed write fails every rank.
-  cluster.agree([&] {
-    if (image && write_output) write_image(out.path, *image, scene.background, metadata_for(scene));
-  });
+  std::cout << j.dump() << std::endl;
 }
 
+// One image, a slice view or a turntable; under mpirun one image over the
+// ranks (docs/scaling.md), each holding one brick, which rank 0 writes.
 void render(const Scene& scene, const Command& c) {
   const SceneOutput& out = scene.output;
   if (out.turntable > 0 && (out.frames > 0 || out.slice)) {
     throw InputError("--turntable: cannot be combined with --frames or --slice");
   }
+  if (c.cluster && (out.slice || out.turntable > 0)) {
+    throw InputError(std::string(out.slice ? "--slice" : "--turntable") +
+                     ": not with mpirun (one image, rendered over the ranks)");
+  }
   // Timing runs write an image only when asked to.
   const bool write_output = out.frames == 0 || c.output_given;
   if (write_output && out.turntable == 0) check_image_path(out.path);
-  if (c.cluster) {
-    render_over_ranks(scene, *c.cluster, c.cluster, write_output);
-    return;
-  }
-  SceneSession session;
+  SceneSessionOptions options;
+  options.cluster = c.cluster;
+  SceneSession session(open_scene_devices, options);
   if (out.turntable > 0) {
     cli::render_turntable(session, scene, c.quiet);
     return;
   }
-  Image image = *session.render(scene);  // also warms the program cache
+  if (c.cluster) c.cluster->barrier();
+  std::optional<Image> image = session.render(scene);  // also warms the program cache
   if (out.slice) {
     // A slice view with isolines, drawn on the CPU; no device needed.
-    write_image(out.path, image, std::nullopt, metadata_for(scene));
+    write_image(out.path, *image, std::nullopt, metadata_for(scene));
     return;
   }
-  if (out.frames > 0) print_timing(scene, session, image);
-  if (write_output) write_image(out.path, image, scene.background, metadata_for(scene));
+  if (out.frames > 0) print_timing(scene, session, c.cluster.get(), image);
+  const auto write = [&] {
+    if (image && write_output) write_image(out.path, *image, scene.background, metadata_for(scene));
+  };
+  if (c.cluster) {
+    c.cluster->agree(write);  // a failed write fails every rank
+  } else {
+    write();
+  }
 }
 
 // --save-scene: checked before rendering, like the image path, so a render
@@ -299,7 +203,7 @@ int serve_main(int argc, char** argv, const std::shared_ptr<Cluster>& cluster) {
                "clrender serve"};
   std::string scene_file;
   serve::ServeOptions options;
-  SceneFlags flags(app);
+  cli::SceneFlags flags(app);
   app.add_option("--scene", scene_file, "start from this JSON scene file (flags override it)");
   app.add_option("--port", options.port, "TCP port; 0 picks a free one")->capture_default_str();
   app.add_option("--host", options.host, "address to listen on")->capture_default_str();
@@ -399,7 +303,7 @@ int main(int argc, char** argv) {
   Command c;
   c.cluster = ranks.cluster;
   const bool rank0 = !c.cluster || c.cluster->rank() == 0;
-  SceneFlags flags(app);
+  cli::SceneFlags flags(app);
   app.add_option("--scene", c.scene,
                  "read a JSON scene file, or the scene an image records (flags given here "
                  "override it)");
