@@ -279,8 +279,9 @@ SortLastTiming march_sort_last(Renderer& renderer, int me, const std::vector<int
   std::vector<std::pair<RayMessage, RayStates>> incoming;
   std::vector<RayMessage> finished(static_cast<std::size_t>(pieces));  // participant 0's, by piece
   std::vector<bool> finished_here(std::size_t(pieces), false);
+  std::vector<std::vector<Run>> chains(static_cast<std::size_t>(pieces));
   for (int j = 0; j < pieces; ++j) {
-    const std::vector<Run> runs = chain_runs(plan, j, owner);
+    const std::vector<Run>& runs = chains[std::size_t(j)] = chain_runs(plan, j, owner);
     for (const Run& r : runs) {
       if (r.owner != me) continue;
       if (r.index > 0) {
@@ -311,7 +312,7 @@ SortLastTiming march_sort_last(Renderer& renderer, int me, const std::vector<int
     if (r.index == 0) {
       s = fresh_ray_states(plan.width, piece);
     } else {
-      const std::vector<Run> runs = chain_runs(plan, r.piece, owner);
+      const std::vector<Run>& runs = chains[std::size_t(r.piece)];
       const Clock::time_point w = Clock::now();
       s = transport.receive(me, {r.piece, r.index - 1, runs[std::size_t(r.index) - 1].owner, false});
       t.wait_ms += ms_since(w);
@@ -321,7 +322,7 @@ SortLastTiming march_sort_last(Renderer& renderer, int me, const std::vector<int
     t.march_ms += ms_since(m);
     t.kernel_ms += renderer.last_stats().kernel_ms;
     t.samples += renderer.last_stats().samples;
-    const std::vector<Run> runs = chain_runs(plan, r.piece, owner);
+    const std::vector<Run>& runs = chains[std::size_t(r.piece)];
     const bool last = r.index + 1 == int(runs.size());
     if (last && me == 0) {
       store_ray_states(s, *image);
